@@ -1,0 +1,64 @@
+//! The `marcopolo` command line: argument parsing and one module per command.
+//!
+//! Commands print human text by default and one JSON object with `--json`.
+//! Errors travel up as `anyhow` chains; `main` prints them without a backtrace.
+
+mod bench;
+mod coverage;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use std::process::ExitCode;
+
+/// Cooperative multi-target tracking by heterogeneous mobile robot sensors.
+#[derive(Debug, Parser)]
+#[command(name = "marcopolo", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Evaluate track coverage, gain, area coverage and P_R fields of a scenario.
+    Coverage(coverage::CoverageArgs),
+    /// Benchmarks (timings are printed, not asserted).
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
+}
+
+/// Which field backend evaluates the fields.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BackendArg {
+    /// The rayon CPU backend (the reference).
+    Cpu,
+}
+
+impl BackendArg {
+    /// Builds the backend.
+    pub fn create(self) -> anyhow::Result<Box<dyn marcopolo::fields::FieldBackend>> {
+        match self {
+            BackendArg::Cpu => Ok(Box::new(marcopolo::fields::cpu::CpuBackend::new())),
+        }
+    }
+}
+
+/// Runs the parsed command.
+pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Coverage(args) => coverage::run(args),
+        Command::Bench(cmd) => bench::run(cmd),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn cli_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+}

@@ -1,0 +1,49 @@
+//! The CPU backend: the reference evaluation of every field, parallel with rayon.
+//!
+//! Steps: line depths (one difference array per θ), P_S^k, then per sensor the
+//! excluded-depth tables of SPEC §4 (base_j and the prefix sums of E_j over ρ),
+//! then the gain windows over cells, P_R per (track, distinct radius), and area
+//! coverage. It is the backend every other one is tested against.
+
+mod coverage;
+mod track;
+
+use super::{FieldBackend, FieldError, FieldProblem, FieldSet};
+
+/// Rayon-parallel reference backend. Stateless: building one is free.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct CpuBackend;
+
+impl CpuBackend {
+    /// A new CPU backend (uses rayon's global pool).
+    pub fn new() -> Self {
+        CpuBackend
+    }
+}
+
+impl FieldBackend for CpuBackend {
+    fn name(&self) -> &str {
+        "cpu"
+    }
+
+    fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError> {
+        problem.check()?;
+        let depth = coverage::line_depths(problem);
+        let p_track_k = coverage::p_track_k(problem, &depth);
+        let gain = coverage::gain_fields(problem, &depth, p_track_k);
+        let area_coverage = coverage::area_coverage(problem);
+        let tracks = track::track_fields(problem);
+        Ok(FieldSet {
+            nx: problem.shape.nx,
+            ny: problem.shape.ny,
+            n_sensors: problem.sensors.len(),
+            n_tracks: problem.tracks.len(),
+            p_track_k,
+            area_coverage,
+            gain,
+            p_r: tracks.p_r,
+            ctarget: tracks.ctarget,
+            observation: tracks.observation,
+        })
+    }
+}

@@ -1,0 +1,235 @@
+//! Fields over the cell grid, for all sensors at once: track coverage P_S^k,
+//! every sensor's gain field, area coverage, and per track the C-target and
+//! P_R fields with the observation cells (SPEC §4–§5).
+//!
+//! The math that decides what a line, a disc or a cone is lives in
+//! [`linespace`] and [`ctarget`]; a [`FieldBackend`] evaluates it over the
+//! grid. Backends take a [`FieldProblem`] and give a [`FieldSet`], both plain
+//! data (no references into the world), so the game and the service never
+//! know which backend ran. [`cpu::CpuBackend`] is the reference.
+
+pub mod cpu;
+pub mod ctarget;
+pub mod linespace;
+
+use crate::grid::{CellGrid, GridShape};
+use crate::world::{ConeParams, Scenario, SensorKind, World};
+use ctarget::{ConeShape, TrackCone};
+use glam::Vec2;
+use linespace::LineSpace;
+
+/// One sensor's disc as the backends see it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorDisc {
+    /// Disc centre.
+    pub position: Vec2,
+    /// Sensing radius.
+    pub radius: f32,
+    /// Platform kind, selecting the free mask.
+    pub kind: SensorKind,
+}
+
+/// Everything a backend needs, as plain data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldProblem {
+    /// Grid geometry.
+    pub shape: GridShape,
+    /// Line space of S.
+    pub lines: LineSpace,
+    /// Detections needed, k ≥ 1.
+    pub k: u32,
+    /// Threshold ε for observation cells.
+    pub epsilon: f32,
+    /// The sensors' discs; the sensor id is the index.
+    pub sensors: Vec<SensorDisc>,
+    /// Free masks per kind ([`SensorKind::ALL`] order), one byte per cell.
+    pub free: [Vec<u8>; 2],
+    /// Cells whose centre lies in S.
+    pub inside: Vec<u8>,
+    /// Cells a target may occupy (area coverage is measured over them).
+    pub target_free: Vec<u8>,
+    /// One cone per track, in track order.
+    pub tracks: Vec<TrackCone>,
+    /// Cone and hypothesis parameters.
+    pub cone: ConeParams,
+}
+
+impl FieldProblem {
+    /// The problem for a scenario's world on its grid.
+    pub fn new(scenario: &Scenario, grid: &CellGrid) -> FieldProblem {
+        Self::for_world(&scenario.world, grid, &scenario.coverage)
+    }
+
+    /// The problem for `world` on `grid` with the given coverage parameters.
+    pub fn for_world(
+        world: &World,
+        grid: &CellGrid,
+        coverage: &crate::world::CoverageParams,
+    ) -> FieldProblem {
+        let hull = world.area.convex_hull();
+        let lines =
+            LineSpace::new(&hull, coverage.n_theta, coverage.n_rho, coverage.heading_prior);
+        FieldProblem {
+            shape: grid.shape,
+            lines,
+            k: coverage.k,
+            epsilon: coverage.epsilon,
+            sensors: world
+                .sensors
+                .iter()
+                .map(|s| SensorDisc { position: s.position, radius: s.radius, kind: s.kind })
+                .collect(),
+            free: grid.free.clone(),
+            inside: grid.inside.clone(),
+            target_free: grid.target_free.clone(),
+            tracks: world
+                .tracks
+                .iter()
+                .filter_map(|t| TrackCone::from_track(t, coverage.k))
+                .collect(),
+            cone: coverage.cone,
+        }
+    }
+
+    /// The cone shape a sensor of radius `radius` uses.
+    pub fn cone_shape(&self, radius: f32) -> ConeShape {
+        ConeShape::new(&self.cone, self.epsilon, radius)
+    }
+
+    /// Checks that the arrays agree with the shape, so backends may index freely.
+    pub fn check(&self) -> Result<(), FieldError> {
+        let cells = self.shape.len();
+        let expect = |what: &'static str, got: usize, expected: usize| {
+            if got == expected {
+                Ok(())
+            } else {
+                Err(FieldError::ShapeMismatch { what, expected, got })
+            }
+        };
+        expect("free[ugv]", self.free[0].len(), cells)?;
+        expect("free[uav]", self.free[1].len(), cells)?;
+        expect("inside", self.inside.len(), cells)?;
+        expect("target_free", self.target_free.len(), cells)?;
+        let lines = self.lines.n_theta as usize;
+        expect("lines.cos", self.lines.cos.len(), lines)?;
+        expect("lines.sin", self.lines.sin.len(), lines)?;
+        expect("lines.meets", self.lines.meets.len(), lines)?;
+        if let Some(w) = &self.lines.weights {
+            expect("lines.weights", w.len(), lines * self.lines.n_rho as usize)?;
+        }
+        if self.k == 0 {
+            return Err(FieldError::Invalid("k must be at least 1".into()));
+        }
+        if self.lines.total_weight <= 0.0 {
+            return Err(FieldError::Invalid(
+                "no line meets the area with positive weight (check heading_prior)".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The outputs of one evaluation. Arrays are row-major, cells last.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldSet {
+    /// Grid columns.
+    pub nx: usize,
+    /// Grid rows.
+    pub ny: usize,
+    /// Number of sensors.
+    pub n_sensors: usize,
+    /// Number of tracks.
+    pub n_tracks: usize,
+    /// P_S^k of the current placement.
+    pub p_track_k: f64,
+    /// Share of target-free cells within some sensor's disc.
+    pub area_coverage: f64,
+    /// G_j(x), `[sensor][cell]`; NaN where the cell is not free for j's kind.
+    pub gain: Vec<f32>,
+    /// P_R, `[track][sensor][cell]`; NaN where not free for the sensor's kind.
+    pub p_r: Vec<f32>,
+    /// C-target membership (cell centre in S and in the cone), `[track][sensor][cell]`.
+    pub ctarget: Vec<u8>,
+    /// Observation cells, `[sensor][cell]`: free with P_R > ε for some partially
+    /// observed track. The other free cells are void cells.
+    pub observation: Vec<u8>,
+}
+
+impl FieldSet {
+    /// Cells per field.
+    pub fn cells(&self) -> usize {
+        self.nx * self.ny
+    }
+
+    /// Sensor j's gain field.
+    pub fn gain_of(&self, sensor: usize) -> &[f32] {
+        let n = self.cells();
+        &self.gain[sensor * n..(sensor + 1) * n]
+    }
+
+    /// P_R of track t for sensor j.
+    pub fn p_r_of(&self, track: usize, sensor: usize) -> &[f32] {
+        let n = self.cells();
+        let at = (track * self.n_sensors + sensor) * n;
+        &self.p_r[at..at + n]
+    }
+
+    /// C-target mask of track t for sensor j.
+    pub fn ctarget_of(&self, track: usize, sensor: usize) -> &[u8] {
+        let n = self.cells();
+        let at = (track * self.n_sensors + sensor) * n;
+        &self.ctarget[at..at + n]
+    }
+
+    /// Observation mask of sensor j.
+    pub fn observation_of(&self, sensor: usize) -> &[u8] {
+        let n = self.cells();
+        &self.observation[sensor * n..(sensor + 1) * n]
+    }
+}
+
+/// Why a backend could not evaluate a problem.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FieldError {
+    /// An input array does not match the grid or line space.
+    #[error("field input {what} has {got} entries, expected {expected}")]
+    ShapeMismatch {
+        /// Which input.
+        what: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Actual length.
+        got: usize,
+    },
+    /// An input value makes the problem meaningless.
+    #[error("invalid field problem: {0}")]
+    Invalid(String),
+}
+
+/// A way to evaluate every field of a [`FieldProblem`].
+pub trait FieldBackend {
+    /// Short name for logs and JSON (`"cpu"`, `"gpu"`).
+    fn name(&self) -> &str;
+
+    /// Evaluates every field.
+    fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError>;
+}
+
+impl<B: FieldBackend + ?Sized> FieldBackend for Box<B> {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError> {
+        (**self).compute(problem)
+    }
+}
+
+impl<B: FieldBackend + ?Sized> FieldBackend for &mut B {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError> {
+        (**self).compute(problem)
+    }
+}

@@ -1,0 +1,3 @@
+//! File formats marcopolo writes for other tools (NumPy arrays).
+
+pub mod npy;

@@ -1,0 +1,128 @@
+//! Errors raised while reading and validating a scenario.
+
+use super::polygon::PolygonError;
+use std::path::PathBuf;
+
+/// Everything that can be wrong with a scenario. Each message names the field.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("cannot read scenario {path}: {source}")]
+    Read {
+        /// File that failed.
+        path: PathBuf,
+        /// Underlying I/O error.
+        source: std::io::Error,
+    },
+    /// TOML syntax, an unknown key, a missing key or a wrong type. The message
+    /// carries toml's line, column and excerpt.
+    #[error("{origin}: {message}")]
+    Syntax {
+        /// File name (or `<string>`).
+        origin: String,
+        /// toml's message, with position.
+        message: String,
+    },
+    /// NaN or infinity.
+    #[error("{field}: {value} is not a finite number")]
+    NonFinite {
+        /// Dotted path of the field.
+        field: String,
+        /// Offending value.
+        value: f64,
+    },
+    /// A size, radius or speed that must be positive.
+    #[error("{field}: must be greater than 0, got {value}")]
+    NonPositive {
+        /// Dotted path of the field.
+        field: String,
+        /// Offending value.
+        value: f64,
+    },
+    /// A number outside its allowed range.
+    #[error("{field}: {value} is out of range, expected {expected}")]
+    OutOfRange {
+        /// Dotted path of the field.
+        field: String,
+        /// Offending value.
+        value: f64,
+        /// The allowed range, in words.
+        expected: &'static str,
+    },
+    /// A polygon that is not simple, not convex where it must be, or degenerate.
+    #[error("{field}: polygon {source}")]
+    Polygon {
+        /// Dotted path of the field.
+        field: String,
+        /// What is wrong with it.
+        source: PolygonError,
+    },
+    /// An obstacle vertex outside the game area.
+    #[error("{field}: vertex {vertex} at ({x}, {y}) lies outside the area")]
+    OutsideArea {
+        /// Dotted path of the field.
+        field: String,
+        /// Vertex index.
+        vertex: usize,
+        /// Vertex x.
+        x: f32,
+        /// Vertex y.
+        y: f32,
+    },
+    /// A sensor placed outside S.
+    #[error("{field}: sensor position ({x}, {y}) lies outside the area")]
+    SensorOutsideArea {
+        /// Dotted path of the field.
+        field: String,
+        /// Position x.
+        x: f32,
+        /// Position y.
+        y: f32,
+    },
+    /// A sensor placed inside an obstacle or zone that blocks its kind.
+    #[error("{field}: {kind} sensor at ({x}, {y}) lies inside {blocker}, which blocks its kind")]
+    SensorBlocked {
+        /// Dotted path of the field.
+        field: String,
+        /// Sensor kind name.
+        kind: &'static str,
+        /// Position x.
+        x: f32,
+        /// Position y.
+        y: f32,
+        /// Which polygon, e.g. `obstacles[2]`.
+        blocker: String,
+    },
+    /// The grid would need more memory than allowed: refused before allocating.
+    #[error(
+        "grid.cell: {cell} gives {nx} x {ny} = {cells} cells, whose fields need about \
+         {needed_mib} MiB, over the limit of {limit_mib} MiB (grid.max_memory_mib); \
+         use a larger cell"
+    )]
+    GridTooLarge {
+        /// Cell side.
+        cell: f64,
+        /// Columns.
+        nx: f64,
+        /// Rows.
+        ny: f64,
+        /// nx·ny.
+        cells: f64,
+        /// Estimated memory.
+        needed_mib: f64,
+        /// The limit in force.
+        limit_mib: u64,
+    },
+    /// A track that cannot be used.
+    #[error("{field}: {reason}")]
+    InvalidTrack {
+        /// Dotted path of the field.
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// No `[[sensors]]` at all.
+    #[error("sensors: the scenario has no sensors; add at least one [[sensors]] table")]
+    NoSensors,
+}
