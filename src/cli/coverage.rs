@@ -36,13 +36,20 @@ pub fn run(args: CoverageArgs) -> anyhow::Result<ExitCode> {
     let grid = CellGrid::new(&scenario);
     let problem = FieldProblem::new(&scenario, &grid);
     let mut backend = args.backend.create()?;
-    let fields = backend.compute(&problem).context("field computation failed")?;
+    let fields = backend
+        .compute(&problem)
+        .context("field computation failed")?;
     let elapsed = started.elapsed().as_secs_f64();
     if let Some(dir) = &args.fields_out {
         write_fields(dir, &grid, &fields)
             .with_context(|| format!("cannot write fields to {}", dir.display()))?;
     }
-    let summary = Summary { scenario: &scenario, grid: &grid, problem: &problem, fields: &fields };
+    let summary = Summary {
+        scenario: &scenario,
+        grid: &grid,
+        problem: &problem,
+        fields: &fields,
+    };
     if args.json {
         let mut value = summary.json(backend.name());
         value["elapsed_s"] = json!(elapsed);
@@ -58,8 +65,16 @@ fn write_fields(dir: &Path, grid: &CellGrid, f: &FieldSet) -> anyhow::Result<()>
     let (ny, nx) = (f.ny, f.nx);
     npy::write(&dir.join("gain.npy"), &f.gain, &[f.n_sensors, ny, nx])?;
     let free: Vec<u8> = grid.free.iter().flatten().copied().collect();
-    npy::write(&dir.join("free.npy"), &free, &[SensorKind::ALL.len(), ny, nx])?;
-    npy::write(&dir.join("observation.npy"), &f.observation, &[f.n_sensors, ny, nx])?;
+    npy::write(
+        &dir.join("free.npy"),
+        &free,
+        &[SensorKind::ALL.len(), ny, nx],
+    )?;
+    npy::write(
+        &dir.join("observation.npy"),
+        &f.observation,
+        &[f.n_sensors, ny, nx],
+    )?;
     if f.n_tracks > 0 {
         let shape = [f.n_tracks, f.n_sensors, ny, nx];
         npy::write(&dir.join("p_r.npy"), &f.p_r, &shape)?;
@@ -176,16 +191,19 @@ impl Summary<'_> {
                     sensor.kind.name(),
                     sensor.radius
                 ),
-                None => println!("{j:>6}  {:<4}  {:>6.2}  (no free cell)", sensor.kind, sensor.radius),
+                None => println!(
+                    "{j:>6}  {:<4}  {:>6.2}  (no free cell)",
+                    sensor.kind, sensor.radius
+                ),
             }
         }
         for (t, cone) in self.problem.tracks.iter().enumerate() {
-            let obs: usize = (0..self.fields.n_sensors)
-                .map(|j| Self::count(&self.fields.ctarget_of(t, j)[..]))
+            let cone_cells: usize = (0..self.fields.n_sensors)
+                .map(|j| Self::count(self.fields.ctarget_of(t, j)))
                 .max()
                 .unwrap_or(0);
             println!(
-                "track of target {}: {}, apex ({:.1}, {:.1}), speed {:.2}, C-target up to {obs} cells",
+                "track of target {}: {}, apex ({:.1}, {:.1}), speed {:.2}, C-target up to {cone_cells} cells",
                 cone.target,
                 if cone.partial { "partially observed" } else { "not partially observed" },
                 cone.origin.x,

@@ -49,7 +49,10 @@ impl TrackCone {
     #[inline(always)]
     pub fn to_frame(&self, p: Vec2) -> Vec2 {
         let d = p - self.origin;
-        Vec2::new(d.x * self.axis.y - d.y * self.axis.x, d.x * self.axis.x + d.y * self.axis.y)
+        Vec2::new(
+            d.x * self.axis.y - d.y * self.axis.x,
+            d.x * self.axis.x + d.y * self.axis.y,
+        )
     }
 }
 
@@ -90,8 +93,10 @@ impl ConeShape {
     /// N_s × N_δ grid over [−a, a] × [−β, β].
     #[inline(always)]
     pub fn hypothesis(&self, i: u32, m: u32) -> (f32, f32) {
-        let s = -self.half_width + (i as f32 + 0.5) * (2.0 * self.half_width / self.n_offsets as f32);
-        let d = -self.half_angle + (m as f32 + 0.5) * (2.0 * self.half_angle / self.n_angles as f32);
+        let s =
+            -self.half_width + (i as f32 + 0.5) * (2.0 * self.half_width / self.n_offsets as f32);
+        let d =
+            -self.half_angle + (m as f32 + 0.5) * (2.0 * self.half_angle / self.n_angles as f32);
         (s, d)
     }
 
@@ -132,7 +137,13 @@ mod tests {
     use super::*;
 
     fn shape() -> ConeShape {
-        ConeShape { half_width: 1.0, half_angle: 0.3, radius: 5.0, n_offsets: 9, n_angles: 17 }
+        ConeShape {
+            half_width: 1.0,
+            half_angle: 0.3,
+            radius: 5.0,
+            n_offsets: 9,
+            n_angles: 17,
+        }
     }
 
     #[test]

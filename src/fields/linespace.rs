@@ -42,7 +42,10 @@ impl LineSpace {
     /// Builds the line space for the convex hull `hull` of S.
     pub fn new(hull: &[Vec2], n_theta: u32, n_rho: u32, prior: Option<HeadingPrior>) -> Self {
         let centre = hull.iter().copied().sum::<Vec2>() / hull.len() as f32;
-        let radius = hull.iter().map(|v| (*v - centre).length()).fold(0.0, f32::max);
+        let radius = hull
+            .iter()
+            .map(|v| (*v - centre).length())
+            .fold(0.0, f32::max);
         let inv_step = n_rho as f32 / (2.0 * radius);
         let theta = |a: u32| (a as f32 + 0.5) * PI / n_theta as f32;
         let cos: Vec<f32> = (0..n_theta).map(|a| theta(a).cos()).collect();
@@ -61,10 +64,12 @@ impl LineSpace {
         };
         space.meets = (0..n_theta as usize)
             .map(|a| {
-                let (lo, hi) = hull.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
-                    let q = space.project(a, *v);
-                    (lo.min(q), hi.max(q))
-                });
+                let (lo, hi) =
+                    hull.iter()
+                        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
+                            let q = space.project(a, *v);
+                            (lo.min(q), hi.max(q))
+                        });
                 let (first, end) = space.span(space.index_position(lo), space.index_position(hi));
                 [first, end]
             })
@@ -87,7 +92,9 @@ impl LineSpace {
         space.total_weight = (0..n_theta as usize)
             .map(|a| {
                 let [first, end] = space.meets[a];
-                (first..end).map(|b| space.weight(a, b as usize) as f64).sum::<f64>()
+                (first..end)
+                    .map(|b| space.weight(a, b as usize) as f64)
+                    .sum::<f64>()
             })
             .sum();
         space
@@ -146,8 +153,13 @@ impl LineSpace {
                 }
             }
             let [first, end] = self.meets[a];
-            for b in first as usize..end as usize {
-                if depth[b] >= k {
+            for (b, &d) in depth
+                .iter()
+                .enumerate()
+                .take(end as usize)
+                .skip(first as usize)
+            {
+                if d >= k {
                     covered += self.weight(a, b) as f64;
                 }
             }
@@ -163,7 +175,11 @@ pub fn span(lo: f32, hi: f32, n: u32) -> (u32, u32) {
     let t = lo.clamp(0.0, nf);
     let i = t as u32;
     let first = i + ((i as f32) < t) as u32;
-    let end = if hi < 0.0 { 0 } else { ((hi.min(nf) as u32) + 1).min(n) };
+    let end = if hi < 0.0 {
+        0
+    } else {
+        ((hi.min(nf) as u32) + 1).min(n)
+    };
     (first, end.max(first))
 }
 
@@ -173,18 +189,34 @@ mod tests {
 
     #[test]
     fn span_matches_floor_and_ceil() {
-        let cases = [(-3.0, -1.5), (-0.5, 0.0), (0.0, 0.0), (0.2, 3.7), (2.0, 5.0), (7.5, 20.0)];
+        let cases = [
+            (-3.0, -1.5),
+            (-0.5, 0.0),
+            (0.0, 0.0),
+            (0.2, 3.7),
+            (2.0, 5.0),
+            (7.5, 20.0),
+        ];
         for (lo, hi) in cases {
             let (first, end) = span(lo, hi, 10);
-            let expect_first = (lo as f32).ceil().clamp(0.0, 10.0) as u32;
-            let expect_end = ((hi as f32).floor() + 1.0).clamp(0.0, 10.0) as u32;
-            assert_eq!((first, end), (expect_first, expect_end.max(expect_first)), "{lo} {hi}");
+            let expect_first = lo.ceil().clamp(0.0, 10.0) as u32;
+            let expect_end = (hi.floor() + 1.0).clamp(0.0, 10.0) as u32;
+            assert_eq!(
+                (first, end),
+                (expect_first, expect_end.max(expect_first)),
+                "{lo} {hi}"
+            );
         }
     }
 
     #[test]
     fn every_line_through_the_square_meets_it() {
-        let sq = [Vec2::ZERO, Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)];
+        let sq = [
+            Vec2::ZERO,
+            Vec2::new(1.0, 0.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(0.0, 1.0),
+        ];
         let ls = LineSpace::new(&sq, 90, 256, None);
         // Cauchy–Crofton: measure of lines meeting a convex set = its perimeter.
         let measure = ls.total_weight * (PI as f64 / 90.0) * (2.0 * ls.radius as f64 / 256.0);
@@ -193,11 +225,21 @@ mod tests {
 
     #[test]
     fn heading_prior_keeps_only_matching_lines() {
-        let sq = [Vec2::ZERO, Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)];
-        let prior = HeadingPrior { direction: PI / 2.0, spread: PI / 4.0 };
+        let sq = [
+            Vec2::ZERO,
+            Vec2::new(1.0, 0.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(0.0, 1.0),
+        ];
+        let prior = HeadingPrior {
+            direction: PI / 2.0,
+            spread: PI / 4.0,
+        };
         let ls = LineSpace::new(&sq, 180, 64, Some(prior));
         let all = LineSpace::new(&sq, 180, 64, None);
-        assert!(ls.total_weight > 0.3 * all.total_weight && ls.total_weight < 0.7 * all.total_weight);
+        assert!(
+            ls.total_weight > 0.3 * all.total_weight && ls.total_weight < 0.7 * all.total_weight
+        );
         // θ near 0: the line runs north-south, inside the prior.
         assert_eq!(ls.weight(0, 10), 1.0);
         assert_eq!(ls.weight(90, 10), 0.0);

@@ -67,8 +67,12 @@ impl FieldProblem {
         coverage: &crate::world::CoverageParams,
     ) -> FieldProblem {
         let hull = world.area.convex_hull();
-        let lines =
-            LineSpace::new(&hull, coverage.n_theta, coverage.n_rho, coverage.heading_prior);
+        let lines = LineSpace::new(
+            &hull,
+            coverage.n_theta,
+            coverage.n_rho,
+            coverage.heading_prior,
+        );
         FieldProblem {
             shape: grid.shape,
             lines,
@@ -77,7 +81,11 @@ impl FieldProblem {
             sensors: world
                 .sensors
                 .iter()
-                .map(|s| SensorDisc { position: s.position, radius: s.radius, kind: s.kind })
+                .map(|s| SensorDisc {
+                    position: s.position,
+                    radius: s.radius,
+                    kind: s.kind,
+                })
                 .collect(),
             free: grid.free.clone(),
             inside: grid.inside.clone(),
@@ -103,7 +111,11 @@ impl FieldProblem {
             if got == expected {
                 Ok(())
             } else {
-                Err(FieldError::ShapeMismatch { what, expected, got })
+                Err(FieldError::ShapeMismatch {
+                    what,
+                    expected,
+                    got,
+                })
             }
         };
         expect("free[ugv]", self.free[0].len(), cells)?;

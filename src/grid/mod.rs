@@ -30,7 +30,12 @@ impl GridShape {
         let size = max - min;
         let nx = ((size.x / cell).ceil() as usize).max(1);
         let ny = ((size.y / cell).ceil() as usize).max(1);
-        GridShape { nx, ny, cell, origin: min }
+        GridShape {
+            nx,
+            ny,
+            cell,
+            origin: min,
+        }
     }
 
     /// Number of cells.
@@ -101,12 +106,20 @@ impl CellGrid {
         let (min, max) = world.area.bounds();
         let shape = GridShape::over(min, max, cell);
         let mask = |pred: &(dyn Fn(Vec2) -> bool + Sync)| -> Vec<u8> {
-            (0..shape.len()).into_par_iter().map(|i| pred(shape.centre_of(i)) as u8).collect()
+            (0..shape.len())
+                .into_par_iter()
+                .map(|i| pred(shape.centre_of(i)) as u8)
+                .collect()
         };
         let free = SensorKind::ALL.map(|kind| mask(&|p| world.is_free(kind, p, inflation)));
         let inside = mask(&|p| world.area.contains(p));
         let target_free = mask(&|p| world.is_target_free(p));
-        CellGrid { shape, free, inside, target_free }
+        CellGrid {
+            shape,
+            free,
+            inside,
+            target_free,
+        }
     }
 
     /// Free mask of one kind.
@@ -174,7 +187,12 @@ mod tests {
 
     #[test]
     fn cell_centres_follow_the_spec() {
-        let s = GridShape { nx: 4, ny: 3, cell: 2.0, origin: Vec2::new(-1.0, 5.0) };
+        let s = GridShape {
+            nx: 4,
+            ny: 3,
+            cell: 2.0,
+            origin: Vec2::new(-1.0, 5.0),
+        };
         assert_eq!(s.centre(0, 0), Vec2::new(0.0, 6.0));
         assert_eq!(s.centre(3, 2), Vec2::new(6.0, 10.0));
         assert_eq!(s.cell_at(Vec2::new(6.0, 10.0)), Some(11));

@@ -42,15 +42,27 @@ pub fn encode<T: NpyElement>(data: &[T], shape: &[usize]) -> io::Result<Vec<u8>>
     if expected != data.len() {
         return Err(io::Error::new(
             io::ErrorKind::InvalidInput,
-            format!("shape {shape:?} holds {expected} elements, data has {}", data.len()),
+            format!(
+                "shape {shape:?} holds {expected} elements, data has {}",
+                data.len()
+            ),
         ));
     }
     let dims = match shape {
         [one] => format!("({one},)"),
-        _ => format!("({})", shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
     };
-    let mut header =
-        format!("{{'descr': '{}', 'fortran_order': False, 'shape': {dims}, }}", T::DESCR);
+    let mut header = format!(
+        "{{'descr': '{}', 'fortran_order': False, 'shape': {dims}, }}",
+        T::DESCR
+    );
     // Magic (6) + version (2) + length (2) + header + '\n' is a multiple of 64.
     let unpadded = 10 + header.len() + 1;
     header.push_str(&" ".repeat((64 - unpadded % 64) % 64));

@@ -52,7 +52,10 @@ impl World {
                 return Some(format!("obstacles[{i}]"));
             }
         }
-        self.zones.iter().position(hit).map(|i| format!("comm_zones[{i}]"))
+        self.zones
+            .iter()
+            .position(hit)
+            .map(|i| format!("comm_zones[{i}]"))
     }
 
     /// Whether a sensor of `kind` may stand at `p`: inside S, unblocked.

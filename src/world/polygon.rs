@@ -54,12 +54,19 @@ impl Polygon {
                 return Err(PolygonError::RepeatedVertex(i, j));
             }
         }
-        let area = signed_area(&vertices);
-        let scale = bbox_extent(&vertices).max(f32::MIN_POSITIVE);
-        if area.abs() <= 1e-6 * (scale as f64) * (scale as f64) {
+        let scale = bbox_extent(&vertices).max(f32::MIN_POSITIVE) as f64;
+        let (v0, v1) = (vertices[0].as_dvec2(), vertices[1].as_dvec2());
+        let collinear = vertices
+            .iter()
+            .all(|v| (v.as_dvec2() - v0).perp_dot(v1 - v0).abs() <= 1e-9 * scale * scale);
+        if collinear {
             return Err(PolygonError::ZeroArea);
         }
         check_simple(&vertices)?;
+        let area = signed_area(&vertices);
+        if area.abs() <= 1e-9 * scale * scale {
+            return Err(PolygonError::ZeroArea);
+        }
         if area < 0.0 {
             vertices.reverse();
         }
@@ -105,8 +112,16 @@ impl Polygon {
 
     /// Axis-aligned bounding box as (min, max).
     pub fn bounds(&self) -> (Vec2, Vec2) {
-        let min = self.vertices.iter().copied().fold(Vec2::INFINITY, Vec2::min);
-        let max = self.vertices.iter().copied().fold(Vec2::NEG_INFINITY, Vec2::max);
+        let min = self
+            .vertices
+            .iter()
+            .copied()
+            .fold(Vec2::INFINITY, Vec2::min);
+        let max = self
+            .vertices
+            .iter()
+            .copied()
+            .fold(Vec2::NEG_INFINITY, Vec2::max);
         (min, max)
     }
 
@@ -196,7 +211,10 @@ mod tests {
     fn l_shape_is_simple_but_not_convex() {
         let l = v(&[[0., 0.], [2., 0.], [2., 1.], [1., 1.], [1., 2.], [0., 2.]]);
         assert!(Polygon::new(l.clone()).is_ok());
-        assert_eq!(Polygon::new_convex(l).unwrap_err(), PolygonError::NonConvex(3));
+        assert_eq!(
+            Polygon::new_convex(l).unwrap_err(),
+            PolygonError::NonConvex(3)
+        );
     }
 
     #[test]

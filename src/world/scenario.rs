@@ -233,7 +233,12 @@ impl ScenarioFile {
                 let poly = polygon(&field, &o.polygon, true)?;
                 for (vertex, v) in poly.vertices().iter().enumerate() {
                     if !area.contains(*v) && area.boundary_distance(*v) > 1e-4 {
-                        return Err(ScenarioError::OutsideArea { field, vertex, x: v.x, y: v.y });
+                        return Err(ScenarioError::OutsideArea {
+                            field,
+                            vertex,
+                            x: v.x,
+                            y: v.y,
+                        });
                     }
                 }
                 Ok(poly)
@@ -258,7 +263,12 @@ impl ScenarioFile {
             let position = point(&format!("{field}.position"), s.position)?;
             let radius = positive(&format!("{field}.radius"), s.radius)?;
             let speed = positive(&format!("{field}.speed"), s.speed)?;
-            let sensor = Sensor { kind: s.kind, position, radius, speed };
+            let sensor = Sensor {
+                kind: s.kind,
+                position,
+                radius,
+                speed,
+            };
             if !area.contains(position) {
                 return Err(ScenarioError::SensorOutsideArea {
                     field: format!("{field}.position"),
@@ -300,9 +310,19 @@ impl ScenarioFile {
             }
         }
 
-        let world = World { area, obstacles, zones, sensors, tracks };
-        check_grid_budget(&world, &grid)?;
-        Ok(Scenario { world, grid, coverage })
+        let world = World {
+            area,
+            obstacles,
+            zones,
+            sensors,
+            tracks,
+        };
+        check_grid_budget(&world, &grid, self.grid.cell)?;
+        Ok(Scenario {
+            world,
+            grid,
+            coverage,
+        })
     }
 }
 
@@ -323,13 +343,23 @@ impl GridFile {
                 value: 0.0,
             });
         }
-        Ok(GridParams { cell, inflation: inflation as f32, max_memory_mib: self.max_memory_mib })
+        Ok(GridParams {
+            cell,
+            inflation: inflation as f32,
+            max_memory_mib: self.max_memory_mib,
+        })
     }
 }
 
 impl CoverageFile {
     fn validate(&self) -> Result<CoverageParams, ScenarioError> {
-        let k = int_range("coverage.k", self.k, 1, 64, "an integer k >= 1 (at most 64)")?;
+        let k = int_range(
+            "coverage.k",
+            self.k,
+            1,
+            64,
+            "an integer k >= 1 (at most 64)",
+        )?;
         let epsilon = finite("coverage.epsilon", self.epsilon)?;
         if !(epsilon > 0.0 && epsilon < 1.0) {
             return Err(ScenarioError::OutOfRange {
@@ -366,10 +396,20 @@ impl CoverageFile {
             }
             None => (std::f64::consts::PI * epsilon / 2.0) as f32,
         };
-        let n_offsets =
-            int_range("coverage.hypotheses[0]", self.hypotheses[0], 1, 1024, "1..=1024")?;
-        let n_angles =
-            int_range("coverage.hypotheses[1]", self.hypotheses[1], 1, 1024, "1..=1024")?;
+        let n_offsets = int_range(
+            "coverage.hypotheses[0]",
+            self.hypotheses[0],
+            1,
+            1024,
+            "1..=1024",
+        )?;
+        let n_angles = int_range(
+            "coverage.hypotheses[1]",
+            self.hypotheses[1],
+            1,
+            1024,
+            "1..=1024",
+        )?;
         let heading_prior = match &self.heading_prior {
             Some(p) => {
                 let direction = finite("coverage.heading_prior.direction_deg", p.direction_deg)?;
@@ -394,7 +434,12 @@ impl CoverageFile {
             n_theta,
             n_rho,
             min_area_coverage: a_min as f32,
-            cone: ConeParams { apex_half_width, half_angle, n_offsets, n_angles },
+            cone: ConeParams {
+                apex_half_width,
+                half_angle,
+                n_offsets,
+                n_angles,
+            },
             heading_prior,
         })
     }
@@ -447,9 +492,16 @@ impl TrackFile {
                     ),
                 });
             }
-            detections.push(Detection { t, position, sensor });
+            detections.push(Detection {
+                t,
+                position,
+                sensor,
+            });
         }
-        let track = Track { target: self.target, detections };
+        let track = Track {
+            target: self.target,
+            detections,
+        };
         if track.line().is_none() {
             return Err(ScenarioError::InvalidTrack {
                 field: format!("{field}.detections"),
@@ -460,10 +512,10 @@ impl TrackFile {
     }
 }
 
-fn check_grid_budget(world: &World, grid: &GridParams) -> Result<(), ScenarioError> {
+/// `cell` is the file's own value: f32 rounding would misstate the size.
+fn check_grid_budget(world: &World, grid: &GridParams, cell: f64) -> Result<(), ScenarioError> {
     let (min, max) = world.area.bounds();
     let size = (max - min).as_dvec2();
-    let cell = grid.cell as f64;
     let nx = (size.x / cell).ceil().max(1.0);
     let ny = (size.y / cell).ceil().max(1.0);
     let cells = nx * ny;
@@ -489,8 +541,15 @@ fn polygon(field: &str, pts: &[[f64; 2]], convex: bool) -> Result<Polygon, Scena
         .enumerate()
         .map(|(i, &p)| point(&format!("{field}[{i}]"), p))
         .collect::<Result<Vec<_>, _>>()?;
-    let result = if convex { Polygon::new_convex(vertices) } else { Polygon::new(vertices) };
-    result.map_err(|source| ScenarioError::Polygon { field: field.to_string(), source })
+    let result = if convex {
+        Polygon::new_convex(vertices)
+    } else {
+        Polygon::new(vertices)
+    };
+    result.map_err(|source| ScenarioError::Polygon {
+        field: field.to_string(),
+        source,
+    })
 }
 
 fn point(field: &str, p: [f64; 2]) -> Result<Vec2, ScenarioError> {
@@ -515,14 +574,20 @@ fn finite(field: &str, value: f64) -> Result<f64, ScenarioError> {
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(ScenarioError::NonFinite { field: field.to_string(), value })
+        Err(ScenarioError::NonFinite {
+            field: field.to_string(),
+            value,
+        })
     }
 }
 
 fn positive(field: &str, value: f64) -> Result<f32, ScenarioError> {
     let v = finite(field, value)?;
     if v <= 0.0 {
-        return Err(ScenarioError::NonPositive { field: field.to_string(), value: v });
+        return Err(ScenarioError::NonPositive {
+            field: field.to_string(),
+            value: v,
+        });
     }
     if v > MAX_COORDINATE {
         return Err(ScenarioError::OutOfRange {
@@ -542,7 +607,11 @@ fn int_range(
     expected: &'static str,
 ) -> Result<u32, ScenarioError> {
     if value < min || value > max {
-        return Err(ScenarioError::OutOfRange { field: field.to_string(), value: value as f64, expected });
+        return Err(ScenarioError::OutOfRange {
+            field: field.to_string(),
+            value: value as f64,
+            expected,
+        });
     }
     Ok(value as u32)
 }

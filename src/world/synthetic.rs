@@ -31,22 +31,41 @@ pub fn square_world(cells: usize, sensors: usize, n_theta: u32, n_rho: u32, seed
         .map(|&(fx, fy)| square(fx * side, fy * side, 0.12 * side))
         .collect();
     let zones = vec![square(0.44 * side, 0.44 * side, 0.12 * side)];
-    let mut world = World { area, obstacles, zones, sensors: Vec::new(), tracks: Vec::new() };
+    let mut world = World {
+        area,
+        obstacles,
+        zones,
+        sensors: Vec::new(),
+        tracks: Vec::new(),
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     while world.sensors.len() < sensors {
-        let kind = if world.sensors.len() % 2 == 0 { SensorKind::Ugv } else { SensorKind::Uav };
+        let kind = if world.sensors.len().is_multiple_of(2) {
+            SensorKind::Ugv
+        } else {
+            SensorKind::Uav
+        };
         let p = Vec2::new(rng.random_range(0.0..side), rng.random_range(0.0..side));
         if world.is_free(kind, p, 0.0) {
             let radius = match kind {
                 SensorKind::Ugv => side / 20.0,
                 SensorKind::Uav => side / 10.0,
             };
-            world.sensors.push(Sensor { kind, position: p, radius, speed: 1.0 });
+            world.sensors.push(Sensor {
+                kind,
+                position: p,
+                radius,
+                speed: 1.0,
+            });
         }
     }
     Scenario {
         world,
-        grid: GridParams { cell: 1.0, inflation: 0.0, max_memory_mib: DEFAULT_MAX_MEMORY_MIB },
+        grid: GridParams {
+            cell: 1.0,
+            inflation: 0.0,
+            max_memory_mib: DEFAULT_MAX_MEMORY_MIB,
+        },
         coverage: CoverageParams {
             k: 3,
             epsilon: 0.2,

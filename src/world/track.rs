@@ -61,7 +61,11 @@ impl Track {
     /// Fits the orthogonal-distance least-squares line. `None` when fewer than
     /// two detections or all at one point, which leaves the direction undefined.
     pub fn line(&self) -> Option<TrackLine> {
-        let pts: Vec<DVec2> = self.detections.iter().map(|d| d.position.as_dvec2()).collect();
+        let pts: Vec<DVec2> = self
+            .detections
+            .iter()
+            .map(|d| d.position.as_dvec2())
+            .collect();
         let (first, last) = (*pts.first()?, *pts.last()?);
         if pts.len() < 2 {
             return None;
@@ -92,7 +96,12 @@ impl Track {
         } else {
             0.0
         };
-        Some(TrackLine { origin, direction, speed, last_time: t1 })
+        Some(TrackLine {
+            origin,
+            direction,
+            speed,
+            last_time: t1,
+        })
     }
 }
 
@@ -114,14 +123,22 @@ mod tests {
     use super::*;
 
     fn det(t: f64, x: f32, y: f32, sensor: usize) -> Detection {
-        Detection { t, position: Vec2::new(x, y), sensor }
+        Detection {
+            t,
+            position: Vec2::new(x, y),
+            sensor,
+        }
     }
 
     #[test]
     fn line_through_collinear_points_is_exact_and_oriented() {
         let track = Track {
             target: 1,
-            detections: vec![det(0.0, 0.0, 10.0, 0), det(2.0, 0.0, 6.0, 1), det(4.0, 0.0, 2.0, 2)],
+            detections: vec![
+                det(0.0, 0.0, 10.0, 0),
+                det(2.0, 0.0, 6.0, 1),
+                det(4.0, 0.0, 2.0, 2),
+            ],
         };
         let line = track.line().unwrap();
         assert!((line.direction - DVec2::new(0.0, -1.0)).length() < 1e-12);
@@ -133,24 +150,33 @@ mod tests {
 
     #[test]
     fn total_least_squares_is_orthogonal_not_vertical_offsets() {
-        // Points on y = x with symmetric orthogonal noise: TLS recovers 45°.
+        // Points on y = x with orthogonal offsets +e, −e, −e, +e, uncorrelated
+        // with the position along the line: TLS recovers 45° exactly, while
+        // regressing y on x would give a slope of 0.984.
         let track = Track {
             target: 1,
             detections: vec![
-                det(0.0, 0.0, 0.0, 0),
-                det(1.0, 1.0 + 0.1, 1.0 - 0.1, 1),
-                det(2.0, 2.0 - 0.1, 2.0 + 0.1, 2),
-                det(3.0, 3.0, 3.0, 3),
+                det(0.0, 0.1, -0.1, 0),
+                det(1.0, 0.9, 1.1, 1),
+                det(2.0, 1.9, 2.1, 2),
+                det(3.0, 3.1, 2.9, 3),
             ],
         };
         let line = track.line().unwrap();
         let expected = DVec2::new(1.0, 1.0).normalize();
-        assert!((line.direction - expected).length() < 1e-9, "{:?}", line.direction);
+        assert!(
+            (line.direction - expected).length() < 1e-6,
+            "{:?}",
+            line.direction
+        );
     }
 
     #[test]
     fn single_point_has_no_line() {
-        let track = Track { target: 1, detections: vec![det(0.0, 1.0, 1.0, 0)] };
+        let track = Track {
+            target: 1,
+            detections: vec![det(0.0, 1.0, 1.0, 0)],
+        };
         assert!(track.line().is_none());
         assert_eq!(track.distinct_sensors(), 1);
         assert!(track.is_partially_observed(2));

@@ -87,45 +87,52 @@ pub(super) fn gain_fields(p: &FieldProblem, depth: &[u16], p_now: f64) -> Vec<f3
     let c = p.lines.centre;
     // Offsets of the cell centres from c, exactly as LineSpace::project forms them.
     let dxs: Vec<f32> = (0..nx).map(|ix| p.shape.centre(ix, 0).x - c.x).collect();
-    let dys: Vec<f32> = (0..p.shape.ny).map(|iy| p.shape.centre(0, iy).y - c.y).collect();
-    gain.par_chunks_mut(cells).enumerate().for_each(|(j, field)| {
-        let tables = excluded_tables(p, depth, j);
-        let sensor = &p.sensors[j];
-        let free = &p.free[sensor.kind.index()];
-        let w = sensor.radius * p.lines.inv_step;
-        field.par_chunks_mut(BAND_ROWS * nx).enumerate().for_each(|(band, out)| {
-            let iy0 = band * BAND_ROWS;
-            let rows = out.len() / nx;
-            let mut acc = vec![0f32; out.len()];
-            let mut lo = vec![0f32; nx];
-            let n1 = p.lines.n_rho as usize + 1;
-            for a in 0..p.lines.n_theta as usize {
-                let row = &tables.prefix[a * n1..(a + 1) * n1];
-                let (cos, sin) = (p.lines.cos[a], p.lines.sin[a]);
-                for r in 0..rows {
-                    let qy = dys[iy0 + r] * sin;
-                    // Index positions first (vectorisable), then the gathers.
-                    for (l, dx) in lo.iter_mut().zip(&dxs) {
-                        *l = p.lines.index_position(dx * cos + qy);
+    let dys: Vec<f32> = (0..p.shape.ny)
+        .map(|iy| p.shape.centre(0, iy).y - c.y)
+        .collect();
+    gain.par_chunks_mut(cells)
+        .enumerate()
+        .for_each(|(j, field)| {
+            let tables = excluded_tables(p, depth, j);
+            let sensor = &p.sensors[j];
+            let free = &p.free[sensor.kind.index()];
+            let w = sensor.radius * p.lines.inv_step;
+            field
+                .par_chunks_mut(BAND_ROWS * nx)
+                .enumerate()
+                .for_each(|(band, out)| {
+                    let iy0 = band * BAND_ROWS;
+                    let rows = out.len() / nx;
+                    let mut acc = vec![0f32; out.len()];
+                    let mut lo = vec![0f32; nx];
+                    let n1 = p.lines.n_rho as usize + 1;
+                    for a in 0..p.lines.n_theta as usize {
+                        let row = &tables.prefix[a * n1..(a + 1) * n1];
+                        let (cos, sin) = (p.lines.cos[a], p.lines.sin[a]);
+                        for r in 0..rows {
+                            let qy = dys[iy0 + r] * sin;
+                            // Index positions first (vectorisable), then the gathers.
+                            for (l, dx) in lo.iter_mut().zip(&dxs) {
+                                *l = p.lines.index_position(dx * cos + qy);
+                            }
+                            let acc_row = &mut acc[r * nx..(r + 1) * nx];
+                            for (sum, &u) in acc_row.iter_mut().zip(&lo) {
+                                let (first, end) = p.lines.span(u - w, u + w);
+                                *sum += row[end as usize] - row[first as usize];
+                            }
+                        }
                     }
-                    let acc_row = &mut acc[r * nx..(r + 1) * nx];
-                    for (sum, &u) in acc_row.iter_mut().zip(&lo) {
-                        let (first, end) = p.lines.span(u - w, u + w);
-                        *sum += row[end as usize] - row[first as usize];
+                    let total = p.lines.total_weight;
+                    for (i, (g, sum)) in out.iter_mut().zip(&acc).enumerate() {
+                        let cell = iy0 * nx + i;
+                        *g = if free[cell] != 0 {
+                            ((tables.base + *sum as f64) / total - p_now) as f32
+                        } else {
+                            f32::NAN
+                        };
                     }
-                }
-            }
-            let total = p.lines.total_weight;
-            for (i, (g, sum)) in out.iter_mut().zip(&acc).enumerate() {
-                let cell = iy0 * nx + i;
-                *g = if free[cell] != 0 {
-                    ((tables.base + *sum as f64) / total - p_now) as f32
-                } else {
-                    f32::NAN
-                };
-            }
+                });
         });
-    });
     gain
 }
 
@@ -136,7 +143,10 @@ pub(super) fn area_coverage(p: &FieldProblem) -> f64 {
         .filter(|&i| p.target_free[i] != 0)
         .map(|i| {
             let x = p.shape.centre_of(i);
-            let hit = p.sensors.iter().any(|s| (x - s.position).length_squared() <= s.radius * s.radius);
+            let hit = p
+                .sensors
+                .iter()
+                .any(|s| (x - s.position).length_squared() <= s.radius * s.radius);
             (hit as u64, 1u64)
         })
         .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));

@@ -30,7 +30,12 @@ pub(super) fn track_fields(p: &FieldProblem) -> TrackFields {
                     (shape.p_r(f), (p.inside[i] != 0 && shape.contains(f)) as u8)
                 })
                 .unzip();
-            for (j, s) in p.sensors.iter().enumerate().filter(|(_, s)| s.radius == radius) {
+            for (j, s) in p
+                .sensors
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| s.radius == radius)
+            {
                 let free = &p.free[s.kind.index()];
                 let at = (t * n_sensors + j) * cells;
                 let out = &mut p_r[at..at + cells];
@@ -47,5 +52,9 @@ pub(super) fn track_fields(p: &FieldProblem) -> TrackFields {
             }
         }
     }
-    TrackFields { p_r, ctarget, observation }
+    TrackFields {
+        p_r,
+        ctarget,
+        observation,
+    }
 }

@@ -1,0 +1,245 @@
+//! The `marcopolo` binary end to end: JSON keys, NumPy outputs, and bad input
+//! ending in a clear message and a non-zero exit, never a panic.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn marcopolo(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_marcopolo"))
+        .args(args)
+        .output()
+        .expect("binary runs")
+}
+
+fn scenario_path(name: &str) -> String {
+    format!("{}/scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Reads a .npy header: (descr, shape) and checks the data length.
+fn npy_header(path: &Path) -> (String, Vec<usize>) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..8], b"\x93NUMPY\x01\x00");
+    let len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    assert_eq!((10 + len) % 64, 0, "header not 64-byte aligned");
+    let header = std::str::from_utf8(&bytes[10..10 + len]).unwrap();
+    let descr = header
+        .split("'descr': '")
+        .nth(1)
+        .unwrap()
+        .split('\'')
+        .next()
+        .unwrap()
+        .to_string();
+    assert!(header.contains("'fortran_order': False"));
+    let dims = header
+        .split("'shape': (")
+        .nth(1)
+        .unwrap()
+        .split(')')
+        .next()
+        .unwrap();
+    let shape: Vec<usize> = dims
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse().unwrap())
+        .collect();
+    let item = if descr == "<f4" { 4 } else { 1 };
+    assert_eq!(
+        bytes.len() - 10 - len,
+        shape.iter().product::<usize>() * item
+    );
+    (descr, shape)
+}
+
+#[test]
+fn coverage_json_has_the_promised_keys() {
+    let out = marcopolo(&["coverage", &scenario_path("figure2.toml"), "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["backend"], "cpu");
+    assert_eq!(v["k"], 3);
+    let p = v["p_track_k"].as_f64().unwrap();
+    assert!(p > 0.0 && p < 1.0);
+    let a = v["area_coverage"].as_f64().unwrap();
+    assert!(a > 0.0 && a < 1.0);
+    assert_eq!(v["grid"]["nx"], 100);
+    assert_eq!(v["grid"]["ny"], 75);
+    assert_eq!(v["grid"]["cell"], 2.0);
+    assert_eq!(v["sensors"].as_array().unwrap().len(), 8);
+    assert_eq!(v["tracks"][0]["partially_observed"], true);
+}
+
+#[test]
+fn human_summary_is_short_and_names_the_numbers() {
+    let out = marcopolo(&["coverage", &scenario_path("figure2.toml")]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("P_S^3 = ") && text.contains("area coverage"),
+        "{text}"
+    );
+    assert!(text.lines().count() < 20);
+}
+
+#[test]
+fn fields_out_writes_numpy_arrays_of_the_documented_shapes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("fields");
+    let out = marcopolo(&[
+        "coverage",
+        &scenario_path("figure2.toml"),
+        "--fields-out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        npy_header(&out_dir.join("gain.npy")),
+        ("<f4".into(), vec![8, 75, 100])
+    );
+    assert_eq!(
+        npy_header(&out_dir.join("free.npy")),
+        ("|u1".into(), vec![2, 75, 100])
+    );
+    assert_eq!(
+        npy_header(&out_dir.join("p_r.npy")),
+        ("<f4".into(), vec![1, 8, 75, 100])
+    );
+    assert_eq!(
+        npy_header(&out_dir.join("ctarget.npy")),
+        ("|u1".into(), vec![1, 8, 75, 100])
+    );
+    assert_eq!(
+        npy_header(&out_dir.join("observation.npy")),
+        ("|u1".into(), vec![8, 75, 100])
+    );
+}
+
+#[test]
+fn bad_scenario_exits_nonzero_with_the_message_and_no_backtrace() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    let text = std::fs::read_to_string(scenario_path("figure2.toml"))
+        .unwrap()
+        .replacen("radius = 8.0", "radius = -1.0", 1);
+    std::fs::write(&path, text).unwrap();
+    let out = marcopolo(&["coverage", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("sensors[0].radius: must be greater than 0"),
+        "{err}"
+    );
+    assert!(err.contains("bad.toml"), "{err}");
+    assert!(
+        !err.contains("panicked") && !err.contains("backtrace"),
+        "{err}"
+    );
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn unknown_key_from_the_cli_names_line_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("typo.toml");
+    let text = std::fs::read_to_string(scenario_path("figure2.toml"))
+        .unwrap()
+        .replacen("speed = 2.0", "sped = 2.0", 1);
+    std::fs::write(&path, text).unwrap();
+    let out = marcopolo(&["coverage", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("sped") && err.contains("line") && err.contains("column"),
+        "{err}"
+    );
+}
+
+#[test]
+fn missing_scenario_file_is_a_clear_error() {
+    let out = marcopolo(&["coverage", "/no/such/file.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("cannot read scenario /no/such/file.toml"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bad_flag_is_a_usage_error() {
+    let out = marcopolo(&[
+        "coverage",
+        &scenario_path("figure2.toml"),
+        "--backend",
+        "quantum",
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("quantum") && err.contains("--backend"),
+        "{err}"
+    );
+}
+
+#[test]
+fn every_bundled_scenario_is_valid() {
+    let dir = format!("{}/scenarios", env!("CARGO_MANIFEST_DIR"));
+    let mut n = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let out = marcopolo(&["coverage", path.to_str().unwrap(), "--json"]);
+            assert!(
+                out.status.success(),
+                "{}: {}",
+                path.display(),
+                String::from_utf8_lossy(&out.stderr)
+            );
+            n += 1;
+        }
+    }
+    assert!(n >= 2, "expected at least two bundled scenarios");
+}
+
+#[test]
+fn bench_rejects_bad_sizes_with_the_flag_name() {
+    let out = marcopolo(&["bench", "fields", "--sizes", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--sizes"));
+}
+
+#[test]
+fn bench_prints_a_row_per_case() {
+    let out = marcopolo(&[
+        "bench",
+        "fields",
+        "--sizes",
+        "16",
+        "--sensors",
+        "2,3",
+        "--repeats",
+        "1",
+        "--n-theta",
+        "30",
+        "--json",
+    ]);
+    assert!(out.status.success());
+    let rows: Vec<serde_json::Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(rows.len(), 2);
+    assert!(rows
+        .iter()
+        .all(|r| r["meval_per_s"].as_f64().unwrap() > 0.0));
+}
