@@ -3,11 +3,15 @@
 //!
 //! A line is L(θ_a, ρ_b) = {x : (x − c)·n(θ_a) = ρ_b}. Whether it meets a disc
 //! of centre p and radius r is decided on the *index position*
-//! u = ((p − c)·n(θ_a) + R)·N_ρ/(2R) − ½, in which ρ_b sits at u = b: the disc
-//! meets the lines b ∈ [ceil(u − r̃), floor(u + r̃)] with r̃ = r·N_ρ/(2R).
-//! Writing it this way makes the CPU's depth counts, its gain windows and the
-//! WGSL kernels evaluate the very same f32 expressions, which is what keeps
-//! the gain field identical to a recomputation and the backends in parity.
+//! u = ((p − c)·n(θ_a) + R)·N_ρ/(2R) − ½, in which ρ_b sits at u = b, and the
+//! radius in index units w = r·N_ρ/(2R): the disc meets the lines with
+//! |b − u| ≤ w. With m = ⌊u⌋, f = u − m, i_w = ⌊w⌋ and f_w = w − i_w (all
+//! exact in f32) that is b ∈ [m − i_w + [f > f_w], m + i_w + [f + f_w ≥ 1]]
+//! ([`window`]). Written this way the window depends on u only through m and
+//! one of three cases, which lets the gain kernels use one table lookup per
+//! cell, and makes the CPU's depth counts, its gain windows and the WGSL
+//! kernels evaluate the very same f32 expressions: that is what keeps the gain
+//! field identical to a recomputation and the backends in parity.
 
 use crate::world::HeadingPrior;
 use glam::Vec2;
@@ -125,8 +129,7 @@ impl LineSpace {
     #[inline(always)]
     pub fn disc_span(&self, a: usize, p: Vec2, r: f32) -> (u32, u32) {
         let u = self.index_position(self.project(a, p));
-        let w = r * self.inv_step;
-        self.span(u - w, u + w)
+        window(u, r * self.inv_step, self.n_rho)
     }
 
     /// w(a, b).
@@ -168,6 +171,31 @@ impl LineSpace {
     }
 }
 
+/// The window [first, end) of lines b with |b − u| ≤ w, clamped to [0, n],
+/// by the exact floor-and-case rule of the module docs.
+#[inline(always)]
+pub fn window(u: f32, w: f32, n: u32) -> (u32, u32) {
+    let (m, iw) = (u.floor(), w.floor());
+    let (f, fw) = (u - m, w - iw);
+    let first = m - iw + (f > fw) as u32 as f32;
+    let end = m + iw + 1.0 + (f + fw >= 1.0) as u32 as f32;
+    let nf = n as f32;
+    let first = first.clamp(0.0, nf);
+    let end = end.clamp(0.0, nf).max(first);
+    (first as u32, end as u32)
+}
+
+/// The middle of the three window cases of [`window`] for radius w: as
+/// (Δfirst, Δend) over the case with f ≤ f_w and f + f_w < 1.
+#[inline(always)]
+pub fn middle_case(w: f32) -> (u32, u32) {
+    if w - w.floor() >= 0.5 {
+        (0, 1)
+    } else {
+        (1, 0)
+    }
+}
+
 /// See [`LineSpace::span`].
 #[inline(always)]
 pub fn span(lo: f32, hi: f32, n: u32) -> (u32, u32) {
@@ -206,6 +234,21 @@ mod tests {
                 (expect_first, expect_end.max(expect_first)),
                 "{lo} {hi}"
             );
+        }
+    }
+
+    #[test]
+    fn window_is_the_set_of_lines_within_w() {
+        for &w in &[0.3f32, 0.5, 0.7, 2.0, 2.25, 7.9] {
+            for i in 0..400 {
+                let u = -12.0 + i as f32 * 0.0731;
+                let (first, end) = window(u, w, 20);
+                let expect: Vec<u32> = (0..20u32)
+                    .filter(|&b| (b as f64 - u as f64).abs() <= w as f64)
+                    .collect();
+                let got: Vec<u32> = (first..end).collect();
+                assert_eq!(got, expect, "u={u} w={w}");
+            }
         }
     }
 

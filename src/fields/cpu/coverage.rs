@@ -1,11 +1,22 @@
 //! Track coverage on the CPU: line depths, P_S^k, gain fields, area coverage.
 
+use super::window::{add_window_sums, RowParams, WindowTable};
 use crate::fields::FieldProblem;
 use rayon::prelude::*;
 
-/// Rows of cells handled by one task: small enough to spread a few sensors
-/// over the cores, large enough that the per-task tables amortise.
-const BAND_ROWS: usize = 16;
+/// Largest band of cells one task accumulates: its f32 sums stay in L1 beside
+/// the current angle's window-table row (measured best of 2k–128k cells).
+const MAX_BAND_CELLS: usize = 4096;
+
+/// Rows per task. Each task streams the sensor's whole window table (one row
+/// per angle) once, so bands are as tall as the cores and cache allow: just
+/// enough bands per sensor to keep every core busy.
+fn band_rows(nx: usize, ny: usize, n_sensors: usize) -> usize {
+    let threads = rayon::current_num_threads().max(1);
+    let bands_per_sensor = (2 * threads).div_ceil(n_sensors.max(1)).max(1);
+    let rows = ny.div_ceil(bands_per_sensor);
+    rows.min((MAX_BAND_CELLS / nx.max(1)).max(1)).max(1)
+}
 
 /// depth(a, b): how many discs meet line (a, b), row-major over (a, b).
 pub(super) fn line_depths(p: &FieldProblem) -> Vec<u16> {
@@ -90,42 +101,37 @@ pub(super) fn gain_fields(p: &FieldProblem, depth: &[u16], p_now: f64) -> Vec<f3
     let dys: Vec<f32> = (0..p.shape.ny)
         .map(|iy| p.shape.centre(0, iy).y - c.y)
         .collect();
+    let band = band_rows(nx, p.shape.ny, p.sensors.len());
     gain.par_chunks_mut(cells)
         .enumerate()
         .for_each(|(j, field)| {
-            let tables = excluded_tables(p, depth, j);
             let sensor = &p.sensors[j];
-            let free = &p.free[sensor.kind.index()];
+            let tables = excluded_tables(p, depth, j);
             let w = sensor.radius * p.lines.inv_step;
+            let windows =
+                WindowTable::new(&tables.prefix, p.lines.n_theta as usize, p.lines.n_rho, w);
+            let free = &p.free[sensor.kind.index()];
             field
-                .par_chunks_mut(BAND_ROWS * nx)
+                .par_chunks_mut(band * nx)
                 .enumerate()
-                .for_each(|(band, out)| {
-                    let iy0 = band * BAND_ROWS;
-                    let rows = out.len() / nx;
+                .for_each(|(index, out)| {
+                    let iy0 = index * band;
                     let mut acc = vec![0f32; out.len()];
-                    let mut lo = vec![0f32; nx];
-                    let n1 = p.lines.n_rho as usize + 1;
                     for a in 0..p.lines.n_theta as usize {
-                        let row = &tables.prefix[a * n1..(a + 1) * n1];
-                        let (cos, sin) = (p.lines.cos[a], p.lines.sin[a]);
-                        for r in 0..rows {
-                            let qy = dys[iy0 + r] * sin;
-                            // Index positions first (vectorisable), then the gathers.
-                            for (l, dx) in lo.iter_mut().zip(&dxs) {
-                                *l = p.lines.index_position(dx * cos + qy);
-                            }
-                            let acc_row = &mut acc[r * nx..(r + 1) * nx];
-                            for (sum, &u) in acc_row.iter_mut().zip(&lo) {
-                                let (first, end) = p.lines.span(u - w, u + w);
-                                *sum += row[end as usize] - row[first as usize];
-                            }
+                        for (r, acc_row) in acc.chunks_mut(nx).enumerate() {
+                            let params = RowParams {
+                                angle: a,
+                                cos: p.lines.cos[a],
+                                qy: dys[iy0 + r] * p.lines.sin[a],
+                                radius: p.lines.radius,
+                                inv_step: p.lines.inv_step,
+                            };
+                            add_window_sums(acc_row, &dxs, params, &windows);
                         }
                     }
                     let total = p.lines.total_weight;
                     for (i, (g, sum)) in out.iter_mut().zip(&acc).enumerate() {
-                        let cell = iy0 * nx + i;
-                        *g = if free[cell] != 0 {
+                        *g = if free[iy0 * nx + i] != 0 {
                             ((tables.base + *sum as f64) / total - p_now) as f32
                         } else {
                             f32::NAN

@@ -7,6 +7,7 @@
 
 mod coverage;
 mod track;
+mod window;
 
 use super::{FieldBackend, FieldError, FieldProblem, FieldSet};
 
