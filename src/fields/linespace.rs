@@ -175,7 +175,7 @@ impl LineSpace {
 /// by the exact floor-and-case rule of the module docs.
 #[inline(always)]
 pub fn window(u: f32, w: f32, n: u32) -> (u32, u32) {
-    let (m, iw) = (u.floor(), w.floor());
+    let (m, iw) = (floor(u), floor(w));
     let (f, fw) = (u - m, w - iw);
     let first = m - iw + (f > fw) as u32 as f32;
     let end = m + iw + 1.0 + (f + fw >= 1.0) as u32 as f32;
@@ -185,11 +185,23 @@ pub fn window(u: f32, w: f32, n: u32) -> (u32, u32) {
     (first as u32, end as u32)
 }
 
+/// ⌊x⌋ for |x| < 2³¹, by truncation: exact, and free of the libm call that
+/// `f32::floor` costs on baseline x86-64.
+#[inline(always)]
+pub fn floor(x: f32) -> f32 {
+    let t = x as i32 as f32;
+    if t > x {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
 /// The middle of the three window cases of [`window`] for radius w: as
 /// (Δfirst, Δend) over the case with f ≤ f_w and f + f_w < 1.
 #[inline(always)]
 pub fn middle_case(w: f32) -> (u32, u32) {
-    if w - w.floor() >= 0.5 {
+    if w - floor(w) >= 0.5 {
         (0, 1)
     } else {
         (1, 0)
@@ -234,6 +246,24 @@ mod tests {
                 (expect_first, expect_end.max(expect_first)),
                 "{lo} {hi}"
             );
+        }
+    }
+
+    #[test]
+    fn floor_by_truncation_is_exact() {
+        for x in [
+            -3.5f32,
+            -3.0,
+            -0.25,
+            -0.0,
+            0.0,
+            0.75,
+            2.0,
+            1e6 + 0.5,
+            -1e6 - 0.5,
+            12345.678,
+        ] {
+            assert_eq!(floor(x), x.floor(), "{x}");
         }
     }
 

@@ -1,6 +1,6 @@
 //! Track coverage on the CPU: line depths, P_S^k, gain fields, area coverage.
 
-use super::window::{add_window_sums, RowParams, WindowTable};
+use super::window::{add_window_sums, add_window_sums_direct, table_pays, RowParams, WindowTable};
 use crate::fields::FieldProblem;
 use rayon::prelude::*;
 
@@ -108,8 +108,10 @@ pub(super) fn gain_fields(p: &FieldProblem, depth: &[u16], p_now: f64) -> Vec<f3
             let sensor = &p.sensors[j];
             let tables = excluded_tables(p, depth, j);
             let w = sensor.radius * p.lines.inv_step;
-            let windows =
-                WindowTable::new(&tables.prefix, p.lines.n_theta as usize, p.lines.n_rho, w);
+            let n1 = p.lines.n_rho as usize + 1;
+            let windows = table_pays(cells, p.lines.n_rho, w).then(|| {
+                WindowTable::new(&tables.prefix, p.lines.n_theta as usize, p.lines.n_rho, w)
+            });
             let free = &p.free[sensor.kind.index()];
             field
                 .par_chunks_mut(band * nx)
@@ -126,7 +128,20 @@ pub(super) fn gain_fields(p: &FieldProblem, depth: &[u16], p_now: f64) -> Vec<f3
                                 radius: p.lines.radius,
                                 inv_step: p.lines.inv_step,
                             };
-                            add_window_sums(acc_row, &dxs, params, &windows);
+                            match &windows {
+                                Some(table) => add_window_sums(acc_row, &dxs, params, table),
+                                None => {
+                                    let row = &tables.prefix[a * n1..(a + 1) * n1];
+                                    add_window_sums_direct(
+                                        acc_row,
+                                        &dxs,
+                                        params,
+                                        row,
+                                        w,
+                                        p.lines.n_rho,
+                                    )
+                                }
+                            }
                         }
                     }
                     let total = p.lines.total_weight;

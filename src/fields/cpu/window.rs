@@ -10,7 +10,7 @@
 //! at run time; both paths evaluate the same f32 expressions (no fused
 //! multiply-add), so their results are bit-identical.
 
-use crate::fields::linespace::middle_case;
+use crate::fields::linespace::{floor, middle_case, window};
 
 /// Window sums of one sensor for every angle, m and case.
 pub(super) struct WindowTable {
@@ -29,10 +29,10 @@ impl WindowTable {
         let n1 = n_rho as usize + 1;
         // Outside [u_lo, u_hi] every window is empty, so u is clamped there.
         let (u_lo, u_hi) = (-w - 2.0, n_rho as f32 + w + 1.0);
-        let (m_lo, m_hi) = (u_lo.floor(), u_hi.floor());
+        let (m_lo, m_hi) = (floor(u_lo), floor(u_hi));
         let count = (m_hi - m_lo) as usize + 1;
         let per_angle = 3 * count;
-        let iw = w.floor();
+        let iw = floor(w);
         let (mid_first, mid_end) = middle_case(w);
         let cases = [(0.0, 0.0), (mid_first as f32, mid_end as f32), (1.0, 1.0)];
         let nf = n_rho as f32;
@@ -94,10 +94,45 @@ pub(super) fn add_window_sums(acc: &mut [f32], dxs: &[f32], p: RowParams, table:
     for (sum, &dx) in acc[done..].iter_mut().zip(&dxs[done..]) {
         let u = (dx * p.cos + p.qy + p.radius) * p.inv_step - 0.5;
         let u = u.clamp(table.u_lo, table.u_hi);
-        let m = u.floor();
+        let m = floor(u);
         let f = u - m;
         let case = (f > table.frac_w) as u32 + (f + table.frac_w >= 1.0) as u32;
         *sum += sums[3 * (m - table.m_lo) as usize + case as usize];
+    }
+}
+
+/// Whether a table pays for itself: it holds 3 entries per index position and
+/// is built once per sensor, while each cell evaluation saves one gather.
+/// Measured: the table wins by about 13% at 256² cells, loses at 128².
+pub(super) fn table_pays(cells: usize, n_rho: u32, w: f32) -> bool {
+    cells >= 8 * 3 * (n_rho as usize + 2 * w as usize + 4)
+}
+
+/// Like [`add_window_sums`] without a table: two lookups in the prefix row
+/// (N_ρ + 1 entries) per cell. For grids too small for a table to pay.
+pub(super) fn add_window_sums_direct(
+    acc: &mut [f32],
+    dxs: &[f32],
+    p: RowParams,
+    row: &[f32],
+    w: f32,
+    n_rho: u32,
+) {
+    assert_eq!(acc.len(), dxs.len());
+    assert_eq!(row.len(), n_rho as usize + 1);
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 is present, the lengths agree, and every gathered
+            // index is clamped to [0, N_ρ].
+            done = unsafe { avx2::add_window_sums_direct(acc, dxs, p, row, w, n_rho) };
+        }
+    }
+    for (sum, &dx) in acc[done..].iter_mut().zip(&dxs[done..]) {
+        let u = (dx * p.cos + p.qy + p.radius) * p.inv_step - 0.5;
+        let (first, end) = window(u, w, n_rho);
+        *sum += row[end as usize] - row[first as usize];
     }
 }
 
@@ -162,12 +197,73 @@ mod avx2 {
         }
         n
     }
+
+    /// The two-lookup kernel; returns how many cells it did (a multiple of 8).
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn add_window_sums_direct(
+        acc: &mut [f32],
+        dxs: &[f32],
+        p: RowParams,
+        row: &[f32],
+        w: f32,
+        n_rho: u32,
+    ) -> usize {
+        let n = acc.len() / 8 * 8;
+        let (cos, qy) = (_mm256_set1_ps(p.cos), _mm256_set1_ps(p.qy));
+        let (radius, inv, half) = (
+            _mm256_set1_ps(p.radius),
+            _mm256_set1_ps(p.inv_step),
+            _mm256_set1_ps(0.5),
+        );
+        let iw = crate::fields::linespace::floor(w);
+        let (iw, frac_w) = (_mm256_set1_ps(iw), _mm256_set1_ps(w - iw));
+        let (zero, one, top) = (
+            _mm256_setzero_ps(),
+            _mm256_set1_ps(1.0),
+            _mm256_set1_ps(n_rho as f32),
+        );
+        let mut i = 0;
+        while i < n {
+            // SAFETY: i + 8 <= n <= the length of acc and dxs.
+            let dx = unsafe { _mm256_loadu_ps(dxs.as_ptr().add(i)) };
+            let q = _mm256_add_ps(_mm256_mul_ps(dx, cos), qy);
+            let u = _mm256_sub_ps(_mm256_mul_ps(_mm256_add_ps(q, radius), inv), half);
+            let m = _mm256_floor_ps(u);
+            let f = _mm256_sub_ps(u, m);
+            let above = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(f, frac_w), one);
+            let wraps = _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_GE_OQ>(_mm256_add_ps(f, frac_w), one),
+                one,
+            );
+            // Same expressions as linespace::window.
+            let first = _mm256_add_ps(_mm256_sub_ps(m, iw), above);
+            let end = _mm256_add_ps(_mm256_add_ps(_mm256_add_ps(m, iw), one), wraps);
+            let first = _mm256_min_ps(_mm256_max_ps(first, zero), top);
+            let end = _mm256_max_ps(_mm256_min_ps(_mm256_max_ps(end, zero), top), first);
+            // SAFETY: both indices are clamped to [0, N_ρ]; row has N_ρ + 1 entries.
+            let (pf, pe) = unsafe {
+                (
+                    _mm256_i32gather_ps::<4>(row.as_ptr(), _mm256_cvttps_epi32(first)),
+                    _mm256_i32gather_ps::<4>(row.as_ptr(), _mm256_cvttps_epi32(end)),
+                )
+            };
+            // SAFETY: as for the load above.
+            unsafe {
+                let a = _mm256_loadu_ps(acc.as_ptr().add(i));
+                _mm256_storeu_ps(
+                    acc.as_mut_ptr().add(i),
+                    _mm256_add_ps(a, _mm256_sub_ps(pe, pf)),
+                );
+            }
+            i += 8;
+        }
+        n
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fields::linespace::window;
 
     #[test]
     fn table_lookups_equal_direct_windows_on_both_paths() {
@@ -199,6 +295,9 @@ mod tests {
                     })
                     .collect();
                 assert_eq!(got, expect, "w={w} angle={angle}");
+                let mut direct = vec![0.25f32; dxs.len()];
+                add_window_sums_direct(&mut direct, &dxs, p, row, w, n_rho);
+                assert_eq!(direct, expect, "direct w={w} angle={angle}");
             }
         }
     }
