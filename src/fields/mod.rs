@@ -10,6 +10,7 @@
 
 pub mod cpu;
 pub mod ctarget;
+pub mod gpu;
 pub mod linespace;
 
 use crate::grid::{CellGrid, GridShape};
@@ -217,6 +218,30 @@ pub enum FieldError {
     /// An input value makes the problem meaningless.
     #[error("invalid field problem: {0}")]
     Invalid(String),
+    /// No (acceptable) GPU adapter.
+    #[error("no GPU adapter: {0}")]
+    NoAdapter(String),
+    /// The device failed: shader error, validation error, lost device.
+    #[error("GPU error: {0}")]
+    Device(String),
+    /// A wait on the device exceeded its timeout.
+    #[error("GPU {what} did not finish within {seconds} s")]
+    Timeout {
+        /// What was being waited for.
+        what: &'static str,
+        /// The timeout.
+        seconds: f64,
+    },
+    /// A buffer would exceed the device's limits even for a single tile.
+    #[error("{what} needs {bytes} bytes, over the device's storage-binding limit of {limit}")]
+    TooLarge {
+        /// Which buffer.
+        what: &'static str,
+        /// Bytes needed.
+        bytes: u64,
+        /// The limit.
+        limit: u64,
+    },
 }
 
 /// A way to evaluate every field of a [`FieldProblem`].

@@ -30,3 +30,29 @@ pub fn square(side: f64, cell: f64, coverage: &str, rest: &str) -> String {
 pub fn sensor(kind: &str, x: f64, y: f64, r: f64) -> String {
     format!("[[sensors]]\nkind = \"{kind}\"\nposition = [{x}, {y}]\nradius = {r}\nspeed = 1.0\n")
 }
+
+/// The shared GPU backend for tests, or `None` (printing why) when there is no
+/// adapter. With `MARCOPOLO_REQUIRE_GPU=1` a missing adapter fails the test.
+/// GPU tests hold the guard for their whole body, so they run one at a time.
+pub fn gpu() -> Option<std::sync::MutexGuard<'static, marcopolo::fields::gpu::GpuBackend>> {
+    use marcopolo::fields::gpu::{GpuBackend, GpuOptions};
+    use std::sync::{Mutex, OnceLock};
+    static BACKEND: OnceLock<Result<Mutex<GpuBackend>, String>> = OnceLock::new();
+    let slot = BACKEND.get_or_init(|| {
+        GpuBackend::new(GpuOptions::default())
+            .map(Mutex::new)
+            .map_err(|e| e.to_string())
+    });
+    match slot {
+        Ok(m) => Some(m.lock().unwrap_or_else(|p| p.into_inner())),
+        Err(e) => {
+            if std::env::var("MARCOPOLO_REQUIRE_GPU").as_deref() == Ok("1") {
+                panic!("MARCOPOLO_REQUIRE_GPU=1 but no GPU backend: {e}");
+            }
+            eprintln!(
+                "SKIPPED: no GPU adapter ({e}); set MARCOPOLO_REQUIRE_GPU=1 to make this a failure"
+            );
+            None
+        }
+    }
+}
