@@ -243,3 +243,99 @@ fn bench_prints_a_row_per_case() {
         .iter()
         .all(|r| r["meval_per_s"].as_f64().unwrap() > 0.0));
 }
+
+/// Runs with wgpu restricted to a backend this build lacks: no adapter at all.
+fn marcopolo_without_adapters(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_marcopolo"))
+        .args(args)
+        .env("WGPU_BACKEND", "gl")
+        .output()
+        .expect("binary runs")
+}
+
+#[test]
+fn gpu_backend_without_any_adapter_is_a_clear_error() {
+    let out = marcopolo_without_adapters(&[
+        "coverage",
+        &scenario_path("figure2.toml"),
+        "--backend",
+        "gpu",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no GPU adapter"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn auto_backend_without_any_adapter_uses_the_cpu() {
+    let out = marcopolo_without_adapters(&[
+        "coverage",
+        &scenario_path("figure2.toml"),
+        "--backend",
+        "auto",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["backend"], "cpu");
+}
+
+#[test]
+fn auto_backend_picks_the_gpu_only_when_it_is_real() {
+    let real_gpu = marcopolo::fields::gpu::adapters()
+        .iter()
+        .any(|a| !marcopolo::fields::gpu::is_software(a));
+    let out = marcopolo(&[
+        "coverage",
+        &scenario_path("figure2.toml"),
+        "--backend",
+        "auto",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["backend"], if real_gpu { "gpu" } else { "cpu" });
+}
+
+#[test]
+fn gpu_backend_from_the_cli_matches_the_cpu() {
+    if marcopolo::fields::gpu::adapters().is_empty() {
+        if std::env::var("MARCOPOLO_REQUIRE_GPU").as_deref() == Ok("1") {
+            panic!("MARCOPOLO_REQUIRE_GPU=1 but wgpu sees no adapter");
+        }
+        eprintln!("SKIPPED: no GPU adapter");
+        return;
+    }
+    let run = |backend: &str| -> serde_json::Value {
+        let out = marcopolo(&[
+            "coverage",
+            &scenario_path("figure2.toml"),
+            "--backend",
+            backend,
+            "--json",
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let (cpu, gpu) = (run("cpu"), run("gpu"));
+    assert_eq!(gpu["backend"], "gpu");
+    let (a, b) = (
+        cpu["p_track_k"].as_f64().unwrap(),
+        gpu["p_track_k"].as_f64().unwrap(),
+    );
+    assert!((a - b).abs() <= 1e-4, "{a} vs {b}");
+    assert_eq!(cpu["area_coverage"], gpu["area_coverage"]);
+}

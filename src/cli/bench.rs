@@ -1,11 +1,14 @@
 //! `marcopolo bench`: timings of whole field sets on synthetic worlds.
 //!
-//! Prints one table row per (size, sensors, backend) as soon as it is measured,
-//! so long runs show progress. The figure of merit is cell·sensor·θ
-//! evaluations of the gain windows per second.
+//! Prints one table row per (size, sensors, backend) as soon as it is
+//! measured, so long runs show progress. The figure of merit is cell·sensor·θ
+//! gain-window evaluations per second; GPU rows add the time split into
+//! upload, compute and read-back, and every row after the first backend of a
+//! case gives its speed-up over that first one, measured side by side.
 
-use super::BackendArg;
-use marcopolo::fields::FieldProblem;
+use marcopolo::fields::cpu::CpuBackend;
+use marcopolo::fields::gpu::{GpuBackend, GpuOptions, GpuTimings};
+use marcopolo::fields::{FieldBackend, FieldProblem};
 use marcopolo::grid::CellGrid;
 use marcopolo::world::synthetic::square_world;
 use std::process::ExitCode;
@@ -18,6 +21,15 @@ pub enum BenchCommand {
     Fields(FieldsArgs),
 }
 
+/// A backend to time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum BenchBackend {
+    /// The rayon CPU backend.
+    Cpu,
+    /// The wgpu backend on the best adapter (software ones included).
+    Gpu,
+}
+
 /// Arguments of `marcopolo bench fields`.
 #[derive(Debug, clap::Args)]
 pub struct FieldsArgs {
@@ -27,16 +39,16 @@ pub struct FieldsArgs {
     /// Sensor counts.
     #[arg(long, value_delimiter = ',', default_values_t = [4usize, 16, 64])]
     pub sensors: Vec<usize>,
-    /// Backends to time side by side.
-    #[arg(long, value_delimiter = ',', value_enum, default_values_t = [BackendArg::Cpu])]
-    pub backend: Vec<BackendArg>,
+    /// Backends to time side by side, e.g. `cpu,gpu`.
+    #[arg(long, value_delimiter = ',', value_enum, default_values_t = [BenchBackend::Cpu])]
+    pub backend: Vec<BenchBackend>,
     /// Line-space angles N_θ.
     #[arg(long, default_value_t = 360)]
     pub n_theta: u32,
     /// Line-space offsets N_ρ.
     #[arg(long, default_value_t = 1024)]
     pub n_rho: u32,
-    /// Timed repetitions per row (the minimum is reported).
+    /// Timed repetitions per row after one warm-up (the minimum is reported).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
     pub repeats: u32,
     /// Print one JSON object per row instead of the table.
@@ -50,6 +62,27 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<ExitCode> {
     }
 }
 
+enum Timed {
+    Cpu(CpuBackend),
+    Gpu(Box<GpuBackend>),
+}
+
+impl Timed {
+    fn backend(&mut self) -> &mut dyn FieldBackend {
+        match self {
+            Timed::Cpu(b) => b,
+            Timed::Gpu(b) => b.as_mut(),
+        }
+    }
+
+    fn split(&self) -> Option<GpuTimings> {
+        match self {
+            Timed::Cpu(_) => None,
+            Timed::Gpu(b) => Some(b.last_timings()),
+        }
+    }
+}
+
 fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
     if let Some(bad) = args.sizes.iter().find(|&&s| !(8..=4096).contains(&s)) {
         anyhow::bail!("--sizes: {bad} is out of range, expected 8..=4096 cells per side");
@@ -60,41 +93,78 @@ fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
     if args.n_theta == 0 || args.n_rho == 0 {
         anyhow::bail!("--n-theta and --n-rho must be at least 1");
     }
+    let mut backends = Vec::new();
+    for b in &args.backend {
+        backends.push(match b {
+            BenchBackend::Cpu => Timed::Cpu(CpuBackend::new()),
+            BenchBackend::Gpu => {
+                let gpu = GpuBackend::new(GpuOptions::default())
+                    .map_err(|e| anyhow::anyhow!("--backend gpu: {e}"))?;
+                eprintln!("GPU adapter: {}", gpu.adapter_name());
+                Timed::Gpu(Box::new(gpu))
+            }
+        });
+    }
     if !args.json {
         println!(
-            "| cells | sensors | backend | time per field set (ms) | Meval/s (cell·sensor·θ) |"
+            "| cells | sensors | backend | ms per field set | Meval/s | speed-up | upload / compute / read-back ms |"
         );
-        println!("|---|---|---|---|---|");
+        println!("|---|---|---|---|---|---|---|");
     }
     for &size in &args.sizes {
         for &n in &args.sensors {
             let scenario = square_world(size, n, args.n_theta, args.n_rho, 7);
             let grid = CellGrid::new(&scenario);
             let problem = FieldProblem::new(&scenario, &grid);
-            for &choice in &args.backend {
-                let mut backend = choice.create()?;
+            let mut reference = None;
+            for timed in &mut backends {
+                std::hint::black_box(timed.backend().compute(&problem)?);
                 let mut best = f64::INFINITY;
+                let mut split = None;
                 for _ in 0..args.repeats {
                     let t = Instant::now();
-                    let out = backend.compute(&problem)?;
-                    best = best.min(t.elapsed().as_secs_f64());
+                    let out = timed.backend().compute(&problem)?;
+                    let secs = t.elapsed().as_secs_f64();
                     std::hint::black_box(out);
+                    if secs < best {
+                        best = secs;
+                        split = timed.split();
+                    }
                 }
+                let reference_secs = *reference.get_or_insert(best);
+                let speedup = reference_secs / best;
                 let evals = (size * size * n) as f64 * args.n_theta as f64;
                 let rate = evals / best / 1e6;
+                let name = timed.backend().name().to_string();
                 if args.json {
+                    let split = split.map(|s| {
+                        serde_json::json!({
+                            "upload_s": s.upload.as_secs_f64(),
+                            "compute_s": s.compute.as_secs_f64(),
+                            "readback_s": s.readback.as_secs_f64(),
+                            "tiles": [s.tiles.0, s.tiles.1],
+                        })
+                    });
                     println!(
                         "{}",
                         serde_json::json!({
                             "cells": size * size, "side": size, "sensors": n,
-                            "backend": backend.name(), "seconds": best, "meval_per_s": rate,
+                            "backend": name, "seconds": best, "meval_per_s": rate,
+                            "speedup_vs_first": speedup, "gpu": split,
                             "n_theta": args.n_theta, "n_rho": args.n_rho,
                         })
                     );
                 } else {
+                    let split = split.map_or("–".to_string(), |s| {
+                        format!(
+                            "{:.1} / {:.1} / {:.1}",
+                            s.upload.as_secs_f64() * 1e3,
+                            s.compute.as_secs_f64() * 1e3,
+                            s.readback.as_secs_f64() * 1e3
+                        )
+                    });
                     println!(
-                        "| {size}² | {n} | {} | {:.1} | {rate:.0} |",
-                        backend.name(),
+                        "| {size}² | {n} | {name} | {:.1} | {rate:.0} | {speedup:.2}× | {split} |",
                         best * 1e3
                     );
                 }

@@ -17,7 +17,8 @@ use std::time::Instant;
 pub struct CoverageArgs {
     /// Scenario file (TOML).
     pub scenario: PathBuf,
-    /// Field backend.
+    /// Field backend: cpu, gpu (any adapter, software too) or auto (a real GPU
+    /// if present, else the CPU).
     #[arg(long, value_enum, default_value = "cpu")]
     pub backend: BackendArg,
     /// Print one JSON object instead of the summary.
@@ -35,7 +36,7 @@ pub fn run(args: CoverageArgs) -> anyhow::Result<ExitCode> {
     let started = Instant::now();
     let grid = CellGrid::new(&scenario);
     let problem = FieldProblem::new(&scenario, &grid);
-    let mut backend = args.backend.create()?;
+    let mut backend = args.backend.open()?;
     let fields = backend
         .compute(&problem)
         .context("field computation failed")?;

@@ -7,6 +7,7 @@ mod bench;
 mod coverage;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use marcopolo::fields::select::BackendChoice;
 use std::process::ExitCode;
 
 /// Cooperative multi-target tracking by heterogeneous mobile robot sensors.
@@ -33,14 +34,25 @@ pub enum Command {
 pub enum BackendArg {
     /// The rayon CPU backend (the reference).
     Cpu,
+    /// The wgpu backend on any adapter (a software one too); an error without one.
+    Gpu,
+    /// A real GPU when present, else the CPU; falls back to the CPU if the GPU fails.
+    Auto,
 }
 
 impl BackendArg {
-    /// Builds the backend.
-    pub fn create(self) -> anyhow::Result<Box<dyn marcopolo::fields::FieldBackend>> {
+    /// The library's choice for this flag value.
+    pub fn choice(self) -> BackendChoice {
         match self {
-            BackendArg::Cpu => Ok(Box::new(marcopolo::fields::cpu::CpuBackend::new())),
+            BackendArg::Cpu => BackendChoice::Cpu,
+            BackendArg::Gpu => BackendChoice::Gpu,
+            BackendArg::Auto => BackendChoice::Auto,
         }
+    }
+
+    /// Opens the backend.
+    pub fn open(self) -> anyhow::Result<Box<dyn marcopolo::fields::FieldBackend + Send>> {
+        Ok(self.choice().open()?)
     }
 }
 

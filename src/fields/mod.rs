@@ -12,6 +12,7 @@ pub mod cpu;
 pub mod ctarget;
 pub mod gpu;
 pub mod linespace;
+pub mod select;
 
 use crate::grid::{CellGrid, GridShape};
 use crate::world::{ConeParams, Scenario, SensorKind, World};
@@ -192,6 +193,20 @@ impl FieldSet {
         let n = self.cells();
         let at = (track * self.n_sensors + sensor) * n;
         &self.ctarget[at..at + n]
+    }
+
+    /// Whether two field sets are identical bit for bit (NaN equal to NaN,
+    /// unlike `==`): the check for determinism.
+    pub fn same_bits(&self, other: &FieldSet) -> bool {
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        (self.nx, self.ny, self.n_sensors, self.n_tracks)
+            == (other.nx, other.ny, other.n_sensors, other.n_tracks)
+            && self.p_track_k.to_bits() == other.p_track_k.to_bits()
+            && self.area_coverage.to_bits() == other.area_coverage.to_bits()
+            && bits(&self.gain) == bits(&other.gain)
+            && bits(&self.p_r) == bits(&other.p_r)
+            && self.ctarget == other.ctarget
+            && self.observation == other.observation
     }
 
     /// Observation mask of sensor j.

@@ -42,7 +42,9 @@ pub(super) fn line_depths(p: &FieldProblem) -> Vec<u16> {
 pub(super) fn p_track_k(p: &FieldProblem, depth: &[u16]) -> f64 {
     let n = p.lines.n_rho as usize;
     let k = p.k as u16;
-    let covered: f64 = (0..p.lines.n_theta as usize)
+    // Per-angle sums in parallel, then one sequential sum: the same order on
+    // every run, whatever rayon's work splitting.
+    let per_angle: Vec<f64> = (0..p.lines.n_theta as usize)
         .into_par_iter()
         .map(|a| {
             let [first, end] = p.lines.meets[a];
@@ -51,7 +53,8 @@ pub(super) fn p_track_k(p: &FieldProblem, depth: &[u16]) -> f64 {
                 .map(|b| p.lines.weight(a, b) as f64)
                 .sum::<f64>()
         })
-        .sum();
+        .collect();
+    let covered: f64 = per_angle.iter().sum();
     covered / p.lines.total_weight
 }
 
