@@ -44,4 +44,5 @@
 pub mod fields;
 pub mod grid;
 pub mod io;
+pub mod plan;
 pub mod world;

@@ -339,3 +339,103 @@ fn gpu_backend_from_the_cli_matches_the_cpu() {
     assert!((a - b).abs() <= 1e-4, "{a} vs {b}");
     assert_eq!(cpu["area_coverage"], gpu["area_coverage"]);
 }
+
+#[test]
+fn plan_prints_path_cost_reward_and_expansions() {
+    let out = marcopolo(&[
+        "plan",
+        &scenario_path("figure2.toml"),
+        "--sensor",
+        "0",
+        "--to",
+        "180,140",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["found"], true);
+    let path = v["path"].as_array().unwrap();
+    assert!(path.len() > 10);
+    assert_eq!(path[0], serde_json::json!([21.0, 21.0]));
+    assert_eq!(*path.last().unwrap(), serde_json::json!([181.0, 141.0]));
+    assert!(v["cost"].as_f64().unwrap() > 0.0 && v["expansions"].as_u64().unwrap() > 0);
+    assert!(v["reward"].is_number());
+}
+
+#[test]
+fn plan_rejects_blocked_goals_unknown_sensors_and_bad_points() {
+    let cases: [(&[&str], &str); 3] = [
+        (
+            &["--sensor", "0", "--to", "55,47"],
+            "not a free cell for a ugv",
+        ),
+        (
+            &["--sensor", "99", "--to", "10,10"],
+            "--sensor: unknown sensor id 99",
+        ),
+        (
+            &["--sensor", "0", "--to", "500,10"],
+            "lies outside the grid",
+        ),
+    ];
+    for (args, message) in cases {
+        let path = scenario_path("figure2.toml");
+        let mut full = vec!["plan", path.as_str()];
+        full.extend_from_slice(args);
+        let out = marcopolo(&full);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(message), "{args:?}: {err}");
+    }
+    let out = marcopolo(&[
+        "plan",
+        &scenario_path("figure2.toml"),
+        "--sensor",
+        "0",
+        "--to",
+        "1,nan",
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--to"));
+}
+
+#[test]
+fn place_reports_before_and_after_and_writes_a_loadable_scenario() {
+    let dir = tempfile::tempdir().unwrap();
+    let placed = dir.path().join("placed.toml");
+    let out = marcopolo(&[
+        "place",
+        &scenario_path("figure2.toml"),
+        "--json",
+        "--out",
+        placed.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (before, after) = (
+        v["before"]["p_track_k"].as_f64().unwrap(),
+        v["after"]["p_track_k"].as_f64().unwrap(),
+    );
+    assert!(after >= before, "{before} → {after}");
+    assert!(
+        v["after"]["area_coverage"].as_f64().unwrap() >= v["min_area_coverage"].as_f64().unwrap()
+    );
+    let s = marcopolo::world::Scenario::load(&placed).expect("the placed scenario loads");
+    let positions = v["positions"].as_array().unwrap();
+    for (sensor, p) in s.world.sensors.iter().zip(positions) {
+        assert_eq!(sensor.position.x as f64, p[0].as_f64().unwrap());
+        assert_eq!(sensor.position.y as f64, p[1].as_f64().unwrap());
+    }
+    // Comments survive the rewrite.
+    assert!(std::fs::read_to_string(&placed)
+        .unwrap()
+        .contains("# A scene like the paper's Figure 2"));
+}

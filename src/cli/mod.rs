@@ -5,6 +5,7 @@
 
 mod bench;
 mod coverage;
+mod plan;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use marcopolo::fields::select::BackendChoice;
@@ -24,6 +25,10 @@ pub struct Cli {
 pub enum Command {
     /// Evaluate track coverage, gain, area coverage and P_R fields of a scenario.
     Coverage(coverage::CoverageArgs),
+    /// Plan one sensor's A* path to a point over the reward costs.
+    Plan(plan::PlanArgs),
+    /// Place the sensors to maximise P_S^k subject to area coverage ≥ A_min.
+    Place(plan::PlaceArgs),
     /// Benchmarks (timings are printed, not asserted).
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -60,6 +65,8 @@ impl BackendArg {
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Coverage(args) => coverage::run(args),
+        Command::Plan(args) => plan::run_plan(args),
+        Command::Place(args) => plan::run_place(args),
         Command::Bench(cmd) => bench::run(cmd),
     }
 }

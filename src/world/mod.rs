@@ -8,13 +8,18 @@
 
 mod error;
 pub mod heading;
+mod plan_params;
 mod polygon;
 mod scenario;
 mod sensor;
 pub mod synthetic;
 mod track;
+mod validate;
 
 pub use error::ScenarioError;
+pub use plan_params::{
+    InvestigationParams, PlanParams, PursuitParams, PursuitStrategy, RewardWeights,
+};
 pub use polygon::{Polygon, PolygonError};
 pub use scenario::{
     ConeParams, CoverageParams, GridParams, HeadingPrior, Scenario, DEFAULT_MAX_MEMORY_MIB,

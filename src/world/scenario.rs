@@ -6,11 +6,12 @@
 //! before anyone builds it.
 
 use super::error::ScenarioError;
+use super::plan_params::{self, InvestigationFile, PlanParams, PursuitFile, RewardFile};
 use super::polygon::Polygon;
 use super::sensor::{Sensor, SensorKind};
 use super::track::{Detection, Track};
+use super::validate::{finite, int_range, point, positive};
 use super::World;
-use glam::Vec2;
 use serde::Deserialize;
 use std::path::Path;
 
@@ -83,6 +84,8 @@ pub struct Scenario {
     pub grid: GridParams,
     /// Track-coverage parameters.
     pub coverage: CoverageParams,
+    /// Reward, pursuit and investigation parameters.
+    pub plan: PlanParams,
 }
 
 // ---- the file format -------------------------------------------------------
@@ -101,6 +104,12 @@ struct ScenarioFile {
     sensors: Vec<SensorFile>,
     #[serde(default)]
     tracks: Vec<TrackFile>,
+    #[serde(default)]
+    reward: RewardFile,
+    #[serde(default)]
+    pursuit: PursuitFile,
+    #[serde(default)]
+    investigation: InvestigationFile,
 }
 
 #[derive(Debug, Deserialize)]
@@ -310,6 +319,7 @@ impl ScenarioFile {
             }
         }
 
+        let plan = plan_params::validate(&self.reward, &self.pursuit, &self.investigation)?;
         let world = World {
             area,
             obstacles,
@@ -322,6 +332,7 @@ impl ScenarioFile {
             world,
             grid,
             coverage,
+            plan,
         })
     }
 }
@@ -550,68 +561,4 @@ fn polygon(field: &str, pts: &[[f64; 2]], convex: bool) -> Result<Polygon, Scena
         field: field.to_string(),
         source,
     })
-}
-
-fn point(field: &str, p: [f64; 2]) -> Result<Vec2, ScenarioError> {
-    let x = coordinate(&format!("{field}.x"), p[0])?;
-    let y = coordinate(&format!("{field}.y"), p[1])?;
-    Ok(Vec2::new(x, y))
-}
-
-fn coordinate(field: &str, value: f64) -> Result<f32, ScenarioError> {
-    let v = finite(field, value)?;
-    if v.abs() > MAX_COORDINATE {
-        return Err(ScenarioError::OutOfRange {
-            field: field.to_string(),
-            value: v,
-            expected: "a coordinate within ±1e6",
-        });
-    }
-    Ok(v as f32)
-}
-
-fn finite(field: &str, value: f64) -> Result<f64, ScenarioError> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(ScenarioError::NonFinite {
-            field: field.to_string(),
-            value,
-        })
-    }
-}
-
-fn positive(field: &str, value: f64) -> Result<f32, ScenarioError> {
-    let v = finite(field, value)?;
-    if v <= 0.0 {
-        return Err(ScenarioError::NonPositive {
-            field: field.to_string(),
-            value: v,
-        });
-    }
-    if v > MAX_COORDINATE {
-        return Err(ScenarioError::OutOfRange {
-            field: field.to_string(),
-            value: v,
-            expected: "a value up to 1e6",
-        });
-    }
-    Ok(v as f32)
-}
-
-fn int_range(
-    field: &str,
-    value: i64,
-    min: i64,
-    max: i64,
-    expected: &'static str,
-) -> Result<u32, ScenarioError> {
-    if value < min || value > max {
-        return Err(ScenarioError::OutOfRange {
-            field: field.to_string(),
-            value: value as f64,
-            expected,
-        });
-    }
-    Ok(value as u32)
 }

@@ -1,0 +1,110 @@
+//! Planning: the decision layer the game and the service call (SPEC §5–§6).
+//!
+//! - [`astar`]: grid A* over a sensor kind's connectivity graph;
+//! - [`reward`]: the reward R and its non-negative A* edge costs;
+//! - [`deploy`]: investigation deployment for partially-observed tracks and
+//!   the sweep manoeuvre inside a C-target;
+//! - [`pursuit`]: pursuit deployment for fully-observed tracks (UGVs only);
+//! - [`placement`]: initial placement maximising P_S^k subject to A_min.
+//!
+//! Planning reads fields (a [`FieldSet`](crate::fields::FieldSet)) and never
+//! computes them itself, except placement, which asks a backend after each move.
+
+pub mod astar;
+pub mod deploy;
+pub mod placement;
+pub mod pursuit;
+pub mod reward;
+
+use crate::world::SensorKind;
+use glam::Vec2;
+
+pub use astar::{Goal, GridSearch, Path, SearchOutcome};
+
+/// Why a plan could not be made. "No path" is not an error: see [`SearchOutcome`].
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlanError {
+    /// The start cell is outside the grid or not free for the kind.
+    #[error("start cell {cell} is not a free cell for a {kind}")]
+    StartNotFree {
+        /// Cell index.
+        cell: usize,
+        /// Sensor kind.
+        kind: SensorKind,
+    },
+    /// The goal cell is outside the grid or not free for the kind.
+    #[error("goal cell {cell} is not a free cell for a {kind}")]
+    GoalNotFree {
+        /// Cell index.
+        cell: usize,
+        /// Sensor kind.
+        kind: SensorKind,
+    },
+    /// A point outside the grid.
+    #[error("{what} ({x}, {y}) lies outside the grid")]
+    OutsideGrid {
+        /// What the point is.
+        what: &'static str,
+        /// x.
+        x: f32,
+        /// y.
+        y: f32,
+    },
+    /// A goal mask of the wrong length.
+    #[error("goal mask has {got} cells, the grid {expected}")]
+    GoalMaskSize {
+        /// Grid cells.
+        expected: usize,
+        /// Mask length.
+        got: usize,
+    },
+    /// An unknown sensor id.
+    #[error("unknown sensor id {id} (the world has sensors 0..{count})")]
+    UnknownSensor {
+        /// The id.
+        id: usize,
+        /// How many sensors there are.
+        count: usize,
+    },
+    /// An unknown track.
+    #[error("no track of target {0}")]
+    UnknownTrack(u64),
+    /// Field evaluation failed (placement).
+    #[error(transparent)]
+    Fields(#[from] crate::fields::FieldError),
+}
+
+/// The cell of `p`, required to be free for `kind`.
+pub fn free_cell_at(
+    grid: &crate::grid::CellGrid,
+    kind: SensorKind,
+    p: Vec2,
+    what: &'static str,
+) -> Result<usize, PlanError> {
+    let cell = grid.shape.cell_at(p).ok_or(PlanError::OutsideGrid {
+        what,
+        x: p.x,
+        y: p.y,
+    })?;
+    if !grid.is_free(kind, cell) {
+        return Err(PlanError::GoalNotFree { cell, kind });
+    }
+    Ok(cell)
+}
+
+/// The free cell of `kind` nearest to `p` (by centre distance), if any.
+pub fn nearest_free_cell(grid: &crate::grid::CellGrid, kind: SensorKind, p: Vec2) -> Option<usize> {
+    if let Some(c) = grid.shape.cell_at(p).filter(|&c| grid.is_free(kind, c)) {
+        return Some(c);
+    }
+    (0..grid.shape.len())
+        .filter(|&c| grid.is_free(kind, c))
+        .min_by(|&a, &b| {
+            let (da, db) = (
+                grid.shape.centre_of(a).distance_squared(p),
+                grid.shape.centre_of(b).distance_squared(p),
+            );
+            da.total_cmp(&db).then(a.cmp(&b))
+        })
+}

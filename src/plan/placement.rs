@@ -1,0 +1,198 @@
+//! Initial placement: maximise P_S^k subject to area coverage ≥ A_min
+//! (SPEC §6), by coordinate ascent on the gain fields.
+//!
+//! Each step moves one sensor to the free cell of its kind with the greatest
+//! gain among those that keep the area-coverage constraint, recomputing the
+//! fields after every move, until a full round moves nobody. A placement that
+//! starts below A_min is first repaired: moves that raise area coverage are
+//! accepted, best gain first, until the constraint holds. Every accepted move
+//! in the feasible phase has positive gain, so P_S^k never decreases there.
+//! Two sensors never share a cell: robots have bodies, and without this rule
+//! the optimum of P_S^k for k ≥ 2 stacks k sensors on one spot.
+
+use super::PlanError;
+use crate::fields::{FieldBackend, FieldProblem};
+use crate::grid::CellGrid;
+use crate::world::Scenario;
+use glam::Vec2;
+
+/// Gains at or below this are treated as no improvement.
+const MIN_GAIN: f32 = 1e-7;
+
+/// P_S^k and area coverage of a placement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlacementScore {
+    /// P_S^k.
+    pub p_track_k: f64,
+    /// Area coverage.
+    pub area_coverage: f64,
+}
+
+/// One accepted move.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Move {
+    /// Sensor id.
+    pub sensor: usize,
+    /// Old position.
+    pub from: Vec2,
+    /// New position (a cell centre).
+    pub to: Vec2,
+    /// Its gain.
+    pub gain: f32,
+}
+
+/// What placement did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlacementReport {
+    /// Before any move.
+    pub before: PlacementScore,
+    /// After the last move.
+    pub after: PlacementScore,
+    /// The final sensor positions.
+    pub positions: Vec<Vec2>,
+    /// Accepted moves in order.
+    pub moves: Vec<Move>,
+    /// Rounds run.
+    pub rounds: usize,
+    /// Whether the final placement satisfies area coverage ≥ A_min.
+    pub feasible: bool,
+}
+
+/// Coordinate ascent from the scenario's positions, at most `max_rounds`
+/// rounds over all sensors.
+pub fn place(
+    scenario: &Scenario,
+    backend: &mut dyn FieldBackend,
+    max_rounds: usize,
+) -> Result<PlacementReport, PlanError> {
+    let grid = CellGrid::new(scenario);
+    let mut world = scenario.world.clone();
+    let a_min = scenario.coverage.min_area_coverage as f64;
+    let evaluate = |world: &crate::world::World, backend: &mut dyn FieldBackend| {
+        let problem = FieldProblem::for_world(world, &grid, &scenario.coverage);
+        backend.compute(&problem).map(|f| (problem, f))
+    };
+    let (_, first) = evaluate(&world, backend)?;
+    let before = PlacementScore {
+        p_track_k: first.p_track_k,
+        area_coverage: first.area_coverage,
+    };
+    let mut current = first;
+    let mut moves = Vec::new();
+    let mut rounds = 0;
+    while rounds < max_rounds {
+        rounds += 1;
+        let mut moved = false;
+        for j in 0..world.sensors.len() {
+            let cover = CoverCounter::new(&grid, &world, j);
+            let repairing = current.area_coverage < a_min;
+            let gain = current.gain_of(j);
+            let mut order: Vec<usize> = (0..gain.len()).filter(|&c| !gain[c].is_nan()).collect();
+            order.sort_by(|&a, &b| gain[b].total_cmp(&gain[a]).then(a.cmp(&b)));
+            let radius = world.sensors[j].radius;
+            let taken: Vec<usize> = world
+                .sensors
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| *i != j)
+                .filter_map(|(_, s)| grid.shape.cell_at(s.position))
+                .collect();
+            let choice = order.into_iter().filter(|c| !taken.contains(c)).find(|&c| {
+                let coverage = cover.coverage_with(&grid, grid.shape.centre_of(c), radius);
+                if repairing {
+                    coverage > current.area_coverage + 1e-12
+                } else {
+                    gain[c] > MIN_GAIN && coverage >= a_min
+                }
+            });
+            if let Some(cell) = choice {
+                let to = grid.shape.centre_of(cell);
+                let from = world.sensors[j].position;
+                if to == from {
+                    continue;
+                }
+                moves.push(Move {
+                    sensor: j,
+                    from,
+                    to,
+                    gain: gain[cell],
+                });
+                world.sensors[j].position = to;
+                current = evaluate(&world, backend)?.1;
+                moved = true;
+            }
+        }
+        if !moved {
+            break;
+        }
+    }
+    let after = PlacementScore {
+        p_track_k: current.p_track_k,
+        area_coverage: current.area_coverage,
+    };
+    Ok(PlacementReport {
+        before,
+        after,
+        positions: world.sensors.iter().map(|s| s.position).collect(),
+        moves,
+        rounds,
+        feasible: after.area_coverage >= a_min,
+    })
+}
+
+/// Counts, per target-free cell, the sensors other than one that cover it, so
+/// the area coverage with that one moved costs only its disc's cells.
+struct CoverCounter {
+    covered_by_others: Vec<u16>,
+    covered: usize,
+    total: usize,
+}
+
+impl CoverCounter {
+    fn new(grid: &CellGrid, world: &crate::world::World, except: usize) -> CoverCounter {
+        let mut covered_by_others = vec![0u16; grid.shape.len()];
+        for (_, s) in world
+            .sensors
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != except)
+        {
+            for cell in disc_cells(grid, s.position, s.radius) {
+                covered_by_others[cell] = covered_by_others[cell].saturating_add(1);
+            }
+        }
+        let total = grid.target_free.iter().filter(|&&t| t != 0).count();
+        let covered = (0..grid.shape.len())
+            .filter(|&c| grid.target_free[c] != 0 && covered_by_others[c] > 0)
+            .count();
+        CoverCounter {
+            covered_by_others,
+            covered,
+            total,
+        }
+    }
+
+    fn coverage_with(&self, grid: &CellGrid, at: Vec2, radius: f32) -> f64 {
+        if self.total == 0 {
+            return 0.0;
+        }
+        let extra = disc_cells(grid, at, radius)
+            .filter(|&c| grid.target_free[c] != 0 && self.covered_by_others[c] == 0)
+            .count();
+        (self.covered + extra) as f64 / self.total as f64
+    }
+}
+
+/// Cells whose centre lies within `radius` of `p` (the area-coverage rule).
+fn disc_cells(grid: &CellGrid, p: Vec2, radius: f32) -> impl Iterator<Item = usize> + '_ {
+    let s = grid.shape;
+    let lo = ((p - Vec2::splat(radius) - s.origin) / s.cell)
+        .floor()
+        .max(Vec2::ZERO);
+    let hi = ((p + Vec2::splat(radius) - s.origin) / s.cell).ceil();
+    let (x0, y0) = (lo.x as usize, lo.y as usize);
+    let (x1, y1) = ((hi.x as usize).min(s.nx), (hi.y as usize).min(s.ny));
+    (y0..y1)
+        .flat_map(move |iy| (x0..x1).map(move |ix| iy * s.nx + ix))
+        .filter(move |&c| (s.centre_of(c) - p).length_squared() <= radius * radius)
+}

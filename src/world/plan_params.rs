@@ -1,0 +1,171 @@
+//! The planning sections of a scenario: `[reward]`, `[pursuit]` and
+//! `[investigation]` (SPEC §6). All optional, with documented defaults.
+
+use super::error::ScenarioError;
+use super::validate::{finite, positive};
+use serde::Deserialize;
+
+/// Weights of R = w_R·P_R + w_S·ΔP_S^k − w_d·d (SPEC §6).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RewardWeights {
+    /// w_R: weight of the detection probability P_R.
+    pub w_r: f32,
+    /// w_S: weight of the track-coverage change ΔP_S^k.
+    pub w_s: f32,
+    /// w_d: cost per unit distance while detecting and investigating.
+    pub w_d: f32,
+    /// w_d during pursuit (larger: pursuit is about time).
+    pub w_d_pursuit: f32,
+}
+
+impl Default for RewardWeights {
+    fn default() -> Self {
+        RewardWeights {
+            w_r: 1.0,
+            w_s: 1.0,
+            w_d: 0.05,
+            w_d_pursuit: 0.5,
+        }
+    }
+}
+
+/// How a pursuer chases a fully-observed target.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PursuitStrategy {
+    /// The paper's policy: to the last detection, then to where the LSQ line
+    /// leaves S.
+    #[default]
+    Paper,
+    /// Head for the earliest point on the predicted straight track the pursuer
+    /// can reach before the target.
+    Intercept,
+}
+
+/// Pursuit parameters (`[pursuit]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PursuitParams {
+    /// Strategy; the paper's by default.
+    pub strategy: PursuitStrategy,
+    /// A UGV within this distance of a target captures it.
+    pub capture_radius: f32,
+}
+
+/// Investigation parameters (`[investigation]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InvestigationParams {
+    /// Give up sweeping a C-target after this long without the k-th detection (s).
+    pub sweep_timeout: f32,
+    /// Forward spacing of the sweep's zig-zag legs, as a multiple of the sensor radius.
+    pub sweep_spacing: f32,
+}
+
+/// All planning parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanParams {
+    /// Reward weights.
+    pub reward: RewardWeights,
+    /// Pursuit.
+    pub pursuit: PursuitParams,
+    /// Investigation.
+    pub investigation: InvestigationParams,
+}
+
+impl Default for PlanParams {
+    fn default() -> Self {
+        PlanParams {
+            reward: RewardWeights::default(),
+            pursuit: PursuitParams {
+                strategy: PursuitStrategy::Paper,
+                capture_radius: 2.0,
+            },
+            investigation: InvestigationParams {
+                sweep_timeout: 60.0,
+                sweep_spacing: 1.0,
+            },
+        }
+    }
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RewardFile {
+    w_r: Option<f64>,
+    w_s: Option<f64>,
+    w_d: Option<f64>,
+    w_d_pursuit: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct PursuitFile {
+    strategy: Option<PursuitStrategy>,
+    capture_radius: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct InvestigationFile {
+    sweep_timeout: Option<f64>,
+    sweep_spacing: Option<f64>,
+}
+
+fn non_negative(field: &str, value: Option<f64>, default: f32) -> Result<f32, ScenarioError> {
+    let Some(v) = value else { return Ok(default) };
+    let v = finite(field, v)?;
+    if v < 0.0 {
+        return Err(ScenarioError::OutOfRange {
+            field: field.into(),
+            value: v,
+            expected: "a weight >= 0",
+        });
+    }
+    Ok(v as f32)
+}
+
+pub(super) fn validate(
+    reward: &RewardFile,
+    pursuit: &PursuitFile,
+    investigation: &InvestigationFile,
+) -> Result<PlanParams, ScenarioError> {
+    let d = PlanParams::default();
+    let weights = RewardWeights {
+        w_r: non_negative("reward.w_r", reward.w_r, d.reward.w_r)?,
+        w_s: non_negative("reward.w_s", reward.w_s, d.reward.w_s)?,
+        w_d: match reward.w_d {
+            Some(v) => positive("reward.w_d", v)?,
+            None => d.reward.w_d,
+        },
+        w_d_pursuit: match reward.w_d_pursuit {
+            Some(v) => positive("reward.w_d_pursuit", v)?,
+            None => d.reward.w_d_pursuit,
+        },
+    };
+    let optional_positive = |field: &str, v: Option<f64>, default: f32| match v {
+        Some(v) => positive(field, v),
+        None => Ok(default),
+    };
+    Ok(PlanParams {
+        reward: weights,
+        pursuit: PursuitParams {
+            strategy: pursuit.strategy.unwrap_or_default(),
+            capture_radius: optional_positive(
+                "pursuit.capture_radius",
+                pursuit.capture_radius,
+                d.pursuit.capture_radius,
+            )?,
+        },
+        investigation: InvestigationParams {
+            sweep_timeout: optional_positive(
+                "investigation.sweep_timeout",
+                investigation.sweep_timeout,
+                d.investigation.sweep_timeout,
+            )?,
+            sweep_spacing: optional_positive(
+                "investigation.sweep_spacing",
+                investigation.sweep_spacing,
+                d.investigation.sweep_spacing,
+            )?,
+        },
+    })
+}

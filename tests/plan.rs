@@ -1,0 +1,510 @@
+//! Planning: A* optimality and admissibility, obstacle and zone rules,
+//! deployment choices and placement quality.
+
+mod common;
+use common::*;
+use glam::Vec2;
+use marcopolo::fields::cpu::CpuBackend;
+use marcopolo::fields::FieldBackend;
+use marcopolo::grid::{CellGrid, GridShape};
+use marcopolo::plan::astar::{CostModel, DistanceCost};
+use marcopolo::plan::deploy::{investigate, Bid, PlanContext};
+use marcopolo::plan::placement::place;
+use marcopolo::plan::pursuit::pursue;
+use marcopolo::plan::reward::RewardField;
+use marcopolo::plan::{Goal, GridSearch, PlanError, SearchOutcome};
+use marcopolo::world::{RewardWeights, SensorKind};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// A random grid: ~20% of cells blocked for UGVs (UAVs see all free).
+fn random_grid(rng: &mut ChaCha8Rng, nx: usize, ny: usize) -> CellGrid {
+    let shape = GridShape {
+        nx,
+        ny,
+        cell: 1.0,
+        origin: Vec2::ZERO,
+    };
+    let ugv: Vec<u8> = (0..nx * ny)
+        .map(|_| (rng.random::<f32>() > 0.2) as u8)
+        .collect();
+    CellGrid {
+        shape,
+        free: [ugv, vec![1; nx * ny]],
+        inside: vec![1; nx * ny],
+        target_free: vec![1; nx * ny],
+    }
+}
+
+fn random_costs(rng: &mut ChaCha8Rng, cells: usize) -> RewardField {
+    RewardField {
+        p_r: (0..cells).map(|_| rng.random()).collect(),
+        gain: (0..cells).map(|_| rng.random_range(-0.1..0.1)).collect(),
+        g_hat: (0..cells).map(|_| rng.random()).collect(),
+        weights: RewardWeights {
+            w_r: 2.0,
+            w_s: 1.5,
+            w_d: 0.3,
+            w_d_pursuit: 1.0,
+        },
+        w_d: 0.3,
+    }
+}
+
+/// Plain Dijkstra over the same graph and costs: the reference.
+fn dijkstra(
+    grid: &CellGrid,
+    kind: SensorKind,
+    start: usize,
+    goal: usize,
+    costs: &dyn CostModel,
+) -> Option<f32> {
+    let mut dist = vec![f64::INFINITY; grid.shape.len()];
+    let mut heap = BinaryHeap::new();
+    dist[start] = 0.0;
+    heap.push(Reverse((0u64, start)));
+    while let Some(Reverse((d_bits, cell))) = heap.pop() {
+        let d = f64::from_bits(d_bits);
+        if d > dist[cell] {
+            continue;
+        }
+        if cell == goal {
+            return Some(d as f32);
+        }
+        for (next, len) in grid.neighbours(kind, cell) {
+            let nd = d + costs.edge(cell, next, len) as f64;
+            if nd < dist[next] {
+                dist[next] = nd;
+                heap.push(Reverse((nd.to_bits(), next)));
+            }
+        }
+    }
+    None
+}
+
+#[test]
+fn astar_costs_equal_dijkstra_on_random_grids() {
+    let mut rng = ChaCha8Rng::seed_from_u64(42);
+    let mut search = GridSearch::new(0);
+    let (mut found, mut none) = (0, 0);
+    for round in 0..60 {
+        let (nx, ny) = (rng.random_range(5..40), rng.random_range(5..40));
+        let grid = random_grid(&mut rng, nx, ny);
+        let costs = random_costs(&mut rng, nx * ny);
+        let kind = if round % 3 == 0 {
+            SensorKind::Uav
+        } else {
+            SensorKind::Ugv
+        };
+        let free: Vec<usize> = (0..nx * ny).filter(|&c| grid.is_free(kind, c)).collect();
+        let (start, goal) = (
+            free[rng.random_range(0..free.len())],
+            free[rng.random_range(0..free.len())],
+        );
+        let reference = dijkstra(&grid, kind, start, goal, &costs);
+        match search
+            .search(&grid, kind, start, &Goal::Cell(goal), &costs)
+            .unwrap()
+        {
+            SearchOutcome::Found(path) => {
+                let r = reference.expect("A* found a path Dijkstra did not");
+                assert!(
+                    (path.cost - r).abs() <= 1e-3 * r.max(1.0),
+                    "round {round}: {} vs {r}",
+                    path.cost
+                );
+                assert_eq!((path.cells[0], *path.cells.last().unwrap()), (start, goal));
+                for w in path.cells.windows(2) {
+                    assert!(
+                        grid.neighbours(kind, w[0]).any(|(n, _)| n == w[1]),
+                        "non-adjacent step"
+                    );
+                }
+                assert!(
+                    path.cells.iter().all(|&c| grid.is_free(kind, c)),
+                    "path through a blocked cell"
+                );
+                found += 1;
+            }
+            SearchOutcome::NoPath { .. } => {
+                assert!(
+                    reference.is_none(),
+                    "round {round}: Dijkstra found a path A* missed"
+                );
+                none += 1;
+            }
+        }
+    }
+    assert!(
+        found > 30,
+        "too few solvable cases ({found} found, {none} none)"
+    );
+}
+
+#[test]
+fn heuristic_is_consistent_on_every_edge() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let grid = random_grid(&mut rng, 30, 30);
+    let costs = random_costs(&mut rng, 900);
+    let goal = grid.shape.centre_of(17 * 30 + 11);
+    let h = |c: usize| costs.min_cost_per_length() * grid.shape.centre_of(c).distance(goal);
+    for cell in 0..900 {
+        for kind in SensorKind::ALL {
+            for (next, len) in grid.neighbours(kind, cell) {
+                let edge = costs.edge(cell, next, len);
+                assert!(edge >= 0.0);
+                assert!(
+                    h(cell) <= edge + h(next) + 1e-5,
+                    "inconsistent at {cell} → {next}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_walled_off_goal_gives_no_path_not_a_panic() {
+    let shape = GridShape {
+        nx: 10,
+        ny: 10,
+        cell: 1.0,
+        origin: Vec2::ZERO,
+    };
+    let mut ugv = vec![1u8; 100];
+    for i in 0..10 {
+        ugv[i * 10 + 5] = 0; // a full-height wall at ix = 5
+    }
+    let grid = CellGrid {
+        shape,
+        free: [ugv, vec![1; 100]],
+        inside: vec![1; 100],
+        target_free: vec![1; 100],
+    };
+    let mut search = GridSearch::new(100);
+    let cost = DistanceCost { per_length: 1.0 };
+    let out = search
+        .search(&grid, SensorKind::Ugv, 0, &Goal::Cell(9), &cost)
+        .unwrap();
+    assert!(matches!(out, SearchOutcome::NoPath { expansions } if expansions == 50));
+    // The UAV flies over the wall.
+    assert!(matches!(
+        search
+            .search(&grid, SensorKind::Uav, 0, &Goal::Cell(9), &cost)
+            .unwrap(),
+        SearchOutcome::Found(_)
+    ));
+    // Start or goal on a blocked cell is an error.
+    assert!(matches!(
+        search.search(&grid, SensorKind::Ugv, 5, &Goal::Cell(9), &cost),
+        Err(PlanError::StartNotFree { .. })
+    ));
+    assert!(matches!(
+        search.search(&grid, SensorKind::Ugv, 0, &Goal::Cell(15), &cost),
+        Err(PlanError::GoalNotFree { .. })
+    ));
+}
+
+/// A wall obstacle between x = 45 and 55, open at the top, and a zone in the
+/// lower gap; sensors start at the left.
+fn walled_world() -> String {
+    let rest = "[[obstacles]]\npolygon = [[45.0, 20.0], [55.0, 20.0], [55.0, 90.0], [45.0, 90.0]]\n\
+                [[comm_zones]]\npolygon = [[40.0, 0.0], [60.0, 0.0], [60.0, 18.0], [40.0, 18.0]]\n"
+        .to_string()
+        + &sensor("ugv", 20.0, 50.0, 5.0) + &sensor("uav", 20.0, 52.0, 10.0);
+    square(100.0, 2.0, "k = 2\nn_theta = 60\nn_rho = 128", &rest)
+}
+
+#[test]
+fn uav_paths_cross_obstacles_ugv_paths_do_not_and_nobody_enters_zones() {
+    let s = scenario(&walled_world());
+    let (grid, _, _) = cpu_fields(&s);
+    let mut search = GridSearch::new(grid.shape.len());
+    let cost = DistanceCost { per_length: 1.0 };
+    let goal = grid.shape.cell_at(Vec2::new(80.0, 50.0)).unwrap();
+    let mut paths = Vec::new();
+    for (j, sensor) in s.world.sensors.iter().enumerate() {
+        let start = grid.shape.cell_at(sensor.position).unwrap();
+        let SearchOutcome::Found(path) = search
+            .search(&grid, sensor.kind, start, &Goal::Cell(goal), &cost)
+            .unwrap()
+        else {
+            panic!("sensor {j} found no path");
+        };
+        for p in &path.points {
+            assert!(
+                !s.world.zones.iter().any(|z| z.contains(*p)),
+                "sensor {j} entered a zone at {p}"
+            );
+        }
+        paths.push(path);
+    }
+    let in_obstacle = |p: &Vec2| s.world.obstacles.iter().any(|o| o.contains(*p));
+    assert!(
+        !paths[0].points.iter().any(in_obstacle),
+        "the UGV crossed the obstacle"
+    );
+    assert!(
+        paths[1].points.iter().any(in_obstacle),
+        "the UAV went around the obstacle"
+    );
+    assert!(paths[1].length < paths[0].length);
+}
+
+/// Three UGVs and two UAVs; target 5 was seen by sensors 0 and 1 (k = 3).
+fn deployment_world(extra: &str) -> String {
+    let sensors = sensor("ugv", 30.0, 15.0, 5.0)
+        + &sensor("ugv", 38.0, 30.0, 5.0)
+        + &sensor("ugv", 10.0, 40.0, 5.0)
+        + &sensor("uav", 70.0, 20.0, 8.0)
+        + &sensor("uav", 15.0, 70.0, 8.0)
+        + "[[tracks]]\ntarget = 5\ndetections = [{ t = 0.0, position = [31.0, 11.0], sensor = 0 }, \
+           { t = 20.0, position = [37.0, 31.0], sensor = 1 }]\n" + extra;
+    square(80.0, 2.0, "k = 3\nn_theta = 90\nn_rho = 256", &sensors)
+}
+
+#[test]
+fn investigation_picks_the_greatest_path_reward_and_never_a_detector() {
+    let s = scenario(&deployment_world(""));
+    let (grid, problem, fields) = cpu_fields(&s);
+    let ctx = PlanContext {
+        world: &s.world,
+        grid: &grid,
+        problem: &problem,
+        fields: &fields,
+        params: &s.plan,
+    };
+    let mut search = GridSearch::new(grid.shape.len());
+    let now = 20.0;
+    let d = investigate(&ctx, &mut search, 5, &[false; 5], now).unwrap();
+    let chosen = d.chosen.expect("someone can investigate");
+    assert!(chosen >= 2, "a detector ({chosen}) was chosen");
+    assert!(matches!(d.bids[0], Bid::Ineligible(_)) && matches!(d.bids[1], Bid::Ineligible(_)));
+    let (_, _, best) = d.chosen_path().unwrap();
+    // Brute force: each eligible sensor's cheapest feasible observation cell,
+    // found by trying every cell as a single goal, has the bid's reward.
+    let cone = problem.tracks[0];
+    for (j, bid) in d.bids.iter().enumerate().skip(2) {
+        let sensor = s.world.sensors[j];
+        let rewards = ctx.reward_field(j, Some(0), false);
+        let start = grid.shape.cell_at(sensor.position).unwrap();
+        let mut cheapest: Option<(f32, usize, f32)> = None;
+        for cell in 0..grid.shape.len() {
+            let p_r = fields.p_r_of(0, j)[cell];
+            if p_r.is_nan() || p_r <= problem.epsilon {
+                continue;
+            }
+            if let SearchOutcome::Found(path) = search
+                .search(&grid, sensor.kind, start, &Goal::Cell(cell), &rewards)
+                .unwrap()
+            {
+                let t =
+                    marcopolo::plan::deploy::target_time_to(&cone, grid.shape.centre_of(cell), now);
+                if path.length / sensor.speed < t && cheapest.is_none_or(|(c, _, _)| path.cost < c)
+                {
+                    cheapest = Some((path.cost, cell, rewards.path_reward(&path)));
+                }
+            }
+        }
+        match (bid, cheapest) {
+            (Bid::Path { path, reward }, Some((cost, _, r))) => {
+                assert!(
+                    (path.cost - cost).abs() < 1e-3,
+                    "sensor {j}: cost {} vs brute force {cost}",
+                    path.cost
+                );
+                assert!(
+                    (reward - r).abs() < 1e-2 * r.abs().max(1.0),
+                    "sensor {j}: reward {reward} vs {r}"
+                );
+                assert!(
+                    *reward <= best + 1e-6,
+                    "sensor {j} has a greater reward than the chosen one"
+                );
+            }
+            (Bid::NoFeasibleGoal, None) => {}
+            (bid, brute) => panic!("sensor {j}: bid {bid:?} but brute force {brute:?}"),
+        }
+    }
+}
+
+#[test]
+fn busy_sensors_do_not_bid() {
+    let s = scenario(&deployment_world(""));
+    let (grid, problem, fields) = cpu_fields(&s);
+    let ctx = PlanContext {
+        world: &s.world,
+        grid: &grid,
+        problem: &problem,
+        fields: &fields,
+        params: &s.plan,
+    };
+    let mut search = GridSearch::new(grid.shape.len());
+    let busy = [false, false, true, true, true];
+    let d = investigate(&ctx, &mut search, 5, &busy, 20.0).unwrap();
+    assert_eq!(d.chosen, None);
+    assert!(d.bids.iter().all(|b| matches!(b, Bid::Ineligible(_))));
+}
+
+#[test]
+fn only_ugvs_pursue() {
+    // Sensor 2 adds the third detection: the track is fully observed.
+    let text = deployment_world("").replace(
+        "sensor = 1 }]",
+        "sensor = 1 }, { t = 30.0, position = [40.0, 42.0], sensor = 3 }]",
+    );
+    let s = scenario(&text);
+    let (grid, problem, fields) = cpu_fields(&s);
+    assert!(!problem.tracks[0].partial);
+    let ctx = PlanContext {
+        world: &s.world,
+        grid: &grid,
+        problem: &problem,
+        fields: &fields,
+        params: &s.plan,
+    };
+    let mut search = GridSearch::new(grid.shape.len());
+    let plan = pursue(&ctx, &mut search, 5, &[false; 5], 30.0).unwrap();
+    let chosen = plan.deployment.chosen.expect("a UGV pursues");
+    assert_eq!(s.world.sensors[chosen].kind, SensorKind::Ugv);
+    for j in [3, 4] {
+        assert!(matches!(
+            plan.deployment.bids[j],
+            Bid::Ineligible("only UGVs pursue")
+        ));
+    }
+    // The paper's policy: the last detection first, then the exit of the line.
+    assert_eq!(plan.waypoints.len(), 2);
+    assert!((plan.waypoints[0] - Vec2::new(40.0, 42.0)).length() < 1e-4);
+    let exit = plan.waypoints[1];
+    assert!(
+        exit.y > 79.0 || exit.x < 1.0 || exit.x > 79.0,
+        "exit {exit} is not on the boundary"
+    );
+    // Nobody else left to pursue: everyone busy.
+    let plan = pursue(
+        &ctx,
+        &mut search,
+        5,
+        &[true, true, true, false, false],
+        30.0,
+    )
+    .unwrap();
+    assert_eq!(plan.deployment.chosen, None);
+}
+
+#[test]
+fn intercept_strategy_meets_the_predicted_track() {
+    // Pursuers three times faster than the ~1 m/s target, so interception exists.
+    let text = deployment_world("[pursuit]\nstrategy = \"intercept\"\n")
+        .replace(
+            "sensor = 1 }]",
+            "sensor = 1 }, { t = 30.0, position = [40.0, 42.0], sensor = 3 }]",
+        )
+        .replace("speed = 1.0", "speed = 3.0");
+    let s = scenario(&text);
+    let (grid, problem, fields) = cpu_fields(&s);
+    let ctx = PlanContext {
+        world: &s.world,
+        grid: &grid,
+        problem: &problem,
+        fields: &fields,
+        params: &s.plan,
+    };
+    let mut search = GridSearch::new(grid.shape.len());
+    let plan = pursue(&ctx, &mut search, 5, &[false; 5], 30.0).unwrap();
+    let j = plan.deployment.chosen.unwrap();
+    let cone = problem.tracks[0];
+    assert_eq!(plan.waypoints.len(), 2, "intercept, then the exit");
+    let meet = plan.waypoints[0];
+    // The meeting point is on the line ahead of the apex, and the pursuer gets
+    // there no later than the target.
+    let f = cone.to_frame(meet);
+    assert!(f.x.abs() < 1e-2 && f.y >= 0.0, "{f}");
+    let pursuer_time = meet.distance(s.world.sensors[j].position) / s.world.sensors[j].speed;
+    let target_time = f.y / cone.speed - (30.0 - cone.last_time) as f32;
+    assert!(
+        pursuer_time <= target_time + 1e-3,
+        "{pursuer_time} > {target_time}"
+    );
+}
+
+fn small_placement_world(seed: u64) -> String {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut sensors = String::new();
+    for i in 0..4 {
+        let kind = if i % 2 == 0 { "ugv" } else { "uav" };
+        sensors += &sensor(
+            kind,
+            rng.random_range(2.0..10.0),
+            rng.random_range(2.0..10.0),
+            if i % 2 == 0 { 4.0 } else { 6.0 },
+        );
+    }
+    sensors +=
+        "[[obstacles]]\npolygon = [[14.0, 14.0], [20.0, 14.0], [20.0, 20.0], [14.0, 20.0]]\n";
+    square(
+        40.0,
+        2.0,
+        "k = 2\nn_theta = 60\nn_rho = 128\nmin_area_coverage = 0.15",
+        &sensors,
+    )
+}
+
+#[test]
+fn placement_keeps_the_constraint_and_never_loses_coverage_of_tracks() {
+    for seed in 0..4 {
+        let s = scenario(&small_placement_world(seed));
+        let report = place(&s, &mut CpuBackend::new(), 20).unwrap();
+        assert!(report.feasible, "seed {seed}: {report:?}");
+        assert!(report.after.area_coverage >= 0.15);
+        if report.before.area_coverage >= 0.15 {
+            assert!(
+                report.after.p_track_k >= report.before.p_track_k,
+                "seed {seed}"
+            );
+        }
+        // The reported scores are those of the reported positions.
+        let mut world = s.world.clone();
+        for (sensor, p) in world.sensors.iter_mut().zip(&report.positions) {
+            sensor.position = *p;
+        }
+        let grid = CellGrid::new(&s);
+        let problem = marcopolo::fields::FieldProblem::for_world(&world, &grid, &s.coverage);
+        let fields = CpuBackend::new().compute(&problem).unwrap();
+        assert!((fields.p_track_k - report.after.p_track_k).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn placement_beats_200_random_feasible_placements_or_comes_within_two_percent() {
+    for seed in 0..3 {
+        let s = scenario(&small_placement_world(seed));
+        let report = place(&s, &mut CpuBackend::new(), 30).unwrap();
+        let grid = CellGrid::new(&s);
+        let mut rng = ChaCha8Rng::seed_from_u64(100 + seed);
+        let mut best_random: f64 = 0.0;
+        let mut feasible = 0;
+        while feasible < 200 {
+            let mut world = s.world.clone();
+            for sensor in &mut world.sensors {
+                let free: Vec<usize> = (0..grid.shape.len())
+                    .filter(|&c| grid.is_free(sensor.kind, c))
+                    .collect();
+                sensor.position = grid.shape.centre_of(free[rng.random_range(0..free.len())]);
+            }
+            let problem = marcopolo::fields::FieldProblem::for_world(&world, &grid, &s.coverage);
+            let f = CpuBackend::new().compute(&problem).unwrap();
+            if f.area_coverage >= s.coverage.min_area_coverage as f64 {
+                feasible += 1;
+                best_random = best_random.max(f.p_track_k);
+            }
+        }
+        assert!(
+            report.after.p_track_k >= 0.98 * best_random,
+            "seed {seed}: placement {} vs best random {best_random}",
+            report.after.p_track_k
+        );
+    }
+}
