@@ -11,7 +11,6 @@ use super::PlanError;
 use crate::grid::CellGrid;
 use crate::world::SensorKind;
 use glam::Vec2;
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 /// What a search is looking for.
@@ -61,40 +60,50 @@ pub enum SearchOutcome {
     },
 }
 
-#[derive(Clone, Copy, PartialEq)]
-struct Entry {
-    f: f32,
+/// A heap entry: f (high 32 bits) over the cell (low 32 bits). f is a
+/// non-negative float, whose bit pattern orders like its value, so one u64
+/// comparison orders by f, then by cell: deterministic and cheap. g is read
+/// from the node: the first entry of a cell to pop carries its best f, hence
+/// its best g (the heuristic is consistent), and later ones are skipped as
+/// the cell is closed by then.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+struct Entry(std::cmp::Reverse<u64>);
+
+impl Entry {
+    #[inline(always)]
+    fn new(f: f32, cell: u32) -> Entry {
+        Entry(std::cmp::Reverse(
+            ((f.to_bits() as u64) << 32) | cell as u64,
+        ))
+    }
+
+    #[inline(always)]
+    fn cell(&self) -> usize {
+        (self.0 .0 & 0xffff_ffff) as usize
+    }
+}
+
+/// Per-cell search state, kept together so a relaxation touches one cache line.
+#[derive(Clone, Copy)]
+struct Node {
     g: f32,
-    cell: u32,
+    length: f32,
+    parent: u32,
+    /// 2·generation when opened in the current search, 2·generation + 1 once
+    /// closed; anything else means untouched.
+    stamp: u32,
 }
 
-impl Eq for Entry {}
-
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        // Min-heap on f; among equal f prefer the larger g (deeper node), then
-        // the lower cell index, so searches are deterministic.
-        other
-            .f
-            .total_cmp(&self.f)
-            .then_with(|| self.g.total_cmp(&other.g))
-            .then_with(|| other.cell.cmp(&self.cell))
-    }
-}
-
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
+const UNTOUCHED: Node = Node {
+    g: f32::INFINITY,
+    length: 0.0,
+    parent: u32::MAX,
+    stamp: 0,
+};
 
 /// Reusable search state for one grid.
 pub struct GridSearch {
-    g: Vec<f32>,
-    length: Vec<f32>,
-    parent: Vec<u32>,
-    stamp: Vec<u32>,
-    closed: Vec<u32>,
+    nodes: Vec<Node>,
     generation: u32,
     heap: BinaryHeap<Entry>,
 }
@@ -103,48 +112,34 @@ impl GridSearch {
     /// Search state for grids of `cells` cells.
     pub fn new(cells: usize) -> GridSearch {
         GridSearch {
-            g: vec![f32::INFINITY; cells],
-            length: vec![0.0; cells],
-            parent: vec![u32::MAX; cells],
-            stamp: vec![0; cells],
-            closed: vec![0; cells],
+            nodes: vec![UNTOUCHED; cells],
             generation: 0,
             heap: BinaryHeap::new(),
         }
     }
 
     fn next_generation(&mut self) {
-        self.generation = self.generation.wrapping_add(1);
-        if self.generation == 0 {
-            // After 2³² searches, really clear once.
-            self.stamp.iter_mut().for_each(|s| *s = 0);
-            self.closed.iter_mut().for_each(|s| *s = 0);
+        self.generation += 1;
+        if self.generation >= u32::MAX / 2 {
+            // After 2³¹ searches, really clear once.
+            self.nodes.iter_mut().for_each(|n| *n = UNTOUCHED);
             self.generation = 1;
         }
         self.heap.clear();
     }
 
-    #[inline(always)]
-    fn g_of(&self, cell: usize) -> f32 {
-        if self.stamp[cell] == self.generation {
-            self.g[cell]
-        } else {
-            f32::INFINITY
-        }
-    }
-
     /// The cheapest path for `kind` from `start` to `goal` under `costs`.
     /// Start (and a single goal cell) must be free for `kind`.
-    pub fn search(
+    pub fn search<C: CostModel + ?Sized>(
         &mut self,
         grid: &CellGrid,
         kind: SensorKind,
         start: usize,
         goal: &Goal<'_>,
-        costs: &dyn CostModel,
+        costs: &C,
     ) -> Result<SearchOutcome, PlanError> {
         let cells = grid.shape.len();
-        if self.g.len() != cells {
+        if self.nodes.len() != cells {
             *self = GridSearch::new(cells);
         }
         if start >= cells || !grid.is_free(kind, start) {
@@ -171,8 +166,13 @@ impl GridSearch {
             Goal::Mask(m) => mask_bounds(grid, m),
             _ => None,
         };
-        let heuristic = |cell: usize| -> f32 {
-            let p = grid.shape.centre_of(cell);
+        let shape = grid.shape;
+        // Evaluated on cell coordinates: no division in the inner loop.
+        let heuristic = |x: usize, y: usize| -> f32 {
+            if per_length == 0.0 {
+                return 0.0;
+            }
+            let p = shape.centre(x, y);
             match (target, mask_box) {
                 (Some(t), _) => per_length * p.distance(t),
                 (None, Some((lo, hi))) => per_length * (p - p.clamp(lo, hi)).length(),
@@ -186,45 +186,84 @@ impl GridSearch {
         };
 
         self.next_generation();
-        let generation = self.generation;
-        self.stamp[start] = generation;
-        self.g[start] = 0.0;
-        self.length[start] = 0.0;
-        self.parent[start] = u32::MAX;
-        self.heap.push(Entry {
-            f: heuristic(start),
+        let open = 2 * self.generation;
+        let closed = open + 1;
+        let nx = shape.nx;
+        let ny = shape.ny;
+        self.nodes[start] = Node {
             g: 0.0,
-            cell: start as u32,
-        });
+            length: 0.0,
+            parent: u32::MAX,
+            stamp: open,
+        };
+        self.heap
+            .push(Entry::new(heuristic(start % nx, start / nx), start as u32));
+        let free = grid.free_mask(kind);
+        let h = shape.cell;
+        let diagonal = h * std::f32::consts::SQRT_2;
         let mut expansions = 0usize;
-        while let Some(Entry { g, cell, .. }) = self.heap.pop() {
-            let cell = cell as usize;
-            if self.closed[cell] == generation || g > self.g_of(cell) {
+        while let Some(entry) = self.heap.pop() {
+            let cell = entry.cell();
+            let node = self.nodes[cell];
+            if node.stamp == closed {
                 continue; // stale entry
             }
-            self.closed[cell] = generation;
+            let g = node.g;
+            self.nodes[cell].stamp = closed;
             expansions += 1;
-            if is_goal(cell, self.length[cell]) {
+            if is_goal(cell, node.length) {
                 return Ok(SearchOutcome::Found(self.path_to(grid, cell, expansions)));
             }
-            for (next, len) in grid.neighbours(kind, cell) {
-                if self.closed[next] == generation {
-                    continue;
-                }
-                let edge = costs.edge(cell, next, len);
-                debug_assert!(edge >= 0.0, "negative edge cost {edge}");
-                let candidate = g + edge;
-                if candidate < self.g_of(next) {
-                    self.stamp[next] = generation;
-                    self.g[next] = candidate;
-                    self.length[next] = self.length[cell] + len;
-                    self.parent[next] = cell as u32;
-                    self.heap.push(Entry {
-                        f: candidate + heuristic(next),
-                        g: candidate,
-                        cell: next as u32,
-                    });
-                }
+            // The 8-neighbourhood inline (same rule as CellGrid::neighbours:
+            // no diagonal past a blocked orthogonal cell).
+            let (x, y) = (cell % nx, cell / nx);
+            let left = x > 0 && free[cell - 1] != 0;
+            let right = x + 1 < nx && free[cell + 1] != 0;
+            let down = y > 0 && free[cell - nx] != 0;
+            let up = y + 1 < ny && free[cell + nx] != 0;
+            // A macro rather than a closure: it must inline into this loop.
+            macro_rules! relax {
+                ($next:expr, $x:expr, $y:expr, $len:expr) => {{
+                    let next = $next;
+                    let n = &mut self.nodes[next];
+                    if n.stamp != closed {
+                        let candidate = g + costs.edge(cell, next, $len);
+                        if n.stamp != open || candidate < n.g {
+                            *n = Node {
+                                g: candidate,
+                                length: node.length + $len,
+                                parent: cell as u32,
+                                stamp: open,
+                            };
+                            self.heap
+                                .push(Entry::new(candidate + heuristic($x, $y), next as u32));
+                        }
+                    }
+                }};
+            }
+            if right {
+                relax!(cell + 1, x + 1, y, h);
+            }
+            if left {
+                relax!(cell - 1, x - 1, y, h);
+            }
+            if up {
+                relax!(cell + nx, x, y + 1, h);
+            }
+            if down {
+                relax!(cell - nx, x, y - 1, h);
+            }
+            if right && up && free[cell + nx + 1] != 0 {
+                relax!(cell + nx + 1, x + 1, y + 1, diagonal);
+            }
+            if right && down && free[cell + 1 - nx] != 0 {
+                relax!(cell + 1 - nx, x + 1, y - 1, diagonal);
+            }
+            if left && up && free[cell + nx - 1] != 0 {
+                relax!(cell + nx - 1, x - 1, y + 1, diagonal);
+            }
+            if left && down && free[cell - nx - 1] != 0 {
+                relax!(cell - nx - 1, x - 1, y - 1, diagonal);
             }
         }
         Ok(SearchOutcome::NoPath { expansions })
@@ -233,16 +272,16 @@ impl GridSearch {
     fn path_to(&self, grid: &CellGrid, goal: usize, expansions: usize) -> Path {
         let mut cells = vec![goal];
         let mut at = goal;
-        while self.parent[at] != u32::MAX {
-            at = self.parent[at] as usize;
+        while self.nodes[at].parent != u32::MAX {
+            at = self.nodes[at].parent as usize;
             cells.push(at);
         }
         cells.reverse();
         Path {
             points: cells.iter().map(|&c| grid.shape.centre_of(c)).collect(),
             cells,
-            cost: self.g[goal],
-            length: self.length[goal],
+            cost: self.nodes[goal].g,
+            length: self.nodes[goal].length,
             expansions,
         }
     }
