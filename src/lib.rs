@@ -42,7 +42,10 @@
 #![warn(missing_docs)]
 
 pub mod fields;
+pub mod game;
 pub mod grid;
+pub mod hybrid;
 pub mod io;
 pub mod plan;
+pub mod render;
 pub mod world;

@@ -70,7 +70,7 @@ fn coverage_json_has_the_promised_keys() {
     assert_eq!(v["grid"]["nx"], 100);
     assert_eq!(v["grid"]["ny"], 75);
     assert_eq!(v["grid"]["cell"], 2.0);
-    assert_eq!(v["sensors"].as_array().unwrap().len(), 8);
+    assert_eq!(v["sensors"].as_array().unwrap().len(), 10);
     assert_eq!(v["tracks"][0]["partially_observed"], true);
 }
 
@@ -103,7 +103,7 @@ fn fields_out_writes_numpy_arrays_of_the_documented_shapes() {
     );
     assert_eq!(
         npy_header(&out_dir.join("gain.npy")),
-        ("<f4".into(), vec![8, 75, 100])
+        ("<f4".into(), vec![10, 75, 100])
     );
     assert_eq!(
         npy_header(&out_dir.join("free.npy")),
@@ -111,15 +111,15 @@ fn fields_out_writes_numpy_arrays_of_the_documented_shapes() {
     );
     assert_eq!(
         npy_header(&out_dir.join("p_r.npy")),
-        ("<f4".into(), vec![1, 8, 75, 100])
+        ("<f4".into(), vec![1, 10, 75, 100])
     );
     assert_eq!(
         npy_header(&out_dir.join("ctarget.npy")),
-        ("|u1".into(), vec![1, 8, 75, 100])
+        ("|u1".into(), vec![1, 10, 75, 100])
     );
     assert_eq!(
         npy_header(&out_dir.join("observation.npy")),
-        ("|u1".into(), vec![8, 75, 100])
+        ("|u1".into(), vec![10, 75, 100])
     );
 }
 
@@ -129,7 +129,7 @@ fn bad_scenario_exits_nonzero_with_the_message_and_no_backtrace() {
     let path = dir.path().join("bad.toml");
     let text = std::fs::read_to_string(scenario_path("figure2.toml"))
         .unwrap()
-        .replacen("radius = 8.0", "radius = -1.0", 1);
+        .replacen("radius = 10.0", "radius = -1.0", 1);
     std::fs::write(&path, text).unwrap();
     let out = marcopolo(&["coverage", path.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
@@ -152,7 +152,7 @@ fn unknown_key_from_the_cli_names_line_and_column() {
     let path = dir.path().join("typo.toml");
     let text = std::fs::read_to_string(scenario_path("figure2.toml"))
         .unwrap()
-        .replacen("speed = 2.0", "sped = 2.0", 1);
+        .replacen("speed = 2.5", "sped = 2.5", 1);
     std::fs::write(&path, text).unwrap();
     let out = marcopolo(&["coverage", path.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));

@@ -3,9 +3,11 @@
 //! Commands print human text by default and one JSON object with `--json`.
 //! Errors travel up as `anyhow` chains; `main` prints them without a backtrace.
 
+mod batch;
 mod bench;
 mod coverage;
 mod plan;
+mod sim;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use marcopolo::fields::select::BackendChoice;
@@ -25,6 +27,12 @@ pub struct Cli {
 pub enum Command {
     /// Evaluate track coverage, gain, area coverage and P_R fields of a scenario.
     Coverage(coverage::CoverageArgs),
+    /// Run the game: targets, detections, deployments, captures.
+    Sim(sim::SimArgs),
+    /// Monte Carlo: many seeded runs (sharded if asked), one summary line each.
+    Batch(batch::BatchArgs),
+    /// Statistics (mean, spread, 95% intervals) and a figure over batch outputs.
+    Report(batch::ReportArgs),
     /// Plan one sensor's A* path to a point over the reward costs.
     Plan(plan::PlanArgs),
     /// Place the sensors to maximise P_S^k subject to area coverage ≥ A_min.
@@ -65,6 +73,9 @@ impl BackendArg {
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Coverage(args) => coverage::run(args),
+        Command::Sim(args) => sim::run(args),
+        Command::Batch(args) => batch::run_batch(args),
+        Command::Report(args) => batch::run_report(args),
         Command::Plan(args) => plan::run_plan(args),
         Command::Place(args) => plan::run_place(args),
         Command::Bench(cmd) => bench::run(cmd),

@@ -7,6 +7,7 @@
 //! elsewhere (`grid`, `fields`).
 
 mod error;
+mod game_params;
 pub mod heading;
 mod plan_params;
 mod polygon;
@@ -17,6 +18,7 @@ mod track;
 mod validate;
 
 pub use error::ScenarioError;
+pub use game_params::{GameParams, GameSetup, NoiseParams, SensorStrategy, TargetParams};
 pub use plan_params::{
     InvestigationParams, PlanParams, PursuitParams, PursuitStrategy, RewardWeights,
 };

@@ -6,6 +6,7 @@
 //! before anyone builds it.
 
 use super::error::ScenarioError;
+use super::game_params::{self, GameFile, GameSetup, NoiseFile, TargetsFile};
 use super::plan_params::{self, InvestigationFile, PlanParams, PursuitFile, RewardFile};
 use super::polygon::Polygon;
 use super::sensor::{Sensor, SensorKind};
@@ -86,6 +87,8 @@ pub struct Scenario {
     pub coverage: CoverageParams,
     /// Reward, pursuit and investigation parameters.
     pub plan: PlanParams,
+    /// Targets, game loop and noise.
+    pub game: GameSetup,
 }
 
 // ---- the file format -------------------------------------------------------
@@ -110,6 +113,12 @@ struct ScenarioFile {
     pursuit: PursuitFile,
     #[serde(default)]
     investigation: InvestigationFile,
+    #[serde(default)]
+    targets: TargetsFile,
+    #[serde(default)]
+    game: GameFile,
+    #[serde(default)]
+    noise: NoiseFile,
 }
 
 #[derive(Debug, Deserialize)]
@@ -320,6 +329,7 @@ impl ScenarioFile {
         }
 
         let plan = plan_params::validate(&self.reward, &self.pursuit, &self.investigation)?;
+        let game = game_params::validate(&self.targets, &self.game, &self.noise)?;
         let world = World {
             area,
             obstacles,
@@ -333,6 +343,7 @@ impl ScenarioFile {
             grid,
             coverage,
             plan,
+            game,
         })
     }
 }

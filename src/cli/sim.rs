@@ -1,0 +1,98 @@
+//! `marcopolo sim`: one game run, its summary, trace and picture.
+
+use super::BackendArg;
+use anyhow::Context;
+use marcopolo::game::Game;
+use marcopolo::render::{render_file, FieldOverlay};
+use marcopolo::world::Scenario;
+use std::io::BufWriter;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Arguments of `marcopolo sim`.
+#[derive(Debug, clap::Args)]
+pub struct SimArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// Seed (default: the scenario's `[game] seed`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Field backend.
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: BackendArg,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the JSON Lines trace here.
+    #[arg(long, value_name = "FILE")]
+    pub trace: Option<PathBuf>,
+    /// Draw the final state (Figure 2 style) as .svg or .png.
+    #[arg(long, value_name = "FILE")]
+    pub render: Option<PathBuf>,
+    /// Overlay a heat map on the rendering.
+    #[arg(long, value_enum, requires = "render")]
+    pub render_field: Option<FieldOverlay>,
+}
+
+pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
+    let scenario = Scenario::load(&args.scenario)
+        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    if let Some(path) = &args.render {
+        marcopolo::render::check_extension(path)?;
+    }
+    let seed = args.seed.unwrap_or(scenario.game.game.seed);
+    let mut backend = args.backend.open()?;
+    let mut trace_file = match &args.trace {
+        Some(path) => Some(BufWriter::new(
+            std::fs::File::create(path)
+                .with_context(|| format!("cannot create {}", path.display()))?,
+        )),
+        None => None,
+    };
+    let started = Instant::now();
+    let sink = trace_file.as_mut().map(|w| w as &mut dyn std::io::Write);
+    let game = Game::new(&scenario, backend.as_mut(), seed, sink)?;
+    let (summary, final_state) = game.run()?;
+    let wall = started.elapsed().as_secs_f64();
+    drop(trace_file);
+    if let Some(path) = &args.render {
+        render_file(path, &scenario, &final_state, args.render_field)
+            .with_context(|| format!("cannot render {}", path.display()))?;
+    }
+    if args.json {
+        let mut v = serde_json::to_value(&summary)?;
+        v["wall_s"] = serde_json::json!(wall);
+        v["real_time_factor"] = serde_json::json!(summary.sim_time / wall.max(1e-9));
+        v["backend"] = serde_json::json!(backend.name());
+        println!("{}", serde_json::to_string(&v)?);
+    } else {
+        println!(
+            "{}: seed {seed}, {:.0} s simulated in {:.2} s ({:.0}× real time, backend {})",
+            args.scenario.display(),
+            summary.sim_time,
+            wall,
+            summary.sim_time / wall.max(1e-9),
+            backend.name()
+        );
+        println!(
+            "targets: {} entered, {} detected, {} captured, {} escaped",
+            summary.targets_entered,
+            summary.targets_detected,
+            summary.targets_captured,
+            summary.targets_escaped
+        );
+        println!(
+            "detections {}, investigations {} ({} succeeded), pursuits {}",
+            summary.detections,
+            summary.investigations,
+            summary.investigations_succeeded,
+            summary.pursuits
+        );
+        match summary.mean_capture_time {
+            Some(m) => println!("mean time from entry to capture: {m:.1} s"),
+            None => println!("no captures"),
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,27 @@
+//! The game (SPEC §7, the paper's Figure 3): targets crossing S, sensors
+//! detecting them, investigation and pursuit deployments, captures.
+//!
+//! Built on [`crate::hybrid`]: every target and sensor is an
+//! [`Execution`](crate::hybrid::Execution) of [`target::TargetAutomaton`] or
+//! [`sensor::SensorAutomaton`], and the team is a mobile hybrid network whose
+//! communication and sensing graphs are rebuilt every step. Each step follows
+//! Figure 3: targets (heading changes, motion, noise), then sensors (map
+//! refresh, motion with one-step collision look-ahead, detection, network
+//! update, captures), then deployments on new detections. All randomness
+//! comes from one ChaCha8 generator seeded by `[game] seed`: the same scenario
+//! and seed give the same run, trace and summary.
+//!
+//! Modelling choices where SPEC is silent (documented in the README too):
+//! detections travel over G_c and are held by a sensor with no neighbour
+//! until it has one; the team's knowledge is shared (the paper's sensors are
+//! fully connected); a sensor back in Sensing watches from where it is; any
+//! UGV within the capture radius captures; velocity noise that would break
+//! v·v₀ > 0 is dropped for that step.
+
+mod run;
+pub mod sensor;
+pub mod target;
+pub mod trace;
+
+pub use run::{FinalState, Game, GameError, SensorView, TargetView};
+pub use trace::{Record, Summary};

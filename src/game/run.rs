@@ -1,0 +1,1134 @@
+//! The game loop itself: state, one step in Figure 3's order, and the run.
+
+use super::sensor::{SensorAutomaton, SensorInput, SensorMode, SensorState, Task};
+use super::target::{TargetAutomaton, TargetInput, TargetMode, TargetState};
+use super::trace::{AgentState, GridInfo, Record, SensorInfo, Summary, TRACE_VERSION};
+use crate::fields::ctarget::TrackCone;
+use crate::fields::{FieldBackend, FieldError, FieldProblem, FieldSet};
+use crate::grid::CellGrid;
+use crate::hybrid::network::Network;
+use crate::hybrid::{Execution, HybridAutomaton};
+use crate::plan::deploy::{investigate, sweep_waypoints, PlanContext};
+use crate::plan::pursuit::pursue;
+use crate::plan::{nearest_free_cell, Goal, GridSearch, PlanError, SearchOutcome};
+use crate::world::heading::draw_heading;
+use crate::world::{Detection, Scenario, SensorKind, SensorStrategy, Track, World};
+use glam::Vec2;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Exp, Normal};
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
+use std::io::Write;
+
+/// Why a game could not run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum GameError {
+    /// Field evaluation failed.
+    #[error(transparent)]
+    Fields(#[from] FieldError),
+    /// Planning failed.
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    /// Writing the trace failed.
+    #[error("writing the trace: {0}")]
+    Trace(#[from] std::io::Error),
+}
+
+/// What the fields were computed for (sensor positions, knowledge version),
+/// the problem and the fields.
+type CachedFields = ((Vec<[u32; 2]>, u64), FieldProblem, FieldSet);
+
+struct TargetAgent {
+    id: u64,
+    run: Execution<TargetAutomaton>,
+    trail: Vec<Vec2>,
+    captured_by: Option<usize>,
+}
+
+struct SensorAgent {
+    automaton: SensorAutomaton,
+    run: Execution<SensorAutomaton>,
+    radius: f32,
+    speed: f32,
+    route: VecDeque<Vec2>,
+    goals: VecDeque<Vec2>,
+    task: Task,
+    task_until: f64,
+    outbox: Vec<(u64, Detection)>,
+}
+
+/// What a sensor looks like from outside.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorView {
+    /// Kind.
+    pub kind: SensorKind,
+    /// Position.
+    pub position: Vec2,
+    /// Radius.
+    pub radius: f32,
+    /// Mode.
+    pub mode: SensorMode,
+    /// Task.
+    pub task: Task,
+}
+
+/// What a target looks like from outside.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TargetView {
+    /// Id.
+    pub id: u64,
+    /// Mode.
+    pub mode: TargetMode,
+    /// State (position, velocity, entry heading).
+    pub state: TargetState,
+    /// Positions sampled along the way.
+    pub trail: Vec<Vec2>,
+}
+
+/// The state at the end of a run, for rendering.
+#[derive(Debug, Clone)]
+pub struct FinalState {
+    /// Sensors.
+    pub sensors: Vec<SensorView>,
+    /// Targets that entered.
+    pub targets: Vec<TargetView>,
+    /// Cones of the known partially-observed tracks.
+    pub cones: Vec<TrackCone>,
+    /// The latest fields, if any were computed.
+    pub fields: Option<FieldSet>,
+}
+
+/// One game run.
+pub struct Game<'a> {
+    scenario: &'a Scenario,
+    grid: CellGrid,
+    rng: ChaCha8Rng,
+    backend: &'a mut dyn FieldBackend,
+    search: GridSearch,
+    t: f64,
+    steps: u64,
+    targets: Vec<TargetAgent>,
+    sensors: Vec<SensorAgent>,
+    known: BTreeMap<u64, Track>,
+    knowledge_version: u64,
+    detected: BTreeSet<(usize, u64)>,
+    investigator: BTreeMap<u64, usize>,
+    pursuer: BTreeMap<u64, usize>,
+    fields: Option<CachedFields>,
+    next_refresh: f64,
+    next_state: f64,
+    coverage_samples: Vec<(f64, f64)>,
+    summary: Summary,
+    trace: Option<&'a mut dyn Write>,
+}
+
+impl<'a> Game<'a> {
+    /// Sets a game up: targets drawn, sensors placed (optionally by
+    /// placement), header written to `trace`.
+    pub fn new(
+        scenario: &'a Scenario,
+        backend: &'a mut dyn FieldBackend,
+        seed: u64,
+        trace: Option<&'a mut dyn Write>,
+    ) -> Result<Game<'a>, GameError> {
+        let grid = CellGrid::new(scenario);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let setup = &scenario.game;
+        let mut positions: Vec<Vec2> = scenario.world.sensors.iter().map(|s| s.position).collect();
+        if setup.game.initial_placement {
+            let report = crate::plan::placement::place(scenario, backend, 20)?;
+            positions = report.positions;
+        }
+        let v_max_target = setup.targets.speed[1];
+        if scenario
+            .world
+            .sensors
+            .iter()
+            .any(|s| s.speed <= v_max_target)
+        {
+            tracing::warn!(
+                "some sensors are not faster than the fastest target (SPEC §2 requires v_P > v_T)"
+            );
+        }
+        let sensors = scenario
+            .world
+            .sensors
+            .iter()
+            .zip(&positions)
+            .map(|(s, &p)| SensorAgent {
+                automaton: SensorAutomaton { kind: s.kind },
+                run: Execution::new(
+                    SensorMode::Sensing,
+                    SensorState {
+                        position: p,
+                        distance: 0.0,
+                    },
+                    0.0,
+                ),
+                radius: s.radius,
+                speed: s.speed,
+                route: VecDeque::new(),
+                goals: VecDeque::new(),
+                task: Task::Idle,
+                task_until: f64::INFINITY,
+                outbox: Vec::new(),
+            })
+            .collect();
+        let targets = draw_targets(scenario, &mut rng);
+        let summary = Summary {
+            seed,
+            strategy: format!("{:?}", setup.game.strategy).to_lowercase(),
+            targets_entered: 0,
+            targets_detected: 0,
+            targets_partially_observed: 0,
+            targets_fully_observed: 0,
+            targets_captured: 0,
+            targets_escaped: 0,
+            detections: 0,
+            investigations: 0,
+            investigations_succeeded: 0,
+            pursuits: 0,
+            mean_capture_time: None,
+            capture_times: Vec::new(),
+            sim_time: 0.0,
+            steps: 0,
+            distance_per_sensor: Vec::new(),
+            mean_p_track_k: 0.0,
+            mean_area_coverage: 0.0,
+        };
+        let cells = grid.shape.len();
+        let mut game = Game {
+            scenario,
+            grid,
+            rng,
+            backend,
+            search: GridSearch::new(cells),
+            t: 0.0,
+            steps: 0,
+            targets,
+            sensors,
+            known: BTreeMap::new(),
+            knowledge_version: 0,
+            detected: BTreeSet::new(),
+            investigator: BTreeMap::new(),
+            pursuer: BTreeMap::new(),
+            fields: None,
+            next_refresh: 0.0,
+            next_state: 0.0,
+            coverage_samples: Vec::new(),
+            summary,
+            trace,
+        };
+        game.write_header(seed)?;
+        Ok(game)
+    }
+
+    fn emit(&mut self, record: &Record) -> Result<(), GameError> {
+        if let Some(out) = self.trace.as_deref_mut() {
+            serde_json::to_writer(&mut *out, record).map_err(std::io::Error::from)?;
+            out.write_all(b"\n")?;
+        }
+        Ok(())
+    }
+
+    fn write_header(&mut self, seed: u64) -> Result<(), GameError> {
+        let world = &self.scenario.world;
+        let poly =
+            |p: &crate::world::Polygon| p.vertices().iter().map(|v| [v.x, v.y]).collect::<Vec<_>>();
+        let header = Record::Header {
+            version: TRACE_VERSION,
+            seed,
+            dt: self.scenario.game.game.dt,
+            duration: self.scenario.game.game.duration,
+            k: self.scenario.coverage.k,
+            strategy: self.summary.strategy.clone(),
+            area: poly(&world.area),
+            obstacles: world.obstacles.iter().map(poly).collect(),
+            zones: world.zones.iter().map(poly).collect(),
+            sensors: self
+                .sensors
+                .iter()
+                .enumerate()
+                .map(|(id, s)| SensorInfo {
+                    id,
+                    kind: s.automaton.kind.name(),
+                    radius: s.radius,
+                    speed: s.speed,
+                    position: s.run.state.position.to_array(),
+                })
+                .collect(),
+            grid: GridInfo {
+                nx: self.grid.shape.nx,
+                ny: self.grid.shape.ny,
+                cell: self.grid.shape.cell,
+                origin: self.grid.shape.origin.to_array(),
+            },
+            capture_radius: self.scenario.plan.pursuit.capture_radius,
+        };
+        self.emit(&header)
+    }
+
+    /// Current time.
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The cell grid of the run.
+    pub fn grid(&self) -> &CellGrid {
+        &self.grid
+    }
+
+    /// Sensors now.
+    pub fn sensors(&self) -> Vec<SensorView> {
+        self.sensors
+            .iter()
+            .map(|s| SensorView {
+                kind: s.automaton.kind,
+                position: s.run.state.position,
+                radius: s.radius,
+                mode: s.run.mode,
+                task: s.task,
+            })
+            .collect()
+    }
+
+    /// Targets now (every target drawn, entered or not).
+    pub fn targets(&self) -> Vec<TargetView> {
+        self.targets
+            .iter()
+            .map(|t| TargetView {
+                id: t.id,
+                mode: t.run.mode,
+                state: t.run.state.clone(),
+                trail: t.trail.clone(),
+            })
+            .collect()
+    }
+
+    /// The hybrid executions' time sets and transitions, for checking.
+    pub fn executions(
+        &self,
+    ) -> (
+        Vec<&Execution<SensorAutomaton>>,
+        Vec<&Execution<TargetAutomaton>>,
+    ) {
+        (
+            self.sensors.iter().map(|s| &s.run).collect(),
+            self.targets.iter().map(|t| &t.run).collect(),
+        )
+    }
+
+    /// Runs to the scenario's duration and returns the summary.
+    pub fn run(mut self) -> Result<(Summary, FinalState), GameError> {
+        while self.t + 1e-9 < self.scenario.game.game.duration {
+            self.step()?;
+        }
+        self.finish()
+    }
+
+    /// Ends the run: the summary record and the final state.
+    pub fn finish(mut self) -> Result<(Summary, FinalState), GameError> {
+        self.summary.sim_time = self.t;
+        self.summary.steps = self.steps;
+        self.summary.distance_per_sensor =
+            self.sensors.iter().map(|s| s.run.state.distance).collect();
+        let times = &self.summary.capture_times;
+        self.summary.mean_capture_time =
+            (!times.is_empty()).then(|| times.iter().sum::<f64>() / times.len() as f64);
+        let n = self.coverage_samples.len().max(1) as f64;
+        self.summary.mean_p_track_k = self.coverage_samples.iter().map(|c| c.0).sum::<f64>() / n;
+        self.summary.mean_area_coverage =
+            self.coverage_samples.iter().map(|c| c.1).sum::<f64>() / n;
+        let k = self.scenario.coverage.k as usize;
+        let mut per_target: BTreeMap<u64, usize> = BTreeMap::new();
+        for &(_, target) in &self.detected {
+            *per_target.entry(target).or_default() += 1;
+        }
+        self.summary.targets_detected = per_target.len() as u32;
+        self.summary.targets_partially_observed = per_target
+            .values()
+            .filter(|&&c| c >= k.saturating_sub(1).max(1))
+            .count() as u32;
+        self.summary.targets_fully_observed =
+            per_target.values().filter(|&&c| c >= k).count() as u32;
+        let summary = self.summary.clone();
+        self.emit(&Record::Summary(summary.clone()))?;
+        if let Some(out) = self.trace.as_deref_mut() {
+            out.flush()?;
+        }
+        let cones = self
+            .known_cones()
+            .into_iter()
+            .filter(|c| c.partial)
+            .collect();
+        let final_state = FinalState {
+            sensors: self.sensors(),
+            targets: self
+                .targets()
+                .into_iter()
+                .filter(|t| t.mode != TargetMode::Entering)
+                .collect(),
+            cones,
+            fields: self.fields.take().map(|f| f.2),
+        };
+        Ok((summary, final_state))
+    }
+
+    /// One step of Figure 3.
+    pub fn step(&mut self) -> Result<(), GameError> {
+        let dt = self.scenario.game.game.dt;
+        self.step_targets(dt)?;
+        self.step_sensors(dt)?;
+        self.t += dt;
+        self.steps += 1;
+        if self.t + 1e-9 >= self.next_state {
+            self.next_state += self.scenario.game.game.state_interval;
+            self.record_state()?;
+        }
+        Ok(())
+    }
+
+    fn record_state(&mut self) -> Result<(), GameError> {
+        let sensors = self
+            .sensors
+            .iter()
+            .enumerate()
+            .map(|(id, s)| AgentState {
+                id: id as u64,
+                position: s.run.state.position.to_array(),
+                mode: s.run.mode,
+            })
+            .collect();
+        let targets = self
+            .targets
+            .iter()
+            .filter(|t| {
+                matches!(
+                    t.run.mode,
+                    TargetMode::Active | TargetMode::AvoidingObstacles
+                )
+            })
+            .map(|t| AgentState {
+                id: t.id,
+                position: t.run.state.position.to_array(),
+                mode: t.run.mode,
+            })
+            .collect();
+        self.emit(&Record::State {
+            t: self.t,
+            sensors,
+            targets,
+        })
+    }
+
+    fn mode_record(
+        &mut self,
+        agent: &'static str,
+        id: u64,
+        from: impl std::fmt::Debug,
+        to: impl std::fmt::Debug,
+    ) -> Result<(), GameError> {
+        let name = |m: String| snake(&m);
+        self.emit(&Record::Mode {
+            t: self.t,
+            agent,
+            id,
+            from: name(format!("{from:?}")),
+            to: name(format!("{to:?}")),
+        })
+    }
+
+    // ---- targets ------------------------------------------------------------
+
+    fn step_targets(&mut self, dt: f64) -> Result<(), GameError> {
+        let setup = self.scenario.game;
+        let world = &self.scenario.world;
+        let pos_noise = Normal::new(0.0, setup.noise.position.max(0.0)).expect("σ ≥ 0");
+        let vel_noise = Normal::new(0.0, setup.noise.velocity.max(0.0)).expect("σ ≥ 0");
+        let mut events = Vec::new();
+        for i in 0..self.targets.len() {
+            let (mode, state) = (self.targets[i].run.mode, self.targets[i].run.state.clone());
+            let mut input = TargetInput {
+                t: self.t,
+                ..TargetInput::default()
+            };
+            let moving = matches!(mode, TargetMode::Active | TargetMode::AvoidingObstacles);
+            let about_to_enter = mode == TargetMode::Entering && self.t >= state.entry_time;
+            if moving || about_to_enter {
+                let mut velocity = state.velocity;
+                if moving && self.t >= state.next_turn {
+                    let base = state.heading0.y.atan2(state.heading0.x) as f64;
+                    let theta = draw_heading(base, &mut self.rng) as f32;
+                    let speed = self
+                        .rng
+                        .random_range(setup.targets.speed[0]..=setup.targets.speed[1]);
+                    let next = self.t
+                        + self.rng.random_range(
+                            setup.targets.heading_interval[0]..=setup.targets.heading_interval[1],
+                        ) as f64;
+                    velocity = Vec2::new(theta.cos(), theta.sin()) * speed;
+                    input.turn = Some((velocity, next));
+                }
+                let ahead = state.position + velocity * dt as f32;
+                input.blocked_ahead = moving && world.obstacles.iter().any(|o| o.contains(ahead));
+                if input.blocked_ahead {
+                    input.steer = free_heading(world, &state, velocity, dt);
+                }
+                let noise = (
+                    Vec2::new(
+                        pos_noise.sample(&mut self.rng),
+                        pos_noise.sample(&mut self.rng),
+                    ),
+                    Vec2::new(
+                        vel_noise.sample(&mut self.rng),
+                        vel_noise.sample(&mut self.rng),
+                    ),
+                );
+                let moved = state.position + input.steer.unwrap_or(velocity) * dt as f32 + noise.0;
+                input.noise_blocked = world.obstacles.iter().any(|o| o.contains(moved));
+                input.noise = noise;
+                input.outside = moving && !world.area.contains(state.position);
+                input.captured_by = self.targets[i].captured_by;
+            }
+            let target = &mut self.targets[i];
+            let switched = target.run.step(&TargetAutomaton, &input, dt);
+            if let Some((from, to)) = switched {
+                events.push((target.id, from, to, target.run.state.position));
+            }
+            if matches!(
+                target.run.mode,
+                TargetMode::Active | TargetMode::AvoidingObstacles
+            ) && (self.steps.is_multiple_of(4) || switched.is_some())
+            {
+                target.trail.push(target.run.state.position);
+            }
+        }
+        for (id, from, to, position) in events {
+            self.mode_record("target", id, from, to)?;
+            match to {
+                TargetMode::Active if from == TargetMode::Entering => {
+                    self.summary.targets_entered += 1;
+                    self.emit(&Record::Enter {
+                        t: self.t,
+                        target: id,
+                        position: position.to_array(),
+                    })?;
+                }
+                TargetMode::Escaped => {
+                    self.summary.targets_escaped += 1;
+                    self.emit(&Record::Escape {
+                        t: self.t,
+                        target: id,
+                    })?;
+                    self.release_tasks(id);
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
+    // ---- sensors ------------------------------------------------------------
+
+    fn step_sensors(&mut self, dt: f64) -> Result<(), GameError> {
+        let setup = self.scenario.game.game;
+        if self.t + 1e-9 >= self.next_refresh {
+            self.next_refresh += setup.map_refresh;
+            let (p, a) = {
+                let fields = self.fresh_fields()?;
+                (fields.p_track_k, fields.area_coverage)
+            };
+            self.coverage_samples.push((p, a));
+            self.emit(&Record::Coverage {
+                t: self.t,
+                p_track_k: p,
+                area_coverage: a,
+            })?;
+        }
+        self.expire_tasks();
+        // Motion: desired controls, then one-step look-ahead.
+        let mut controls: Vec<Vec2> = Vec::with_capacity(self.sensors.len());
+        for j in 0..self.sensors.len() {
+            let u = self.control(j, dt)?;
+            controls.push(u);
+        }
+        let next: Vec<Vec2> = self
+            .sensors
+            .iter()
+            .zip(&controls)
+            .map(|(s, u)| s.run.state.position + *u * dt as f32)
+            .collect();
+        let mut conflict = vec![false; self.sensors.len()];
+        for i in 0..self.sensors.len() {
+            for j in (i + 1)..self.sensors.len() {
+                let moving = controls[i] != Vec2::ZERO || controls[j] != Vec2::ZERO;
+                if moving && next[i].distance(next[j]) < setup.min_separation {
+                    conflict[i] = true; // the lower id yields
+                }
+            }
+        }
+        let mut switches = Vec::new();
+        for (j, sensor) in self.sensors.iter_mut().enumerate() {
+            let u = if conflict[j] { Vec2::ZERO } else { controls[j] };
+            let input = SensorInput {
+                u,
+                conflict: conflict[j],
+                has_message: !sensor.outbox.is_empty(),
+                task: sensor.task,
+            };
+            if let Some(s) = sensor.run.step(&sensor.automaton, &input, dt) {
+                switches.push((j, s));
+            }
+            if u != Vec2::ZERO {
+                // Consume the part of the route this step covered.
+                while sensor
+                    .route
+                    .front()
+                    .is_some_and(|w| w.distance(sensor.run.state.position) < 1e-3)
+                {
+                    sensor.route.pop_front();
+                }
+            }
+        }
+        for (j, (from, to)) in switches {
+            self.mode_record("sensor", j as u64, from, to)?;
+        }
+        self.detect()?;
+        let delivered = self.communicate();
+        self.captures()?;
+        if setup.strategy == SensorStrategy::Reward {
+            for target in delivered {
+                self.deploy(target)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The control u of sensor j: along its route at full speed, never into
+    /// a cell its kind may not enter.
+    fn control(&mut self, j: usize, dt: f64) -> Result<Vec2, GameError> {
+        let strategy = self.scenario.game.game.strategy;
+        if strategy == SensorStrategy::Static {
+            return Ok(Vec2::ZERO);
+        }
+        if self.sensors[j].route.is_empty() {
+            let next_goal = self.sensors[j].goals.pop_front().or_else(|| {
+                (strategy == SensorStrategy::RandomWalk && self.sensors[j].task == Task::Idle).then(
+                    || {
+                        let kind = self.sensors[j].automaton.kind;
+                        let free: Vec<usize> = (0..self.grid.shape.len())
+                            .filter(|&c| self.grid.is_free(kind, c))
+                            .collect();
+                        self.grid
+                            .shape
+                            .centre_of(free[self.rng.random_range(0..free.len())])
+                    },
+                )
+            });
+            if let Some(goal) = next_goal {
+                self.route_to(j, goal)?;
+            }
+        }
+        // Terminal homing: a pursuer that senses its target heads straight for it.
+        if let Task::Pursue { target } = self.sensors[j].task {
+            let here = self.sensors[j].run.state.position;
+            let seen = self.targets.iter().find(|t| {
+                t.id == target
+                    && matches!(
+                        t.run.mode,
+                        TargetMode::Active | TargetMode::AvoidingObstacles
+                    )
+                    && t.run.state.position.distance(here) <= self.sensors[j].radius
+            });
+            if let Some(t) = seen {
+                let p = t.run.state.position;
+                self.sensors[j].route = VecDeque::from([p]);
+            }
+        }
+        let sensor = &self.sensors[j];
+        let Some(&waypoint) = sensor.route.front() else {
+            return Ok(Vec2::ZERO);
+        };
+        let here = sensor.run.state.position;
+        let reach = sensor.speed * dt as f32;
+        let offset = waypoint - here;
+        let step = if offset.length() <= reach {
+            offset
+        } else {
+            offset.normalize() * reach
+        };
+        let next = here + step;
+        let kind = sensor.automaton.kind;
+        if !self.scenario.world.is_free(kind, next, 0.0) {
+            // Blocked geometry ahead: hold and replan from here next step.
+            self.sensors[j].route.clear();
+            return Ok(Vec2::ZERO);
+        }
+        Ok(step / dt as f32)
+    }
+
+    /// Plans an A* route (cell centres) from sensor j to the free cell nearest `goal`.
+    fn route_to(&mut self, j: usize, goal: Vec2) -> Result<(), GameError> {
+        let kind = self.sensors[j].automaton.kind;
+        let from = self.sensors[j].run.state.position;
+        let (Some(start), Some(end)) = (
+            nearest_free_cell(&self.grid, kind, from),
+            nearest_free_cell(&self.grid, kind, goal),
+        ) else {
+            return Ok(());
+        };
+        let costs = crate::plan::astar::DistanceCost { per_length: 1.0 };
+        if let SearchOutcome::Found(path) =
+            self.search
+                .search(&self.grid, kind, start, &Goal::Cell(end), &costs)?
+        {
+            self.sensors[j].route = path.points.into_iter().collect();
+        }
+        Ok(())
+    }
+
+    fn expire_tasks(&mut self) {
+        for j in 0..self.sensors.len() {
+            let task = self.sensors[j].task;
+            let target = match task {
+                Task::Idle => continue,
+                Task::Investigate { target } | Task::Pursue { target } => target,
+            };
+            let gone = self.targets.iter().any(|t| {
+                t.id == target && matches!(t.run.mode, TargetMode::Captured | TargetMode::Escaped)
+            });
+            if gone || self.t > self.sensors[j].task_until {
+                self.set_idle(j);
+                self.investigator.retain(|_, s| *s != j);
+                self.pursuer.retain(|_, s| *s != j);
+            }
+        }
+    }
+
+    fn set_idle(&mut self, j: usize) {
+        let s = &mut self.sensors[j];
+        s.task = Task::Idle;
+        s.task_until = f64::INFINITY;
+        s.route.clear();
+        s.goals.clear();
+    }
+
+    fn release_tasks(&mut self, target: u64) {
+        for j in [
+            self.investigator.remove(&target),
+            self.pursuer.remove(&target),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            self.set_idle(j);
+        }
+    }
+
+    /// First-entry detections along the sensing graph G_s, with noise σ_z.
+    fn detect(&mut self) -> Result<(), GameError> {
+        let active: Vec<(usize, Vec2)> = self
+            .targets
+            .iter()
+            .enumerate()
+            .filter(|(_, t)| {
+                matches!(
+                    t.run.mode,
+                    TargetMode::Active | TargetMode::AvoidingObstacles
+                )
+            })
+            .map(|(i, t)| (i, t.run.state.position))
+            .collect();
+        let network = self.network(&active.iter().map(|a| a.1).collect::<Vec<_>>());
+        let noise = Normal::new(0.0, self.scenario.game.noise.detection.max(0.0)).expect("σ ≥ 0");
+        for j in 0..self.sensors.len() {
+            for &t in &network.sensing.out[j] {
+                let (index, truth) = active[t];
+                let id = self.targets[index].id;
+                if !self.detected.insert((j, id)) {
+                    continue;
+                }
+                let measured =
+                    truth + Vec2::new(noise.sample(&mut self.rng), noise.sample(&mut self.rng));
+                let detection = Detection {
+                    t: self.t,
+                    position: measured,
+                    sensor: j,
+                };
+                self.sensors[j].outbox.push((id, detection));
+                self.summary.detections += 1;
+                let distinct = self.detected.iter().filter(|(_, tid)| *tid == id).count();
+                self.emit(&Record::Detection {
+                    t: self.t,
+                    sensor: j,
+                    target: id,
+                    position: measured.to_array(),
+                    distinct,
+                })?;
+            }
+        }
+        Ok(())
+    }
+
+    fn network(&self, targets: &[Vec2]) -> Network {
+        let discs: Vec<(Vec2, f32)> = self
+            .sensors
+            .iter()
+            .map(|s| (s.run.state.position, s.radius))
+            .collect();
+        let kinds = self
+            .sensors
+            .iter()
+            .map(|s| s.automaton.kind.name())
+            .collect();
+        let zones = &self.scenario.world.zones;
+        Network::build(
+            &discs,
+            kinds,
+            targets,
+            self.scenario.game.game.comm_range,
+            |p| zones.iter().any(|z| z.contains(p)),
+        )
+    }
+
+    /// Event-triggered communication over G_c: a sensor with a neighbour (or
+    /// alone in the team) delivers its detections. Returns the targets whose
+    /// shared track changed.
+    fn communicate(&mut self) -> BTreeSet<u64> {
+        let mut changed = BTreeSet::new();
+        if self.sensors.iter().all(|s| s.outbox.is_empty()) {
+            return changed;
+        }
+        let network = self.network(&[]);
+        for j in 0..self.sensors.len() {
+            let connected = self.sensors.len() == 1 || !network.communication.out[j].is_empty();
+            if !connected || self.sensors[j].outbox.is_empty() {
+                continue;
+            }
+            for (target, detection) in std::mem::take(&mut self.sensors[j].outbox) {
+                let track = self.known.entry(target).or_insert_with(|| Track {
+                    target,
+                    detections: Vec::new(),
+                });
+                let at = track.detections.partition_point(|d| d.t <= detection.t);
+                track.detections.insert(at, detection);
+                changed.insert(target);
+            }
+        }
+        if !changed.is_empty() {
+            self.knowledge_version += 1;
+        }
+        changed
+    }
+
+    fn captures(&mut self) -> Result<(), GameError> {
+        let radius = self.scenario.plan.pursuit.capture_radius;
+        for i in 0..self.targets.len() {
+            let target = &self.targets[i];
+            if !matches!(
+                target.run.mode,
+                TargetMode::Active | TargetMode::AvoidingObstacles
+            ) || target.captured_by.is_some()
+            {
+                continue;
+            }
+            let p = target.run.state.position;
+            let capturer = self.sensors.iter().position(|s| {
+                s.automaton.kind.can_capture() && s.run.state.position.distance(p) <= radius
+            });
+            if let Some(j) = capturer {
+                let (id, entry) = (target.id, target.run.state.entry_time);
+                self.targets[i].captured_by = Some(j);
+                self.summary.targets_captured += 1;
+                let time_to_capture = self.t - entry;
+                self.summary.capture_times.push(time_to_capture);
+                self.emit(&Record::Capture {
+                    t: self.t,
+                    sensor: j,
+                    target: id,
+                    time_to_capture,
+                })?;
+                self.release_tasks(id);
+            }
+        }
+        Ok(())
+    }
+
+    // ---- maps and deployments ----------------------------------------------
+
+    fn known_cones(&self) -> Vec<TrackCone> {
+        let k = self.scenario.coverage.k;
+        self.known
+            .values()
+            .filter_map(|t| TrackCone::from_track(t, k))
+            .collect()
+    }
+
+    /// The world as the team knows it now.
+    fn snapshot(&self) -> World {
+        let mut world = self.scenario.world.clone();
+        for (s, agent) in world.sensors.iter_mut().zip(&self.sensors) {
+            s.position = agent.run.state.position;
+        }
+        world.tracks = self
+            .known
+            .values()
+            .filter(|t| t.line().is_some())
+            .cloned()
+            .collect();
+        world
+    }
+
+    /// The fields for the current positions and knowledge (cached).
+    fn fresh_fields(&mut self) -> Result<&FieldSet, GameError> {
+        let key: (Vec<[u32; 2]>, u64) = (
+            self.sensors
+                .iter()
+                .map(|s| s.run.state.position.to_array().map(f32::to_bits))
+                .collect(),
+            self.knowledge_version,
+        );
+        if self.fields.as_ref().map(|f| &f.0) != Some(&key) {
+            let world = self.snapshot();
+            let problem = FieldProblem::for_world(&world, &self.grid, &self.scenario.coverage);
+            let fields = self.backend.compute(&problem)?;
+            self.fields = Some((key, problem, fields));
+        }
+        Ok(&self.fields.as_ref().expect("just computed").2)
+    }
+
+    fn deploy(&mut self, target: u64) -> Result<(), GameError> {
+        let k = self.scenario.coverage.k as usize;
+        let active = self.targets.iter().any(|t| {
+            t.id == target
+                && matches!(
+                    t.run.mode,
+                    TargetMode::Active | TargetMode::AvoidingObstacles
+                )
+                && t.captured_by.is_none()
+        });
+        let Some(track) = self.known.get(&target) else {
+            return Ok(());
+        };
+        if !active || track.line().is_none() {
+            return Ok(());
+        }
+        let distinct = track.distinct_sensors();
+        let wants_pursuit = distinct >= k && !self.pursuer.contains_key(&target);
+        let wants_investigation = k >= 3
+            && distinct == k - 1
+            && !self.investigator.contains_key(&target)
+            && !self.pursuer.contains_key(&target);
+        if !wants_pursuit && !wants_investigation {
+            return Ok(());
+        }
+        self.fresh_fields()?;
+        let world = self.snapshot();
+        let (_, problem, fields) = self.fields.as_ref().expect("fresh");
+        let ctx = PlanContext {
+            world: &world,
+            grid: &self.grid,
+            problem,
+            fields,
+            params: &self.scenario.plan,
+        };
+        // A sensor holding an undelivered detection of this target detected it
+        // too, even if the team does not know yet: it may not investigate it.
+        let busy: Vec<bool> = self
+            .sensors
+            .iter()
+            .map(|s| s.task != Task::Idle || s.outbox.iter().any(|(t, _)| *t == target))
+            .collect();
+        let now = self.t;
+        if wants_pursuit {
+            let pursuing: Vec<bool> = self
+                .sensors
+                .iter()
+                .map(|s| matches!(s.task, Task::Pursue { .. }))
+                .collect();
+            let plan = pursue(&ctx, &mut self.search, target, &pursuing, now)?;
+            let Some((j, path, reward)) = plan
+                .deployment
+                .chosen_path()
+                .map(|(j, p, r)| (j, p.clone(), r))
+            else {
+                return Ok(());
+            };
+            let candidates = plan
+                .deployment
+                .bids
+                .iter()
+                .filter(|b| matches!(b, crate::plan::deploy::Bid::Path { .. }))
+                .count();
+            if let Some(inv) = self.investigator.remove(&target) {
+                self.summary.investigations_succeeded += 1;
+                self.set_idle(inv);
+            }
+            self.set_idle(j);
+            self.investigator.retain(|_, s| *s != j);
+            let s = &mut self.sensors[j];
+            s.task = Task::Pursue { target };
+            s.task_until = now + self.scenario.game.game.pursuit_timeout;
+            s.route = path.points.iter().copied().collect();
+            s.goals = plan.waypoints.iter().skip(1).copied().collect();
+            self.pursuer.insert(target, j);
+            self.summary.pursuits += 1;
+            let waypoints = plan.waypoints.iter().map(|p| p.to_array()).collect();
+            self.emit(&Record::Deploy {
+                t: now,
+                task: "pursue",
+                sensor: j,
+                target,
+                reward,
+                candidates,
+                waypoints,
+            })?;
+        } else {
+            let d = investigate(&ctx, &mut self.search, target, &busy, now)?;
+            let Some((j, path, reward)) = d.chosen_path().map(|(j, p, r)| (j, p.clone(), r)) else {
+                return Ok(());
+            };
+            let candidates = d
+                .bids
+                .iter()
+                .filter(|b| matches!(b, crate::plan::deploy::Bid::Path { .. }))
+                .count();
+            let t_index = ctx.cone_index(target)?;
+            let cone = problem.tracks[t_index];
+            let shape = problem.cone_shape(self.sensors[j].radius);
+            let kind = self.sensors[j].automaton.kind;
+            let goal = *path.points.last().expect("paths have a cell");
+            let inv = self.scenario.plan.investigation;
+            let legs = ((inv.sweep_timeout * self.sensors[j].speed)
+                / (inv.sweep_spacing * shape.radius).max(1.0))
+            .clamp(2.0, 24.0) as usize;
+            let sweep = sweep_waypoints(
+                &self.grid,
+                kind,
+                &cone,
+                &shape,
+                cone.to_frame(goal).y,
+                inv.sweep_spacing,
+                legs,
+            );
+            let s = &mut self.sensors[j];
+            s.task = Task::Investigate { target };
+            s.task_until = now + (path.length / s.speed) as f64 + inv.sweep_timeout as f64;
+            s.route = path.points.iter().copied().collect();
+            s.goals = sweep.iter().copied().collect();
+            self.investigator.insert(target, j);
+            self.summary.investigations += 1;
+            let waypoints = sweep.iter().map(|p| p.to_array()).collect();
+            self.emit(&Record::Deploy {
+                t: now,
+                task: "investigate",
+                sensor: j,
+                target,
+                reward,
+                candidates,
+                waypoints,
+            })?;
+        }
+        Ok(())
+    }
+}
+
+/// The free heading closest to `velocity` within the open half-plane of the
+/// entry heading; `None` when every one is blocked. The candidates include
+/// headings a hair inside ±90° of v₀, so a target pressed against a flat
+/// obstacle face slides along it instead of stopping.
+fn free_heading(world: &World, state: &TargetState, velocity: Vec2, dt: f64) -> Option<Vec2> {
+    use std::f32::consts::{FRAC_PI_2, PI, TAU};
+    let speed = velocity.length().max(1e-3);
+    let base = state.heading0.y.atan2(state.heading0.x);
+    let current = velocity.y.atan2(velocity.x);
+    let edge = FRAC_PI_2 - 1e-3;
+    let mut candidates: Vec<f32> = (1..64)
+        .map(|i| base - FRAC_PI_2 + i as f32 * PI / 64.0)
+        .collect();
+    candidates.extend([base - edge, base + edge]);
+    let gap = |a: f32| {
+        let d = (a - current).rem_euclid(TAU);
+        d.min(TAU - d)
+    };
+    candidates.sort_by(|a, b| gap(*a).total_cmp(&gap(*b)));
+    candidates
+        .into_iter()
+        .map(|a| Vec2::new(a.cos(), a.sin()) * speed)
+        .find(|v| {
+            let ahead = state.position + *v * dt as f32;
+            v.dot(state.heading0) > 0.0 && !world.obstacles.iter().any(|o| o.contains(ahead))
+        })
+}
+
+/// Arrival times (exponential gaps), entry points on ∂S and inward headings.
+fn draw_targets(scenario: &Scenario, rng: &mut ChaCha8Rng) -> Vec<TargetAgent> {
+    let params = scenario.game.targets;
+    let area = &scenario.world.area;
+    let edges: Vec<(Vec2, Vec2)> = area.edges().collect();
+    let lengths: Vec<f32> = edges.iter().map(|(a, b)| a.distance(*b)).collect();
+    let perimeter: f32 = lengths.iter().sum();
+    let gaps = Exp::new(1.0 / params.mean_interarrival).expect("positive rate");
+    let mut t = 0.0;
+    let mut out = Vec::new();
+    for id in 0..params.count as u64 {
+        t += gaps.sample(rng);
+        let (position, heading0) = loop {
+            let mut s = rng.random_range(0.0..perimeter);
+            let mut e = 0;
+            while e + 1 < edges.len() && s > lengths[e] {
+                s -= lengths[e];
+                e += 1;
+            }
+            let (a, b) = edges[e];
+            let dir = (b - a).normalize();
+            // Vertices are counter-clockwise, so the inward normal is dir turned left.
+            let inward = Vec2::new(-dir.y, dir.x);
+            let p = a + dir * s.min(lengths[e]) + inward * 0.05;
+            if area.contains(p) && !scenario.world.obstacles.iter().any(|o| o.contains(p)) {
+                break (p, inward);
+            }
+        };
+        let speed = rng.random_range(params.speed[0]..=params.speed[1]);
+        let next_turn =
+            t + rng.random_range(params.heading_interval[0]..=params.heading_interval[1]) as f64;
+        let state = TargetState {
+            position,
+            velocity: heading0 * speed,
+            heading0,
+            entry_time: t,
+            next_turn,
+        };
+        out.push(TargetAgent {
+            id,
+            run: Execution::new(TargetMode::Entering, state, 0.0),
+            trail: Vec::new(),
+            captured_by: None,
+        });
+    }
+    out
+}
+
+/// `AvoidingObstacles` → `avoiding_obstacles`.
+fn snake(name: &str) -> String {
+    let mut out = String::new();
+    for (i, c) in name.chars().enumerate() {
+        if c.is_uppercase() {
+            if i > 0 {
+                out.push('_');
+            }
+            out.extend(c.to_lowercase());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+impl SensorAutomaton {
+    /// Whether an edge is one of this automaton's (for trace checks).
+    pub fn has_edge(&self, from: SensorMode, to: SensorMode) -> bool {
+        self.edges().contains(&(from, to))
+    }
+}

@@ -1,0 +1,219 @@
+//! What a game run reports: the JSON Lines trace records and the summary.
+//!
+//! A trace starts with a `header` record describing the world, then one
+//! record per event (`enter`, `detection`, `mode`, `deploy`, `capture`,
+//! `escape`), periodic `state` and `coverage` records, and ends with the
+//! `summary`. Every record is one JSON object with a `type` field and a time
+//! `t` (s), so a viewer or a notebook can read it line by line.
+
+use super::sensor::SensorMode;
+use super::target::TargetMode;
+use serde::{Deserialize, Serialize};
+
+/// Trace format version (the header's `version`).
+pub const TRACE_VERSION: u32 = 1;
+
+/// A sensor as the header describes it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SensorInfo {
+    /// Id.
+    pub id: usize,
+    /// `"ugv"` or `"uav"`.
+    pub kind: &'static str,
+    /// Sensing radius.
+    pub radius: f32,
+    /// Maximum speed.
+    pub speed: f32,
+    /// Start position.
+    pub position: [f32; 2],
+}
+
+/// One agent's state in a `state` record.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AgentState<M> {
+    /// Id.
+    pub id: u64,
+    /// Position.
+    pub position: [f32; 2],
+    /// Mode.
+    pub mode: M,
+}
+
+/// One trace record.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum Record {
+    /// The world, first line of every trace.
+    Header {
+        /// Format version.
+        version: u32,
+        /// Seed of the run.
+        seed: u64,
+        /// Step, s.
+        dt: f64,
+        /// Planned length, s.
+        duration: f64,
+        /// Detections needed before pursuit.
+        k: u32,
+        /// Sensor strategy.
+        strategy: String,
+        /// Area polygon.
+        area: Vec<[f32; 2]>,
+        /// Obstacle polygons.
+        obstacles: Vec<Vec<[f32; 2]>>,
+        /// Comm-poor zone polygons.
+        zones: Vec<Vec<[f32; 2]>>,
+        /// Sensors.
+        sensors: Vec<SensorInfo>,
+        /// Grid: nx, ny, cell, origin.
+        grid: GridInfo,
+        /// Capture radius.
+        capture_radius: f32,
+    },
+    /// A target entered S.
+    Enter {
+        /// Time.
+        t: f64,
+        /// Target id.
+        target: u64,
+        /// Entry point.
+        position: [f32; 2],
+    },
+    /// A first-entry detection (noisy position).
+    Detection {
+        /// Time.
+        t: f64,
+        /// Detecting sensor.
+        sensor: usize,
+        /// Target id.
+        target: u64,
+        /// Measured position.
+        position: [f32; 2],
+        /// Distinct sensors that have now detected this target.
+        distinct: usize,
+    },
+    /// A mode switch of a sensor or target.
+    Mode {
+        /// Time.
+        t: f64,
+        /// `"sensor"` or `"target"`.
+        agent: &'static str,
+        /// Agent id.
+        id: u64,
+        /// Old mode.
+        from: String,
+        /// New mode.
+        to: String,
+    },
+    /// A deployment decision.
+    Deploy {
+        /// Time.
+        t: f64,
+        /// `"investigate"` or `"pursue"`.
+        task: &'static str,
+        /// Chosen sensor.
+        sensor: usize,
+        /// Target id.
+        target: u64,
+        /// Path reward of the chosen sensor.
+        reward: f32,
+        /// Sensors that bid with a path.
+        candidates: usize,
+        /// Planned waypoints after the path.
+        waypoints: Vec<[f32; 2]>,
+    },
+    /// A capture.
+    Capture {
+        /// Time.
+        t: f64,
+        /// Capturing UGV.
+        sensor: usize,
+        /// Target id.
+        target: u64,
+        /// Time from entry to capture, s.
+        time_to_capture: f64,
+    },
+    /// A target left S.
+    Escape {
+        /// Time.
+        t: f64,
+        /// Target id.
+        target: u64,
+    },
+    /// Periodic positions and modes.
+    State {
+        /// Time.
+        t: f64,
+        /// Sensors.
+        sensors: Vec<AgentState<SensorMode>>,
+        /// Targets in S.
+        targets: Vec<AgentState<TargetMode>>,
+    },
+    /// Track and area coverage after a map refresh.
+    Coverage {
+        /// Time.
+        t: f64,
+        /// P_S^k.
+        p_track_k: f64,
+        /// Area coverage.
+        area_coverage: f64,
+    },
+    /// The run's summary, last line.
+    Summary(Summary),
+}
+
+/// Grid description in the header.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GridInfo {
+    /// Columns.
+    pub nx: usize,
+    /// Rows.
+    pub ny: usize,
+    /// Cell side.
+    pub cell: f32,
+    /// Lower-left corner.
+    pub origin: [f32; 2],
+}
+
+/// The numbers a user quotes about one run (SPEC §8).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Seed.
+    pub seed: u64,
+    /// Strategy name.
+    pub strategy: String,
+    /// Targets that entered S.
+    pub targets_entered: u32,
+    /// Targets detected at least once.
+    pub targets_detected: u32,
+    /// Targets detected by at least k − 1 distinct sensors.
+    pub targets_partially_observed: u32,
+    /// Targets detected by at least k distinct sensors.
+    pub targets_fully_observed: u32,
+    /// Targets captured.
+    pub targets_captured: u32,
+    /// Targets that escaped.
+    pub targets_escaped: u32,
+    /// Detections.
+    pub detections: u32,
+    /// Investigations launched.
+    pub investigations: u32,
+    /// Investigations during which the k-th detection came.
+    pub investigations_succeeded: u32,
+    /// Pursuits launched.
+    pub pursuits: u32,
+    /// Mean time from entry to capture, s (null without captures).
+    pub mean_capture_time: Option<f64>,
+    /// Each capture's time from entry, s.
+    pub capture_times: Vec<f64>,
+    /// Simulated time, s.
+    pub sim_time: f64,
+    /// Steps.
+    pub steps: u64,
+    /// Distance travelled per sensor.
+    pub distance_per_sensor: Vec<f32>,
+    /// Mean P_S^k over map refreshes.
+    pub mean_p_track_k: f64,
+    /// Mean area coverage over map refreshes.
+    pub mean_area_coverage: f64,
+}

@@ -1,0 +1,242 @@
+//! The game: determinism, hybrid time sets and edges, the physical rules over
+//! many runs, and the planner against the baselines.
+
+use marcopolo::fields::cpu::CpuBackend;
+use marcopolo::game::sensor::SensorAutomaton;
+use marcopolo::game::target::{TargetAutomaton, TargetMode};
+use marcopolo::game::{Game, Summary};
+use marcopolo::hybrid::{is_valid_time_set, HybridAutomaton};
+use marcopolo::world::{Scenario, SensorKind, SensorStrategy};
+use std::collections::{BTreeMap, BTreeSet};
+
+fn figure2() -> Scenario {
+    Scenario::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/figure2.toml"
+    )))
+    .unwrap()
+}
+
+fn run(s: &Scenario, seed: u64) -> (Summary, Vec<u8>) {
+    let mut trace = Vec::new();
+    let mut backend = CpuBackend::new();
+    let game = Game::new(s, &mut backend, seed, Some(&mut trace)).unwrap();
+    let (summary, _) = game.run().unwrap();
+    (summary, trace)
+}
+
+fn records(trace: &[u8]) -> Vec<serde_json::Value> {
+    std::str::from_utf8(trace)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+#[test]
+fn same_scenario_and_seed_give_identical_summaries_and_traces() {
+    let s = figure2();
+    let (a, ta) = run(&s, 3);
+    let (b, tb) = run(&s, 3);
+    assert_eq!(a, b);
+    assert!(ta == tb, "traces differ");
+    let (c, _) = run(&s, 4);
+    assert_ne!(a, c, "another seed should give another run");
+}
+
+#[test]
+fn trace_has_a_header_events_states_and_a_summary() {
+    let (summary, trace) = run(&figure2(), 2);
+    let recs = records(&trace);
+    assert_eq!(recs[0]["type"], "header");
+    assert_eq!(recs[0]["sensors"].as_array().unwrap().len(), 10);
+    assert_eq!(recs.last().unwrap()["type"], "summary");
+    let count = |ty: &str| recs.iter().filter(|r| r["type"] == ty).count();
+    assert_eq!(count("detection") as u32, summary.detections);
+    assert_eq!(count("capture") as u32, summary.targets_captured);
+    assert_eq!(count("escape") as u32, summary.targets_escaped);
+    assert_eq!(count("enter") as u32, summary.targets_entered);
+    assert!(count("state") > 100 && count("mode") > 0 && count("coverage") > 10);
+    let times: Vec<f64> = recs[1..recs.len() - 1]
+        .iter()
+        .map(|r| r["t"].as_f64().unwrap())
+        .collect();
+    assert!(
+        times.windows(2).all(|w| w[0] <= w[1]),
+        "records out of time order"
+    );
+}
+
+#[test]
+fn hybrid_time_sets_are_valid_and_every_switch_is_a_guarded_edge() {
+    let s = figure2();
+    let mut backend = CpuBackend::new();
+    let mut trace = Vec::new();
+    let mut game = Game::new(&s, &mut backend, 5, Some(&mut trace)).unwrap();
+    while game.time() < 600.0 {
+        game.step().unwrap();
+    }
+    let (sensors, targets) = game.executions();
+    let mut switches = 0;
+    for (j, run) in sensors.iter().enumerate() {
+        assert!(is_valid_time_set(&run.time_set), "sensor {j}");
+        assert_eq!(run.time_set.len(), run.transitions.len() + 1);
+        let automaton = SensorAutomaton {
+            kind: s.world.sensors[j].kind,
+        };
+        for tr in &run.transitions {
+            assert!(
+                automaton.edges().contains(&(tr.from, tr.to)) && tr.guard,
+                "sensor {j}: {tr:?}"
+            );
+            switches += 1;
+        }
+        assert_eq!(run.domain_violations, 0);
+    }
+    for (i, run) in targets.iter().enumerate() {
+        assert!(is_valid_time_set(&run.time_set), "target {i}");
+        for tr in &run.transitions {
+            assert!(
+                TargetAutomaton.edges().contains(&(tr.from, tr.to)) && tr.guard,
+                "target {i}: {tr:?}"
+            );
+            switches += 1;
+        }
+        assert_eq!(
+            run.domain_violations, 0,
+            "target {i} left its domain (v·v0 <= 0)"
+        );
+    }
+    assert!(switches > 10);
+    drop(game);
+    // The trace's mode records are the same transitions.
+    let modes = records(&trace)
+        .into_iter()
+        .filter(|r| r["type"] == "mode")
+        .count();
+    assert_eq!(modes, switches);
+}
+
+#[test]
+fn physical_rules_hold_over_many_runs() {
+    let s = figure2();
+    let mut uav_over_obstacle = false;
+    for seed in 0..6 {
+        let mut backend = CpuBackend::new();
+        let mut trace = Vec::new();
+        let mut game = Game::new(&s, &mut backend, seed, Some(&mut trace)).unwrap();
+        while game.time() < s.game.game.duration {
+            game.step().unwrap();
+            for t in game.targets() {
+                if matches!(t.mode, TargetMode::Active | TargetMode::AvoidingObstacles) {
+                    assert!(
+                        t.state.velocity.dot(t.state.heading0) > 0.0,
+                        "seed {seed}: target {} turned back",
+                        t.id
+                    );
+                }
+            }
+            for (j, sensor) in game.sensors().iter().enumerate() {
+                let p = sensor.position;
+                assert!(
+                    s.world.area.contains(p),
+                    "seed {seed}: sensor {j} left S at {p}"
+                );
+                assert!(
+                    !s.world.zones.iter().any(|z| z.contains(p)),
+                    "seed {seed}: sensor {j} in a zone at {p}"
+                );
+                let in_obstacle = s.world.obstacles.iter().any(|o| o.contains(p));
+                match sensor.kind {
+                    SensorKind::Ugv => {
+                        assert!(!in_obstacle, "seed {seed}: UGV {j} in an obstacle at {p}")
+                    }
+                    SensorKind::Uav => uav_over_obstacle |= in_obstacle,
+                }
+            }
+        }
+        drop(game);
+        // Deployments respect detections: replay the trace.
+        let mut detectors: BTreeMap<u64, BTreeSet<u64>> = BTreeMap::new();
+        for r in records(&trace) {
+            match r["type"].as_str().unwrap() {
+                "detection" => {
+                    detectors
+                        .entry(r["target"].as_u64().unwrap())
+                        .or_default()
+                        .insert(r["sensor"].as_u64().unwrap());
+                }
+                "deploy" => {
+                    let (target, sensor) =
+                        (r["target"].as_u64().unwrap(), r["sensor"].as_u64().unwrap());
+                    let seen = detectors.get(&target).cloned().unwrap_or_default();
+                    if r["task"] == "pursue" {
+                        assert!(
+                            seen.len() >= s.coverage.k as usize,
+                            "seed {seed}: pursuit of {target} after {seen:?}"
+                        );
+                        assert_eq!(s.world.sensors[sensor as usize].kind, SensorKind::Ugv);
+                    } else {
+                        assert!(
+                            !seen.contains(&sensor),
+                            "seed {seed}: sensor {sensor} investigates {target}, which it detected"
+                        );
+                    }
+                }
+                "capture" => {
+                    let sensor = r["sensor"].as_u64().unwrap() as usize;
+                    assert_eq!(
+                        s.world.sensors[sensor].kind,
+                        SensorKind::Ugv,
+                        "seed {seed}: a UAV captured"
+                    );
+                }
+                _ => {}
+            }
+        }
+    }
+    assert!(
+        uav_over_obstacle,
+        "no UAV ever flew over an obstacle in six runs"
+    );
+}
+
+fn total_captures(
+    s: &Scenario,
+    strategy: SensorStrategy,
+    seeds: std::ops::Range<u64>,
+) -> (u32, u32) {
+    let mut s = s.clone();
+    s.game.game.strategy = strategy;
+    seeds.map(|seed| run(&s, seed).0).fold((0, 0), |(c, e), r| {
+        (c + r.targets_captured, e + r.targets_entered)
+    })
+}
+
+#[test]
+fn the_planner_captures_more_than_sensors_standing_still() {
+    let s = figure2();
+    let (planned, entered) = total_captures(&s, SensorStrategy::Reward, 0..20);
+    let (still, entered_still) = total_captures(&s, SensorStrategy::Static, 0..20);
+    assert_eq!(
+        entered, entered_still,
+        "the same seeds should bring the same targets"
+    );
+    assert!(planned > 0);
+    assert!(
+        planned > still,
+        "reward {planned} vs static {still} captures of {entered}"
+    );
+}
+
+#[test]
+fn the_planner_beats_a_random_walk_on_capture_rate() {
+    let s = figure2();
+    let (planned, entered) = total_captures(&s, SensorStrategy::Reward, 100..120);
+    let (walk, entered_walk) = total_captures(&s, SensorStrategy::RandomWalk, 100..120);
+    assert_eq!(entered, entered_walk);
+    assert!(
+        planned > walk,
+        "reward {planned} vs random walk {walk} captures of {entered}"
+    );
+}
