@@ -48,4 +48,5 @@ pub mod hybrid;
 pub mod io;
 pub mod plan;
 pub mod render;
+pub mod view;
 pub mod world;

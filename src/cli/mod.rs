@@ -8,6 +8,7 @@ mod bench;
 mod coverage;
 mod plan;
 mod sim;
+mod view;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use marcopolo::fields::select::BackendChoice;
@@ -29,6 +30,8 @@ pub enum Command {
     Coverage(coverage::CoverageArgs),
     /// Run the game: targets, detections, deployments, captures.
     Sim(sim::SimArgs),
+    /// Write a trace as a self-contained HTML replay.
+    View(view::ViewArgs),
     /// Monte Carlo: many seeded runs (sharded if asked), one summary line each.
     Batch(batch::BatchArgs),
     /// Statistics (mean, spread, 95% intervals) and a figure over batch outputs.
@@ -74,6 +77,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Coverage(args) => coverage::run(args),
         Command::Sim(args) => sim::run(args),
+        Command::View(args) => view::run(args),
         Command::Batch(args) => batch::run_batch(args),
         Command::Report(args) => batch::run_report(args),
         Command::Plan(args) => plan::run_plan(args),

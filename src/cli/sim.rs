@@ -30,6 +30,9 @@ pub struct SimArgs {
     /// Draw the final state (Figure 2 style) as .svg or .png.
     #[arg(long, value_name = "FILE")]
     pub render: Option<PathBuf>,
+    /// Also write the trace as an HTML replay here (with or without --trace).
+    #[arg(long, value_name = "FILE.html")]
+    pub view: Option<PathBuf>,
     /// Overlay a heat map on the rendering.
     #[arg(long, value_enum, requires = "render")]
     pub render_field: Option<FieldOverlay>,
@@ -50,12 +53,27 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
         )),
         None => None,
     };
+    // Without --trace, --view keeps the trace in memory.
+    let mut in_memory = Vec::new();
     let started = Instant::now();
-    let sink = trace_file.as_mut().map(|w| w as &mut dyn std::io::Write);
+    let sink: Option<&mut dyn std::io::Write> = match (&mut trace_file, &args.view) {
+        (Some(w), _) => Some(w),
+        (None, Some(_)) => Some(&mut in_memory),
+        (None, None) => None,
+    };
     let game = Game::new(&scenario, backend.as_mut(), seed, sink)?;
     let (summary, final_state) = game.run()?;
     let wall = started.elapsed().as_secs_f64();
     drop(trace_file);
+    if let Some(view) = &args.view {
+        let text = match &args.trace {
+            Some(path) => std::fs::read_to_string(path)?,
+            None => String::from_utf8(in_memory)?,
+        };
+        marcopolo::view::check_trace(&text, "trace")?;
+        std::fs::write(view, marcopolo::view::html(&text))
+            .with_context(|| format!("cannot write {}", view.display()))?;
+    }
     if let Some(path) = &args.render {
         render_file(path, &scenario, &final_state, args.render_field)
             .with_context(|| format!("cannot render {}", path.display()))?;

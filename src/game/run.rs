@@ -265,6 +265,9 @@ impl<'a> Game<'a> {
                 origin: self.grid.shape.origin.to_array(),
             },
             capture_radius: self.scenario.plan.pursuit.capture_radius,
+            epsilon: self.scenario.coverage.epsilon,
+            ctarget_apex_half_width: self.scenario.coverage.cone.apex_half_width,
+            ctarget_half_angle: self.scenario.coverage.cone.half_angle,
         };
         self.emit(&header)
     }

@@ -69,6 +69,12 @@ pub enum Record {
         grid: GridInfo,
         /// Capture radius.
         capture_radius: f32,
+        /// ε, for drawing C-targets.
+        epsilon: f32,
+        /// C-target apex half-width override (null: ε·r_j).
+        ctarget_apex_half_width: Option<f32>,
+        /// C-target half-angle β, radians.
+        ctarget_half_angle: f32,
     },
     /// A target entered S.
     Enter {

@@ -1,0 +1,257 @@
+//! The replay viewer: the page shows the trace (checked in a real headless
+//! Chromium through playwright-core when present), and malformed traces are
+//! clear CLI errors naming the line.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn marcopolo(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_marcopolo"))
+        .args(args)
+        .output()
+        .expect("binary runs")
+}
+
+fn seeded_trace(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/figure2.toml"
+    ))
+    .unwrap()
+    .replace("duration = 1200.0", "duration = 600.0");
+    let scenario = dir.join("s.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let trace = dir.join("trace.jsonl");
+    let out = marcopolo(&[
+        "sim",
+        scenario.to_str().unwrap(),
+        "--seed",
+        "4",
+        "--trace",
+        trace.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    trace
+}
+
+fn records(trace: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(trace)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+/// What the page must show at three state-record times, straight from the trace.
+fn expectations(recs: &[serde_json::Value]) -> serde_json::Value {
+    let states: Vec<&serde_json::Value> = recs.iter().filter(|r| r["type"] == "state").collect();
+    let picks = [
+        states[3],
+        states[states.len() / 2],
+        states[states.len() - 2],
+    ];
+    let detections: Vec<f64> = recs
+        .iter()
+        .filter(|r| r["type"] == "detection")
+        .map(|r| r["t"].as_f64().unwrap())
+        .collect();
+    let times: Vec<serde_json::Value> = picks
+        .iter()
+        .map(|s| {
+            let t = s["t"].as_f64().unwrap();
+            let agents = |key: &str, kind: &str| -> Vec<serde_json::Value> {
+                s[key]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|a| {
+                        serde_json::json!({
+                            "kind": kind, "id": a["id"], "x": a["position"][0], "y": a["position"][1], "mode": a["mode"],
+                        })
+                    })
+                    .collect()
+            };
+            serde_json::json!({
+                "t": t,
+                "sensors": agents("sensors", "sensor"),
+                "targets": agents("targets", "target"),
+                "detections": detections.iter().filter(|&&d| d <= t + 1e-9).count(),
+            })
+        })
+        .collect();
+    serde_json::json!({ "sensors": recs[0]["sensors"].as_array().unwrap().len(), "times": times })
+}
+
+#[test]
+fn the_page_is_self_contained_and_carries_the_trace() {
+    let dir = tempfile::tempdir().unwrap();
+    let trace = seeded_trace(dir.path());
+    let html = dir.path().join("replay.html");
+    let out = marcopolo(&[
+        "view",
+        trace.to_str().unwrap(),
+        "--out",
+        html.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let page = std::fs::read_to_string(&html).unwrap();
+    assert!(page.contains("window.marcopolo") && page.contains("<canvas"));
+    for remote in ["http://", "https://", "<link", "src=\""] {
+        assert!(
+            !page.contains(remote),
+            "the page refers to something outside itself: {remote}"
+        );
+    }
+    let n = records(&trace).len();
+    assert!(page.contains(r#""type":"header""#) && page.matches(r#""type":"#).count() == n);
+}
+
+#[test]
+fn sim_view_writes_the_same_page_as_view() {
+    let dir = tempfile::tempdir().unwrap();
+    let trace = seeded_trace(dir.path());
+    let scenario = dir.path().join("s.toml");
+    let (a, b) = (dir.path().join("a.html"), dir.path().join("b.html"));
+    let out = marcopolo(&[
+        "sim",
+        scenario.to_str().unwrap(),
+        "--seed",
+        "4",
+        "--view",
+        a.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(marcopolo(&[
+        "view",
+        trace.to_str().unwrap(),
+        "--out",
+        b.to_str().unwrap()
+    ])
+    .status
+    .success());
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+}
+
+#[test]
+fn malformed_traces_are_errors_naming_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let trace = seeded_trace(dir.path());
+    let text = std::fs::read_to_string(&trace).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let out_html = dir.path().join("x.html");
+    let cases = [
+        (
+            "truncated.jsonl",
+            format!(
+                "{}\n{}",
+                lines[..5].join("\n"),
+                &lines[5][..lines[5].len() / 2]
+            ),
+            "truncated.jsonl:6: not a JSON record",
+        ),
+        (
+            "unknown.jsonl",
+            format!(
+                "{}\n{{\"type\":\"teleport\",\"t\":1.0}}\n",
+                lines[..3].join("\n")
+            ),
+            "unknown.jsonl:4: unknown record type \"teleport\"",
+        ),
+        (
+            "headless.jsonl",
+            lines[1..].join("\n"),
+            "headless.jsonl:1: a trace must start with a header",
+        ),
+        (
+            "empty.jsonl",
+            String::new(),
+            "empty.jsonl: the trace is empty",
+        ),
+    ];
+    for (name, content, message) in cases {
+        let path = dir.path().join(name);
+        std::fs::write(&path, content).unwrap();
+        let out = marcopolo(&[
+            "view",
+            path.to_str().unwrap(),
+            "--out",
+            out_html.to_str().unwrap(),
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{name}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(message), "{name}: {err}");
+        assert!(!err.contains("panicked"));
+    }
+    assert!(!out_html.exists(), "a broken page was written");
+}
+
+/// Node, playwright-core (tests/browser) and Chromium, or why not.
+fn browser() -> Result<(), String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/browser");
+    if !root.join("node_modules/playwright-core").exists() {
+        return Err("playwright-core is not installed (cd tests/browser && npm ci)".into());
+    }
+    let chromium = std::env::var("CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".into());
+    if !Path::new(&chromium).exists() {
+        return Err(format!("{chromium} is missing (apt-get install chromium)"));
+    }
+    Command::new("node")
+        .arg("--version")
+        .output()
+        .map_err(|e| format!("node: {e}"))?;
+    Ok(())
+}
+
+#[test]
+fn a_real_browser_shows_the_trace_plays_and_draws() {
+    if let Err(why) = browser() {
+        if std::env::var("MARCOPOLO_REQUIRE_BROWSER").as_deref() == Ok("1") {
+            panic!("MARCOPOLO_REQUIRE_BROWSER=1 but {why}");
+        }
+        eprintln!("SKIPPED: {why}; set MARCOPOLO_REQUIRE_BROWSER=1 to make this a failure");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let trace = seeded_trace(dir.path());
+    let html = dir.path().join("replay.html");
+    assert!(marcopolo(&[
+        "view",
+        trace.to_str().unwrap(),
+        "--out",
+        html.to_str().unwrap()
+    ])
+    .status
+    .success());
+    let expected = dir.path().join("expected.json");
+    std::fs::write(&expected, expectations(&records(&trace)).to_string()).unwrap();
+    let shot = dir.path().join("shot.png");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/browser/replay.test.mjs");
+    let out = Command::new("node")
+        .arg(&script)
+        .args([&html, &expected, &shot])
+        .output()
+        .expect("node runs");
+    let log = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success(), "browser test failed:\n{log}");
+    assert!(log.contains(" passed, 0 failed"), "{log}");
+    assert!(std::fs::read(&shot).unwrap().starts_with(b"\x89PNG"));
+    if let Ok(keep) = std::env::var("MARCOPOLO_KEEP_SCREENSHOT") {
+        std::fs::copy(&shot, keep).unwrap();
+    }
+}
