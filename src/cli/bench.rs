@@ -3,7 +3,8 @@
 //! Prints one table row per (size, sensors, backend) as soon as it is
 //! measured, so long runs show progress. The figure of merit is cell·sensor·θ
 //! gain-window evaluations per second; GPU rows add the time split into
-//! upload, compute and read-back, and every row after the first backend of a
+//! upload, compute (host-measured, and device-measured with timestamp
+//! queries when the adapter has them) and read-back, and every row after the first backend of a
 //! case gives its speed-up over that first one, measured side by side.
 
 use marcopolo::fields::cpu::CpuBackend;
@@ -141,6 +142,7 @@ fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
                         serde_json::json!({
                             "upload_s": s.upload.as_secs_f64(),
                             "compute_s": s.compute.as_secs_f64(),
+                            "device_compute_s": s.device_compute.map(|d| d.as_secs_f64()),
                             "readback_s": s.readback.as_secs_f64(),
                             "tiles": [s.tiles.0, s.tiles.1],
                         })
@@ -156,8 +158,11 @@ fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
                     );
                 } else {
                     let split = split.map_or("–".to_string(), |s| {
+                        let device = s.device_compute.map_or(String::new(), |d| {
+                            format!(" (device {:.1})", d.as_secs_f64() * 1e3)
+                        });
                         format!(
-                            "{:.1} / {:.1} / {:.1}",
+                            "{:.1} / {:.1}{device} / {:.1}",
                             s.upload.as_secs_f64() * 1e3,
                             s.compute.as_secs_f64() * 1e3,
                             s.readback.as_secs_f64() * 1e3

@@ -57,8 +57,11 @@ impl Default for GpuOptions {
 pub struct GpuTimings {
     /// Writing inputs until the device has them.
     pub upload: Duration,
-    /// Dispatches until they completed.
+    /// Dispatches until they completed, as the host saw it.
     pub compute: Duration,
+    /// Kernel time measured on the device with timestamp queries, when the
+    /// adapter supports them.
+    pub device_compute: Option<Duration>,
     /// Copies to the staging buffer, mapping and copying out.
     pub readback: Duration,
     /// Tiles used for sensors and for (track, sensor) pairs.
@@ -77,6 +80,15 @@ pub struct GpuBackend {
     timings: GpuTimings,
     last_upload: UploadReport,
     buffers_created: u64,
+    timestamps: Option<Timestamps>,
+}
+
+/// Timestamp queries around each compute pass (adapter feature TIMESTAMP_QUERY).
+struct Timestamps {
+    set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    /// Nanoseconds per tick.
+    period: f32,
 }
 
 /// Describes the adapters wgpu can see, best first (for `auto` and messages).
@@ -125,9 +137,10 @@ impl GpuBackend {
                 })
             })?;
         let info = adapter.get_info();
+        let timestamp_feature = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("marcopolo"),
-            required_features: wgpu::Features::empty(),
+            required_features: timestamp_feature,
             required_limits: wgpu::Limits::default(),
             ..Default::default()
         }))
@@ -152,7 +165,22 @@ impl GpuBackend {
                 "shader compilation failed: {err}"
             )));
         }
+        let timestamps = (!timestamp_feature.is_empty()).then(|| Timestamps {
+            set: device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("pass timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            }),
+            resolve: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("timestamp resolve"),
+                size: 16,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            period: queue.get_timestamp_period(),
+        });
         Ok(GpuBackend {
+            timestamps,
             device,
             queue,
             info,
@@ -285,11 +313,40 @@ impl GpuBackend {
         pass.dispatch_workgroups(x, groups.div_ceil(x), z.max(1));
     }
 
-    fn submit_compute(&mut self, encoder: wgpu::CommandEncoder) -> Result<(), FieldError> {
+    /// Timestamp writes around a compute pass, when the adapter has them.
+    fn pass_descriptor(&self) -> wgpu::ComputePassDescriptor<'_> {
+        wgpu::ComputePassDescriptor {
+            label: None,
+            timestamp_writes: self
+                .timestamps
+                .as_ref()
+                .map(|t| wgpu::ComputePassTimestampWrites {
+                    query_set: &t.set,
+                    beginning_of_pass_write_index: Some(0),
+                    end_of_pass_write_index: Some(1),
+                }),
+        }
+    }
+
+    fn submit_compute(&mut self, mut encoder: wgpu::CommandEncoder) -> Result<(), FieldError> {
+        if let Some(t) = &self.timestamps {
+            encoder.resolve_query_set(&t.set, 0..2, &t.resolve, 0);
+        }
         let started = Instant::now();
         let index = self.queue.submit([encoder.finish()]);
         self.wait(index, "field kernels")?;
         self.timings.compute += started.elapsed();
+        if let Some(t) = &self.timestamps {
+            let (resolve, period) = (t.resolve.clone(), t.period);
+            let readback = self.timings.readback;
+            let bytes = self.read(&[(&resolve, 16)])?;
+            self.timings.readback = readback; // not part of the fields' read-back
+            let ticks: &[u64] = bytemuck::cast_slice(&bytes[0]);
+            let nanos = ticks[1].saturating_sub(ticks[0]) as f64 * period as f64;
+            let total = self.timings.device_compute.unwrap_or_default()
+                + Duration::from_nanos(nanos as u64);
+            self.timings.device_compute = Some(total);
+        }
         Ok(())
     }
 }
@@ -504,7 +561,7 @@ impl FieldBackend for GpuBackend {
                 encoder.clear_buffer(&res.counters, 0, None);
             }
             {
-                let mut pass = encoder.begin_compute_pass(&Default::default());
+                let mut pass = encoder.begin_compute_pass(&self.pass_descriptor());
                 let k = &self.kernels;
                 let g = &res.groups;
                 if offset == 0 {
@@ -543,7 +600,7 @@ impl FieldBackend for GpuBackend {
             let mut encoder = self.device.create_command_encoder(&Default::default());
             encoder.clear_buffer(&res.ctarget, 0, None);
             {
-                let mut pass = encoder.begin_compute_pass(&Default::default());
+                let mut pass = encoder.begin_compute_pass(&self.pass_descriptor());
                 Self::dispatch(
                     &mut pass,
                     &self.kernels.track,
