@@ -70,6 +70,18 @@ pub struct TileRaw {
     pub _pad1: u32,
 }
 
+impl TileRaw {
+    /// The tile of `len` sensors (or pairs) from `offset`.
+    pub fn new(offset: u32, len: u32) -> TileRaw {
+        TileRaw {
+            offset,
+            len,
+            _pad0: 0,
+            _pad1: 0,
+        }
+    }
+}
+
 /// One angle of the line space (`Line`).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]

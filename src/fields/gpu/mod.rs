@@ -548,12 +548,7 @@ impl FieldBackend for GpuBackend {
             self.queue.write_buffer(
                 &res.sensor_tile,
                 0,
-                bytemuck::bytes_of(&TileRaw {
-                    offset,
-                    len,
-                    _pad0: 0,
-                    _pad1: 0,
-                }),
+                bytemuck::bytes_of(&TileRaw::new(offset, len)),
             );
             let mut encoder = self.device.create_command_encoder(&Default::default());
             if offset == 0 {
@@ -590,12 +585,7 @@ impl FieldBackend for GpuBackend {
             self.queue.write_buffer(
                 &res.pair_tile,
                 0,
-                bytemuck::bytes_of(&TileRaw {
-                    offset,
-                    len,
-                    _pad0: 0,
-                    _pad1: 0,
-                }),
+                bytemuck::bytes_of(&TileRaw::new(offset, len)),
             );
             let mut encoder = self.device.create_command_encoder(&Default::default());
             encoder.clear_buffer(&res.ctarget, 0, None);
