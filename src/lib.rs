@@ -48,5 +48,6 @@ pub mod hybrid;
 pub mod io;
 pub mod plan;
 pub mod render;
+pub mod service;
 pub mod view;
 pub mod world;

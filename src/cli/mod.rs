@@ -7,6 +7,7 @@ mod batch;
 mod bench;
 mod coverage;
 mod plan;
+mod serve;
 mod sim;
 mod view;
 
@@ -30,6 +31,10 @@ pub enum Command {
     Coverage(coverage::CoverageArgs),
     /// Run the game: targets, detections, deployments, captures.
     Sim(sim::SimArgs),
+    /// Serve fields, paths and deployments over gRPC (marcopolo.v1).
+    Serve(serve::ServeArgs),
+    /// Write a scenario as a binary marcopolo.v1.WorldSnapshot.
+    Snapshot(serve::SnapshotArgs),
     /// Write a trace as a self-contained HTML replay.
     View(view::ViewArgs),
     /// Monte Carlo: many seeded runs (sharded if asked), one summary line each.
@@ -77,6 +82,8 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Coverage(args) => coverage::run(args),
         Command::Sim(args) => sim::run(args),
+        Command::Serve(args) => serve::run_serve(args),
+        Command::Snapshot(args) => serve::run_snapshot(args),
         Command::View(args) => view::run(args),
         Command::Batch(args) => batch::run_batch(args),
         Command::Report(args) => batch::run_report(args),

@@ -21,6 +21,9 @@ pub struct SimArgs {
     /// Field backend.
     #[arg(long, value_enum, default_value = "cpu")]
     pub backend: BackendArg,
+    /// Compute every field on a marcopolo server instead (e.g. http://127.0.0.1:50051).
+    #[arg(long, value_name = "URL", conflicts_with = "backend")]
+    pub server: Option<String>,
     /// Print the summary as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -45,7 +48,10 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
         marcopolo::render::check_extension(path)?;
     }
     let seed = args.seed.unwrap_or(scenario.game.game.seed);
-    let mut backend = args.backend.open()?;
+    let mut backend: Box<dyn marcopolo::fields::FieldBackend> = match &args.server {
+        Some(url) => Box::new(marcopolo::service::RemoteBackend::connect(url, &scenario)?),
+        None => args.backend.open()?,
+    };
     let mut trace_file = match &args.trace {
         Some(path) => Some(BufWriter::new(
             std::fs::File::create(path)

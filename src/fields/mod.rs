@@ -266,6 +266,18 @@ pub trait FieldBackend {
 
     /// Evaluates every field.
     fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError>;
+
+    /// Evaluates every field of `problem`, built from `world`. Backends that
+    /// work from plain data (all local ones) ignore the world; a remote one
+    /// sends it instead.
+    fn compute_world(
+        &mut self,
+        world: &World,
+        problem: &FieldProblem,
+    ) -> Result<FieldSet, FieldError> {
+        let _ = world;
+        self.compute(problem)
+    }
 }
 
 impl<B: FieldBackend + ?Sized> FieldBackend for Box<B> {
@@ -275,6 +287,13 @@ impl<B: FieldBackend + ?Sized> FieldBackend for Box<B> {
     fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError> {
         (**self).compute(problem)
     }
+    fn compute_world(
+        &mut self,
+        world: &World,
+        problem: &FieldProblem,
+    ) -> Result<FieldSet, FieldError> {
+        (**self).compute_world(world, problem)
+    }
 }
 
 impl<B: FieldBackend + ?Sized> FieldBackend for &mut B {
@@ -283,5 +302,12 @@ impl<B: FieldBackend + ?Sized> FieldBackend for &mut B {
     }
     fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError> {
         (**self).compute(problem)
+    }
+    fn compute_world(
+        &mut self,
+        world: &World,
+        problem: &FieldProblem,
+    ) -> Result<FieldSet, FieldError> {
+        (**self).compute_world(world, problem)
     }
 }

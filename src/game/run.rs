@@ -895,7 +895,7 @@ impl<'a> Game<'a> {
         if self.fields.as_ref().map(|f| &f.0) != Some(&key) {
             let world = self.snapshot();
             let problem = FieldProblem::for_world(&world, &self.grid, &self.scenario.coverage);
-            let fields = self.backend.compute(&problem)?;
+            let fields = self.backend.compute_world(&world, &problem)?;
             self.fields = Some((key, problem, fields));
         }
         Ok(&self.fields.as_ref().expect("just computed").2)

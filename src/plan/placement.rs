@@ -70,7 +70,7 @@ pub fn place(
     let a_min = scenario.coverage.min_area_coverage as f64;
     let evaluate = |world: &crate::world::World, backend: &mut dyn FieldBackend| {
         let problem = FieldProblem::for_world(world, &grid, &scenario.coverage);
-        backend.compute(&problem).map(|f| (problem, f))
+        backend.compute_world(world, &problem).map(|f| (problem, f))
     };
     let (_, first) = evaluate(&world, backend)?;
     let before = PlacementScore {

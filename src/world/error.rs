@@ -126,3 +126,22 @@ pub enum ScenarioError {
     #[error("sensors: the scenario has no sensors; add at least one [[sensors]] table")]
     NoSensors,
 }
+
+impl ScenarioError {
+    /// The dotted path of the offending field (`"scenario"` for file-level problems).
+    pub fn field(&self) -> &str {
+        match self {
+            ScenarioError::NonFinite { field, .. }
+            | ScenarioError::NonPositive { field, .. }
+            | ScenarioError::OutOfRange { field, .. }
+            | ScenarioError::Polygon { field, .. }
+            | ScenarioError::OutsideArea { field, .. }
+            | ScenarioError::SensorOutsideArea { field, .. }
+            | ScenarioError::SensorBlocked { field, .. }
+            | ScenarioError::InvalidTrack { field, .. } => field,
+            ScenarioError::GridTooLarge { .. } => "grid.cell",
+            ScenarioError::NoSensors => "sensors",
+            ScenarioError::Read { .. } | ScenarioError::Syntax { .. } => "scenario",
+        }
+    }
+}

@@ -24,8 +24,8 @@ pub use plan_params::{
 };
 pub use polygon::{Polygon, PolygonError};
 pub use scenario::{
-    ConeParams, CoverageParams, GridParams, HeadingPrior, Scenario, DEFAULT_MAX_MEMORY_MIB,
-    MAX_COORDINATE,
+    default_half_angle, ConeParams, CoverageParams, GridParams, HeadingPrior, Scenario,
+    DEFAULT_MAX_MEMORY_MIB, MAX_COORDINATE,
 };
 pub use sensor::{Sensor, SensorKind};
 pub use track::{Detection, Track, TrackLine};

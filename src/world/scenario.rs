@@ -416,7 +416,9 @@ impl CoverageFile {
                 }
                 deg.to_radians() as f32
             }
-            None => (std::f64::consts::PI * epsilon / 2.0) as f32,
+            // From the f32 ε actually stored, so a snapshot (which carries ε as
+            // f32) reproduces the very same β.
+            None => default_half_angle(epsilon as f32),
         };
         let n_offsets = int_range(
             "coverage.hypotheses[0]",
@@ -465,6 +467,11 @@ impl CoverageFile {
             heading_prior,
         })
     }
+}
+
+/// β = π·ε/2 (Proposition 1 read literally).
+pub fn default_half_angle(epsilon: f32) -> f32 {
+    (std::f64::consts::PI * epsilon as f64 / 2.0) as f32
 }
 
 impl TrackFile {

@@ -1,0 +1,90 @@
+//! `marcopolo serve` (the gRPC service) and `marcopolo snapshot` (a scenario
+//! as a binary `WorldSnapshot`).
+
+use super::BackendArg;
+use anyhow::Context;
+use marcopolo::service::{serve, snapshot_of, Limits, ServiceConfig};
+use marcopolo::world::Scenario;
+use prost::Message;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `marcopolo serve`.
+#[derive(Debug, clap::Args)]
+pub struct ServeArgs {
+    /// Address to listen on (port 0 picks a free one; the chosen address is printed).
+    #[arg(long, default_value = "127.0.0.1:50051")]
+    pub addr: std::net::SocketAddr,
+    /// Field backend.
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: BackendArg,
+    /// Largest request or response, MiB (a 1024² field set for 64 sensors needs 256).
+    #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub max_message_mib: u32,
+    /// Most grid cells a snapshot may ask for.
+    #[arg(long, default_value_t = 1 << 20)]
+    pub max_cells: u64,
+    /// Most sensors in a snapshot.
+    #[arg(long, default_value_t = 256)]
+    pub max_sensors: usize,
+    /// Most tracks in a snapshot.
+    #[arg(long, default_value_t = 64)]
+    pub max_tracks: usize,
+    /// Requests computing at once; others wait (keeps the GPU queue bounded).
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub max_concurrent: u32,
+}
+
+/// Arguments of `marcopolo snapshot`.
+#[derive(Debug, clap::Args)]
+pub struct SnapshotArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// Output: the binary protobuf `marcopolo.v1.WorldSnapshot`.
+    #[arg(long, value_name = "FILE.binpb")]
+    pub out: PathBuf,
+}
+
+pub fn run_serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
+    let config = ServiceConfig {
+        backend: args.backend.choice(),
+        limits: Limits {
+            max_cells: args.max_cells,
+            max_sensors: args.max_sensors,
+            max_tracks: args.max_tracks,
+        },
+        max_message_bytes: (args.max_message_mib as usize) << 20,
+        max_concurrent: args.max_concurrent as usize,
+    };
+    let runtime = tokio::runtime::Runtime::new()?;
+    runtime.block_on(async move {
+        let listener = tokio::net::TcpListener::bind(args.addr)
+            .await
+            .with_context(|| format!("cannot listen on {}", args.addr))?;
+        // Scripts and tests read this line to find the port.
+        eprintln!("listening on {}", listener.local_addr()?);
+        let shutdown = async {
+            let mut term =
+                tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+                    .expect("SIGTERM handler");
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => {}
+                _ = term.recv() => {}
+            }
+        };
+        serve(listener, config, shutdown)
+            .await
+            .map_err(|e| anyhow::anyhow!("server failed: {e}"))
+    })?;
+    eprintln!("stopped");
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn run_snapshot(args: SnapshotArgs) -> anyhow::Result<ExitCode> {
+    let scenario = Scenario::load(&args.scenario)
+        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    let snapshot = snapshot_of(&scenario, &scenario.world, 0.0);
+    std::fs::write(&args.out, snapshot.encode_to_vec())
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    Ok(ExitCode::SUCCESS)
+}

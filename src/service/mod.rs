@@ -1,0 +1,74 @@
+//! The gRPC boundary (package `marcopolo.v1`, `proto/marcopolo/v1/`): world
+//! snapshots in, fields, A* paths and deployments out, for clients in any
+//! language; and [`RemoteBackend`], a field backend that asks such a server.
+//!
+//! `convert` turns snapshots into validated scenarios (and back); `server`
+//! implements the service; [`serve`] runs it with health, reflection and
+//! graceful shutdown.
+
+mod convert;
+mod remote;
+mod server;
+
+pub use convert::{scenario_from_snapshot, snapshot_of, Limits, SnapshotError};
+pub use remote::RemoteBackend;
+pub use server::{FieldServer, ServiceConfig};
+
+/// The generated messages and service stubs.
+#[allow(missing_docs, clippy::all)]
+pub mod proto {
+    tonic::include_proto!("marcopolo.v1");
+
+    /// The encoded descriptor set, for reflection.
+    pub const FILE_DESCRIPTOR_SET: &[u8] =
+        tonic::include_file_descriptor_set!("marcopolo_descriptor");
+}
+
+use proto::field_service_server::FieldServiceServer;
+use std::future::Future;
+
+/// Serves on `listener` until `shutdown` completes: health turns NOT_SERVING
+/// first, then new requests are refused while in-flight ones finish.
+pub async fn serve(
+    listener: tokio::net::TcpListener,
+    config: ServiceConfig,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+    let max = config.max_message_bytes;
+    let service = FieldServiceServer::new(FieldServer::new(config)?)
+        .max_decoding_message_size(max)
+        .max_encoding_message_size(max);
+    let (health_reporter, health) = tonic_health::server::health_reporter();
+    health_reporter
+        .set_serving::<FieldServiceServer<FieldServer>>()
+        .await;
+    let reflection_v1 = tonic_reflection::server::Builder::configure()
+        .register_encoded_file_descriptor_set(proto::FILE_DESCRIPTOR_SET)
+        .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
+        .build_v1()?;
+    let reflection_v1alpha = tonic_reflection::server::Builder::configure()
+        .register_encoded_file_descriptor_set(proto::FILE_DESCRIPTOR_SET)
+        .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
+        .build_v1alpha()?;
+    let reporter = health_reporter.clone();
+    let signal = async move {
+        shutdown.await;
+        reporter
+            .set_not_serving::<FieldServiceServer<FieldServer>>()
+            .await;
+        tracing::info!("shutting down: NOT_SERVING, finishing in-flight requests");
+    };
+    // Field sets are megabytes: wide HTTP/2 windows and no Nagle delay keep a
+    // reply from crawling through 64 KiB flow-control steps.
+    let incoming = tonic::transport::server::TcpIncoming::from(listener).with_nodelay(Some(true));
+    tonic::transport::Server::builder()
+        .initial_stream_window_size(Some(8 << 20))
+        .initial_connection_window_size(Some(16 << 20))
+        .add_service(health)
+        .add_service(reflection_v1)
+        .add_service(reflection_v1alpha)
+        .add_service(service)
+        .serve_with_incoming_shutdown(incoming, signal)
+        .await?;
+    Ok(())
+}

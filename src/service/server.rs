@@ -1,0 +1,399 @@
+//! The `FieldService` implementation and the server around it: limits,
+//! validation with `BadRequest` details, a global concurrency limit, health,
+//! reflection, request ids and timings, graceful shutdown.
+
+use super::convert::{scenario_from_snapshot, Limits, SnapshotError};
+use super::proto::{self, field_service_server::FieldService};
+use crate::fields::select::BackendChoice;
+use crate::fields::{FieldBackend, FieldError, FieldProblem, FieldSet};
+use crate::grid::CellGrid;
+use crate::plan::deploy::{investigate, Bid, Deployment, PlanContext};
+use crate::plan::pursuit::pursue;
+use crate::plan::{free_cell_at, nearest_free_cell, Goal, GridSearch, PlanError, SearchOutcome};
+use crate::world::Scenario;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use tokio::sync::Semaphore;
+use tonic::{Code, Request, Response, Status};
+use tonic_types::{ErrorDetails, StatusExt};
+
+/// How the service runs.
+#[derive(Debug, Clone)]
+pub struct ServiceConfig {
+    /// Field backend.
+    pub backend: BackendChoice,
+    /// Caps checked before any allocation.
+    pub limits: Limits,
+    /// Largest message in either direction, bytes.
+    pub max_message_bytes: usize,
+    /// Requests computing at once; the others wait.
+    pub max_concurrent: usize,
+}
+
+impl Default for ServiceConfig {
+    fn default() -> Self {
+        ServiceConfig {
+            backend: BackendChoice::Cpu,
+            limits: Limits::default(),
+            // A 1024² field set for 64 sensors is 256 MiB of f32 gains.
+            max_message_bytes: 512 << 20,
+            max_concurrent: 4,
+        }
+    }
+}
+
+/// Domain errors of a request; `From<ServiceError> for Status` decides the codes.
+#[derive(Debug, thiserror::Error)]
+enum ServiceError {
+    #[error(transparent)]
+    Snapshot(#[from] SnapshotError),
+    #[error("{field}: {message}")]
+    Argument {
+        field: &'static str,
+        message: String,
+    },
+    #[error(transparent)]
+    Fields(#[from] FieldError),
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+impl From<ServiceError> for Status {
+    fn from(e: ServiceError) -> Status {
+        let message = e.to_string();
+        let bad = |field: &str| {
+            Status::with_error_details(
+                Code::InvalidArgument,
+                message.clone(),
+                ErrorDetails::with_bad_request_violation(field, message.clone()),
+            )
+        };
+        match &e {
+            ServiceError::Snapshot(SnapshotError::Invalid { field, .. }) => bad(field),
+            ServiceError::Snapshot(SnapshotError::TooLarge { .. }) => {
+                Status::resource_exhausted(message)
+            }
+            ServiceError::Argument { field, .. } => bad(field),
+            ServiceError::Plan(PlanError::GoalNotFree { .. } | PlanError::OutsideGrid { .. }) => {
+                bad("goal")
+            }
+            ServiceError::Plan(PlanError::UnknownSensor { .. }) => bad("sensor"),
+            ServiceError::Plan(PlanError::UnknownTrack(_)) => bad("target"),
+            ServiceError::Fields(FieldError::TooLarge { .. }) => {
+                Status::resource_exhausted(message)
+            }
+            ServiceError::Fields(FieldError::Invalid(_) | FieldError::ShapeMismatch { .. }) => {
+                bad("snapshot")
+            }
+            _ => Status::internal(message),
+        }
+    }
+}
+
+/// The service.
+pub struct FieldServer {
+    config: ServiceConfig,
+    shared: Option<Arc<Mutex<Box<dyn FieldBackend + Send>>>>,
+    permits: Arc<Semaphore>,
+    next_id: AtomicU64,
+}
+
+impl FieldServer {
+    /// A server with `config`; opens the backend now (so a bad choice fails at start).
+    pub fn new(config: ServiceConfig) -> Result<FieldServer, FieldError> {
+        // The CPU backend is stateless: each request makes its own and they run
+        // in parallel. A GPU backend is one device, shared behind a lock.
+        let shared = match config.backend {
+            BackendChoice::Cpu => None,
+            choice => Some(Arc::new(Mutex::new(choice.open()?))),
+        };
+        let permits = Arc::new(Semaphore::new(config.max_concurrent.max(1)));
+        Ok(FieldServer {
+            config,
+            shared,
+            permits,
+            next_id: AtomicU64::new(1),
+        })
+    }
+
+    /// Runs `work` on the blocking pool under the concurrency limit, with a
+    /// request id and timing in the log.
+    async fn run<T: Send + 'static>(
+        &self,
+        method: &'static str,
+        work: impl FnOnce(&mut dyn FieldBackend) -> Result<T, ServiceError> + Send + 'static,
+    ) -> Result<T, Status> {
+        let id = self.next_id.fetch_add(1, Ordering::Relaxed);
+        let started = std::time::Instant::now();
+        let _permit = self
+            .permits
+            .clone()
+            .acquire_owned()
+            .await
+            .map_err(|_| Status::unavailable("shutting down"))?;
+        let shared = self.shared.clone();
+        // If the client goes away or the deadline passes, this future is
+        // dropped and the result discarded; the blocking computation itself
+        // runs to its end (field kernels are not interruptible).
+        let result = tokio::task::spawn_blocking(move || match shared {
+            Some(backend) => {
+                let mut guard = backend.lock().unwrap_or_else(|p| p.into_inner());
+                work(guard.as_mut())
+            }
+            None => work(&mut crate::fields::cpu::CpuBackend::new()),
+        })
+        .await
+        .map_err(|e| ServiceError::Internal(e.to_string()))
+        .and_then(|r| r);
+        let ms = started.elapsed().as_secs_f64() * 1e3;
+        match &result {
+            Ok(_) => tracing::info!(request = id, method, ms, "ok"),
+            Err(e) => tracing::info!(request = id, method, ms, error = %e, "refused"),
+        }
+        result.map_err(Status::from)
+    }
+}
+
+fn field(shape: Vec<u32>, values: Vec<f32>) -> proto::Field {
+    proto::Field { shape, values }
+}
+
+fn fields_for(
+    snapshot: &proto::WorldSnapshot,
+    limits: &Limits,
+    backend: &mut dyn FieldBackend,
+) -> Result<(Scenario, CellGrid, FieldProblem, FieldSet), ServiceError> {
+    let scenario = scenario_from_snapshot(snapshot, limits)?;
+    let grid = CellGrid::new(&scenario);
+    let problem = FieldProblem::new(&scenario, &grid);
+    let fields = backend.compute(&problem)?;
+    Ok((scenario, grid, problem, fields))
+}
+
+fn snapshot(s: Option<proto::WorldSnapshot>) -> Result<proto::WorldSnapshot, Status> {
+    s.ok_or_else(|| {
+        ServiceError::Argument {
+            field: "snapshot",
+            message: "missing".into(),
+        }
+        .into()
+    })
+}
+
+fn points(ps: &[glam::Vec2]) -> Vec<proto::Point> {
+    ps.iter().map(|p| proto::Point { x: p.x, y: p.y }).collect()
+}
+
+#[tonic::async_trait]
+impl FieldService for FieldServer {
+    async fn compute_fields(
+        &self,
+        request: Request<proto::ComputeFieldsRequest>,
+    ) -> Result<Response<proto::ComputeFieldsResponse>, Status> {
+        let req = request.into_inner();
+        let snap = snapshot(req.snapshot)?;
+        let limits = self.config.limits;
+        let reply = self
+            .run("ComputeFields", move |backend| {
+                let name = backend.name().to_string();
+                let (_, grid, _, f) = fields_for(&snap, &limits, backend)?;
+                let (n, t, ny, nx) = (
+                    f.n_sensors as u32,
+                    f.n_tracks as u32,
+                    f.ny as u32,
+                    f.nx as u32,
+                );
+                let bytes = |v: &[u8]| v.iter().map(|&b| b as f32).collect::<Vec<f32>>();
+                Ok(proto::ComputeFieldsResponse {
+                    backend: name,
+                    p_track_k: f.p_track_k,
+                    area_coverage: f.area_coverage,
+                    nx,
+                    ny,
+                    cell: grid.shape.cell,
+                    origin: Some(proto::Point {
+                        x: grid.shape.origin.x,
+                        y: grid.shape.origin.y,
+                    }),
+                    gain: req.gain.then(|| field(vec![n, ny, nx], f.gain.clone())),
+                    p_r: req.p_r.then(|| field(vec![t, n, ny, nx], f.p_r.clone())),
+                    observation: req
+                        .observation
+                        .then(|| field(vec![n, ny, nx], bytes(&f.observation))),
+                    ctarget: req
+                        .ctarget
+                        .then(|| field(vec![t, n, ny, nx], bytes(&f.ctarget))),
+                })
+            })
+            .await?;
+        Ok(Response::new(reply))
+    }
+
+    async fn plan_path(
+        &self,
+        request: Request<proto::PlanPathRequest>,
+    ) -> Result<Response<proto::PlanPathResponse>, Status> {
+        let req = request.into_inner();
+        let snap = snapshot(req.snapshot)?;
+        let goal = req.goal.ok_or_else(|| {
+            Status::from(ServiceError::Argument {
+                field: "goal",
+                message: "missing".into(),
+            })
+        })?;
+        let limits = self.config.limits;
+        let reply = self
+            .run("PlanPath", move |backend| {
+                let (scenario, grid, problem, fields) = fields_for(&snap, &limits, backend)?;
+                let j = req.sensor as usize;
+                let count = scenario.world.sensors.len();
+                let sensor = *scenario
+                    .world
+                    .sensors
+                    .get(j)
+                    .ok_or(PlanError::UnknownSensor { id: j, count })?;
+                let target = glam::Vec2::new(goal.x, goal.y);
+                if !target.is_finite() {
+                    return Err(ServiceError::Argument {
+                        field: "goal",
+                        message: "not a finite point".into(),
+                    });
+                }
+                let end = free_cell_at(&grid, sensor.kind, target, "goal")?;
+                let start = nearest_free_cell(&grid, sensor.kind, sensor.position).ok_or(
+                    PlanError::StartNotFree {
+                        cell: 0,
+                        kind: sensor.kind,
+                    },
+                )?;
+                let ctx = PlanContext {
+                    world: &scenario.world,
+                    grid: &grid,
+                    problem: &problem,
+                    fields: &fields,
+                    params: &scenario.plan,
+                };
+                let rewards = ctx.reward_field(j, None, false);
+                let mut search = GridSearch::new(grid.shape.len());
+                Ok(
+                    match search.search(&grid, sensor.kind, start, &Goal::Cell(end), &rewards)? {
+                        SearchOutcome::Found(path) => proto::PlanPathResponse {
+                            found: true,
+                            reward: rewards.path_reward(&path),
+                            path: points(&path.points),
+                            cost: path.cost,
+                            length: path.length,
+                            expansions: path.expansions as u64,
+                        },
+                        SearchOutcome::NoPath { expansions } => proto::PlanPathResponse {
+                            found: false,
+                            expansions: expansions as u64,
+                            ..Default::default()
+                        },
+                    },
+                )
+            })
+            .await?;
+        Ok(Response::new(reply))
+    }
+
+    async fn deploy(
+        &self,
+        request: Request<proto::DeployRequest>,
+    ) -> Result<Response<proto::DeployResponse>, Status> {
+        let req = request.into_inner();
+        let snap = snapshot(req.snapshot)?;
+        let limits = self.config.limits;
+        let reply = self
+            .run("Deploy", move |backend| {
+                let (scenario, grid, problem, fields) = fields_for(&snap, &limits, backend)?;
+                let n = scenario.world.sensors.len();
+                let mut busy = vec![false; n];
+                for &b in &req.busy {
+                    *busy.get_mut(b as usize).ok_or(ServiceError::Argument {
+                        field: "busy",
+                        message: format!("unknown sensor id {b} (the snapshot has sensors 0..{n})"),
+                    })? = true;
+                }
+                let track = scenario
+                    .world
+                    .tracks
+                    .iter()
+                    .find(|t| t.target == req.target)
+                    .ok_or(PlanError::UnknownTrack(req.target))?;
+                let ctx = PlanContext {
+                    world: &scenario.world,
+                    grid: &grid,
+                    problem: &problem,
+                    fields: &fields,
+                    params: &scenario.plan,
+                };
+                let mut search = GridSearch::new(grid.shape.len());
+                let k = scenario.coverage.k;
+                let (task, deployment, waypoints): (&str, Option<Deployment>, Vec<glam::Vec2>) =
+                    if track.is_fully_observed(k) {
+                        let plan = pursue(&ctx, &mut search, req.target, &busy, snap.time)?;
+                        ("pursue", Some(plan.deployment), plan.waypoints)
+                    } else if track.is_partially_observed(k) {
+                        (
+                            "investigate",
+                            Some(investigate(
+                                &ctx,
+                                &mut search,
+                                req.target,
+                                &busy,
+                                snap.time,
+                            )?),
+                            Vec::new(),
+                        )
+                    } else {
+                        ("none", None, Vec::new())
+                    };
+                let mut reply = proto::DeployResponse {
+                    task: task.into(),
+                    waypoints: points(&waypoints),
+                    ..Default::default()
+                };
+                if let Some(d) = deployment {
+                    reply.candidates = d
+                        .bids
+                        .iter()
+                        .enumerate()
+                        .map(|(j, bid)| match bid {
+                            Bid::Path { reward, .. } => proto::Candidate {
+                                sensor: j as u32,
+                                eligible: true,
+                                has_path: true,
+                                reward: *reward,
+                                reason: String::new(),
+                            },
+                            Bid::NoFeasibleGoal => proto::Candidate {
+                                sensor: j as u32,
+                                eligible: true,
+                                has_path: false,
+                                reward: 0.0,
+                                reason: "no feasible goal".into(),
+                            },
+                            Bid::Ineligible(why) => proto::Candidate {
+                                sensor: j as u32,
+                                eligible: false,
+                                has_path: false,
+                                reward: 0.0,
+                                reason: why.to_string(),
+                            },
+                        })
+                        .collect();
+                    if let Some((j, path, reward)) = d.chosen_path() {
+                        reply.chosen = Some(j as u32);
+                        reply.path = points(&path.points);
+                        reply.reward = reward;
+                    }
+                }
+                Ok(reply)
+            })
+            .await?;
+        Ok(Response::new(reply))
+    }
+}
