@@ -20,6 +20,28 @@ use std::time::Instant;
 pub enum BenchCommand {
     /// Time full field sets at several grid sizes and sensor counts.
     Fields(FieldsArgs),
+    /// Load the gRPC service on loopback: C clients for T seconds per size.
+    Load(LoadArgs),
+}
+
+/// Arguments of `marcopolo bench load`.
+#[derive(Debug, clap::Args)]
+pub struct LoadArgs {
+    /// Grid sides in cells.
+    #[arg(long, value_delimiter = ',', default_values_t = [128usize, 256])]
+    pub sizes: Vec<usize>,
+    /// Concurrent clients.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=256))]
+    pub clients: u32,
+    /// Seconds of load per size.
+    #[arg(long, default_value_t = 5.0)]
+    pub seconds: f64,
+    /// Sensors in each snapshot.
+    #[arg(long, default_value_t = 16)]
+    pub sensors: usize,
+    /// Line-space angles N_θ (N_ρ is four times this).
+    #[arg(long, default_value_t = 90)]
+    pub n_theta: u32,
 }
 
 /// A backend to time.
@@ -60,6 +82,7 @@ pub struct FieldsArgs {
 pub fn run(cmd: BenchCommand) -> anyhow::Result<ExitCode> {
     match cmd {
         BenchCommand::Fields(args) => fields(args),
+        BenchCommand::Load(args) => load(args),
     }
 }
 
@@ -175,6 +198,129 @@ fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
                 }
             }
         }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Peak resident memory of this process (the in-process server's), MiB.
+fn peak_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
+}
+
+fn load(args: LoadArgs) -> anyhow::Result<ExitCode> {
+    use marcopolo::service::proto::field_service_client::FieldServiceClient;
+    use marcopolo::service::proto::ComputeFieldsRequest;
+    use marcopolo::service::{serve, snapshot_of, Limits, ServiceConfig};
+    if !(0.1..=600.0).contains(&args.seconds) {
+        anyhow::bail!(
+            "--seconds: {} is out of range, expected 0.1..=600",
+            args.seconds
+        );
+    }
+    if let Some(bad) = args.sizes.iter().find(|&&s| !(8..=1024).contains(&s)) {
+        anyhow::bail!("--sizes: {bad} is out of range, expected 8..=1024");
+    }
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?;
+    println!("| cells | clients | requests/s | p50 ms | p99 ms | errors | gRPC / in-process (p50) | peak MiB |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for &size in &args.sizes {
+        let scenario = square_world(size, args.sensors, args.n_theta, 4 * args.n_theta, 7);
+        let snapshot = snapshot_of(&scenario, &scenario.world, 0.0);
+        // In-process reference: the same request's work without gRPC.
+        let grid = CellGrid::new(&scenario);
+        let problem = FieldProblem::new(&scenario, &grid);
+        let mut local: Vec<f64> = (0..5)
+            .map(|_| {
+                let t = Instant::now();
+                std::hint::black_box(CpuBackend::new().compute(&problem).expect("fields"));
+                t.elapsed().as_secs_f64()
+            })
+            .collect();
+        local.sort_by(f64::total_cmp);
+        let local_p50 = local[local.len() / 2];
+        let seconds = args.seconds;
+        let clients = args.clients;
+        let (latencies, errors, wall) = runtime.block_on(async move {
+            let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await?;
+            let addr = listener.local_addr()?;
+            let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+            let config = ServiceConfig {
+                limits: Limits {
+                    max_cells: 4 << 20,
+                    ..Limits::default()
+                },
+                ..ServiceConfig::default()
+            };
+            let server = tokio::spawn(serve(listener, config, async {
+                let _ = stopped.await;
+            }));
+            let url = format!("http://{addr}");
+            let started = Instant::now();
+            let deadline = started + std::time::Duration::from_secs_f64(seconds);
+            let mut tasks = Vec::new();
+            for _ in 0..clients {
+                let url = url.clone();
+                let snapshot = snapshot.clone();
+                tasks.push(tokio::spawn(async move {
+                    let mut client = loop {
+                        match FieldServiceClient::connect(url.clone()).await {
+                            Ok(c) => break c.max_decoding_message_size(usize::MAX),
+                            Err(_) => {
+                                tokio::time::sleep(std::time::Duration::from_millis(10)).await
+                            }
+                        }
+                    };
+                    let (mut lat, mut errors) = (Vec::new(), 0u64);
+                    // Bounded: stops by itself at the deadline.
+                    while Instant::now() < deadline {
+                        let t = Instant::now();
+                        let request = ComputeFieldsRequest {
+                            snapshot: Some(snapshot.clone()),
+                            gain: true,
+                            ..Default::default()
+                        };
+                        match client.compute_fields(request).await {
+                            Ok(_) => lat.push(t.elapsed().as_secs_f64()),
+                            Err(_) => errors += 1,
+                        }
+                    }
+                    (lat, errors)
+                }));
+            }
+            let mut latencies = Vec::new();
+            let mut errors = 0;
+            for t in tasks {
+                let (l, e) = t.await?;
+                latencies.extend(l);
+                errors += e;
+            }
+            let wall = started.elapsed().as_secs_f64();
+            let _ = stop.send(());
+            server.await?.map_err(|e| anyhow::anyhow!("{e}"))?;
+            anyhow::Ok((latencies, errors, wall))
+        })?;
+        let mut sorted = latencies.clone();
+        sorted.sort_by(f64::total_cmp);
+        let pct = |q: f64| {
+            sorted
+                .get(((sorted.len() as f64 - 1.0) * q).round() as usize)
+                .copied()
+                .unwrap_or(f64::NAN)
+        };
+        println!(
+            "| {size}² | {} | {:.1} | {:.1} | {:.1} | {errors} | {:.2}× | {:.0} |",
+            args.clients,
+            latencies.len() as f64 / wall,
+            pct(0.5) * 1e3,
+            pct(0.99) * 1e3,
+            pct(0.5) / local_p50,
+            peak_mib().unwrap_or(f64::NAN)
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
