@@ -6,7 +6,7 @@ use marcopolo::fields::FieldProblem;
 use marcopolo::grid::CellGrid;
 use marcopolo::plan::deploy::PlanContext;
 use marcopolo::plan::placement::place;
-use marcopolo::plan::{free_cell_at, GridSearch, SearchOutcome};
+use marcopolo::plan::{GridSearch, SearchOutcome};
 use marcopolo::world::Scenario;
 use serde_json::json;
 use std::path::PathBuf;
@@ -86,12 +86,6 @@ pub fn run_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
         .open()?
         .compute(&problem)
         .context("field computation failed")?;
-    let goal = free_cell_at(&grid, sensor.kind, args.to, "--to point").context("--to")?;
-    let start =
-        free_cell_at(&grid, sensor.kind, sensor.position, "sensor position").or_else(|_| {
-            marcopolo::plan::nearest_free_cell(&grid, sensor.kind, sensor.position)
-                .ok_or_else(|| anyhow::anyhow!("the sensor has no free cell to start from"))
-        })?;
     let ctx = PlanContext {
         world: &scenario.world,
         grid: &grid,
@@ -99,18 +93,12 @@ pub fn run_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
         fields: &fields,
         params: &scenario.plan,
     };
-    let rewards = ctx.reward_field(args.sensor, None, false);
     let mut search = GridSearch::new(grid.shape.len());
-    let outcome = search.search(
-        &grid,
-        sensor.kind,
-        start,
-        &marcopolo::plan::Goal::Cell(goal),
-        &rewards,
-    )?;
+    let (outcome, reward) = ctx
+        .path_to(&mut search, args.sensor, args.to, "--to point")
+        .context("--to")?;
     match outcome {
         SearchOutcome::Found(path) => {
-            let reward = rewards.path_reward(&path);
             if args.json {
                 let points: Vec<[f32; 2]> = path.points.iter().map(|p| [p.x, p.y]).collect();
                 println!(

@@ -106,6 +106,38 @@ impl PlanContext<'_> {
             .unwrap_or_default()
     }
 
+    /// Sensor `sensor`'s A* path to the cell of `goal` over its reward costs
+    /// (all partially-observed tracks), and the path's reward Σ R (0 without
+    /// a path). `what` names the goal in errors.
+    pub fn path_to(
+        &self,
+        search: &mut GridSearch,
+        sensor: usize,
+        goal: Vec2,
+        what: &'static str,
+    ) -> Result<(SearchOutcome, f32), PlanError> {
+        let count = self.world.sensors.len();
+        let s = self
+            .world
+            .sensors
+            .get(sensor)
+            .ok_or(PlanError::UnknownSensor { id: sensor, count })?;
+        let end = super::free_cell_at(self.grid, s.kind, goal, what)?;
+        let start = super::nearest_free_cell(self.grid, s.kind, s.position).ok_or(
+            PlanError::StartNotFree {
+                cell: 0,
+                kind: s.kind,
+            },
+        )?;
+        let rewards = self.reward_field(sensor, None, false);
+        let outcome = search.search(self.grid, s.kind, start, &Goal::Cell(end), &rewards)?;
+        let reward = match &outcome {
+            SearchOutcome::Found(path) => rewards.path_reward(path),
+            SearchOutcome::NoPath { .. } => 0.0,
+        };
+        Ok((outcome, reward))
+    }
+
     /// The reward field of `sensor` for the cone `t` (or all partial tracks).
     pub fn reward_field(&self, sensor: usize, t: Option<usize>, pursuit: bool) -> RewardField {
         let partial: Vec<bool> = self.problem.tracks.iter().map(|c| c.partial).collect();

@@ -9,7 +9,7 @@ use crate::fields::{FieldBackend, FieldError, FieldProblem, FieldSet};
 use crate::grid::CellGrid;
 use crate::plan::deploy::{investigate, Bid, Deployment, PlanContext};
 use crate::plan::pursuit::pursue;
-use crate::plan::{free_cell_at, nearest_free_cell, Goal, GridSearch, PlanError, SearchOutcome};
+use crate::plan::{GridSearch, PlanError, SearchOutcome};
 use crate::world::Scenario;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -248,12 +248,6 @@ impl FieldService for FieldServer {
             .run("PlanPath", move |backend| {
                 let (scenario, grid, problem, fields) = fields_for(&snap, &limits, backend)?;
                 let j = req.sensor as usize;
-                let count = scenario.world.sensors.len();
-                let sensor = *scenario
-                    .world
-                    .sensors
-                    .get(j)
-                    .ok_or(PlanError::UnknownSensor { id: j, count })?;
                 let target = glam::Vec2::new(goal.x, goal.y);
                 if !target.is_finite() {
                     return Err(ServiceError::Argument {
@@ -261,13 +255,6 @@ impl FieldService for FieldServer {
                         message: "not a finite point".into(),
                     });
                 }
-                let end = free_cell_at(&grid, sensor.kind, target, "goal")?;
-                let start = nearest_free_cell(&grid, sensor.kind, sensor.position).ok_or(
-                    PlanError::StartNotFree {
-                        cell: 0,
-                        kind: sensor.kind,
-                    },
-                )?;
                 let ctx = PlanContext {
                     world: &scenario.world,
                     grid: &grid,
@@ -275,25 +262,23 @@ impl FieldService for FieldServer {
                     fields: &fields,
                     params: &scenario.plan,
                 };
-                let rewards = ctx.reward_field(j, None, false);
                 let mut search = GridSearch::new(grid.shape.len());
-                Ok(
-                    match search.search(&grid, sensor.kind, start, &Goal::Cell(end), &rewards)? {
-                        SearchOutcome::Found(path) => proto::PlanPathResponse {
-                            found: true,
-                            reward: rewards.path_reward(&path),
-                            path: points(&path.points),
-                            cost: path.cost,
-                            length: path.length,
-                            expansions: path.expansions as u64,
-                        },
-                        SearchOutcome::NoPath { expansions } => proto::PlanPathResponse {
-                            found: false,
-                            expansions: expansions as u64,
-                            ..Default::default()
-                        },
+                let (outcome, reward) = ctx.path_to(&mut search, j, target, "goal")?;
+                Ok(match outcome {
+                    SearchOutcome::Found(path) => proto::PlanPathResponse {
+                        found: true,
+                        reward,
+                        path: points(&path.points),
+                        cost: path.cost,
+                        length: path.length,
+                        expansions: path.expansions as u64,
                     },
-                )
+                    SearchOutcome::NoPath { expansions } => proto::PlanPathResponse {
+                        found: false,
+                        expansions: expansions as u64,
+                        ..Default::default()
+                    },
+                })
             })
             .await?;
         Ok(Response::new(reply))
