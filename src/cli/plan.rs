@@ -86,13 +86,7 @@ pub fn run_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
         .open()?
         .compute(&problem)
         .context("field computation failed")?;
-    let ctx = PlanContext {
-        world: &scenario.world,
-        grid: &grid,
-        problem: &problem,
-        fields: &fields,
-        params: &scenario.plan,
-    };
+    let ctx = PlanContext::for_scenario(&scenario, &grid, &problem, &fields);
     let mut search = GridSearch::new(grid.shape.len());
     let (outcome, reward) = ctx
         .path_to(&mut search, args.sensor, args.to, "--to point")

@@ -86,6 +86,24 @@ impl Deployment {
     }
 }
 
+impl<'a> PlanContext<'a> {
+    /// The context of a scenario's own world and plan parameters.
+    pub fn for_scenario(
+        scenario: &'a crate::world::Scenario,
+        grid: &'a CellGrid,
+        problem: &'a FieldProblem,
+        fields: &'a FieldSet,
+    ) -> PlanContext<'a> {
+        PlanContext {
+            world: &scenario.world,
+            grid,
+            problem,
+            fields,
+            params: &scenario.plan,
+        }
+    }
+}
+
 impl PlanContext<'_> {
     /// Index of the cone of target `target` in the problem's tracks.
     pub fn cone_index(&self, target: u64) -> Result<usize, PlanError> {

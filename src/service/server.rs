@@ -255,13 +255,7 @@ impl FieldService for FieldServer {
                         message: "not a finite point".into(),
                     });
                 }
-                let ctx = PlanContext {
-                    world: &scenario.world,
-                    grid: &grid,
-                    problem: &problem,
-                    fields: &fields,
-                    params: &scenario.plan,
-                };
+                let ctx = PlanContext::for_scenario(&scenario, &grid, &problem, &fields);
                 let mut search = GridSearch::new(grid.shape.len());
                 let (outcome, reward) = ctx.path_to(&mut search, j, target, "goal")?;
                 Ok(match outcome {
@@ -308,13 +302,7 @@ impl FieldService for FieldServer {
                     .iter()
                     .find(|t| t.target == req.target)
                     .ok_or(PlanError::UnknownTrack(req.target))?;
-                let ctx = PlanContext {
-                    world: &scenario.world,
-                    grid: &grid,
-                    problem: &problem,
-                    fields: &fields,
-                    params: &scenario.plan,
-                };
+                let ctx = PlanContext::for_scenario(&scenario, &grid, &problem, &fields);
                 let mut search = GridSearch::new(grid.shape.len());
                 let k = scenario.coverage.k;
                 let (task, deployment, waypoints): (&str, Option<Deployment>, Vec<glam::Vec2>) =
