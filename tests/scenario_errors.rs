@@ -244,6 +244,21 @@ fn grid_too_large_is_refused_before_allocating() {
 }
 
 #[test]
+fn a_line_space_too_large_is_refused_before_allocating() {
+    let text =
+        with("n_theta = 360", "n_theta = 65536").replacen("n_rho = 1024", "n_rho = 65536", 1);
+    let (e, msg) = err(&text);
+    assert!(
+        matches!(e, ScenarioError::LineSpaceTooLarge { .. }),
+        "{e:?}"
+    );
+    assert_eq!(e.field(), "coverage.n_rho");
+    assert_mentions(&msg, &["65536 x 65536", "MiB", "max_memory_mib"]);
+    // The default line space fits the default budget.
+    assert!(Scenario::from_toml_str(GOOD, "good").is_ok());
+}
+
+#[test]
 fn no_sensors() {
     let text = GOOD.split("[[sensors]]").next().unwrap().to_string();
     let (e, msg) = err(&text);

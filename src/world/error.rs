@@ -114,6 +114,21 @@ pub enum ScenarioError {
         /// The limit in force.
         limit_mib: u64,
     },
+    /// The line space's tables would need more memory than allowed.
+    #[error(
+        "coverage.n_rho: {n_theta} x {n_rho} lines need about {needed_mib} MiB of tables, \
+         over the limit of {limit_mib} MiB (grid.max_memory_mib); use fewer lines"
+    )]
+    LineSpaceTooLarge {
+        /// N_θ.
+        n_theta: u32,
+        /// N_ρ.
+        n_rho: u32,
+        /// Estimated memory.
+        needed_mib: f64,
+        /// The limit in force.
+        limit_mib: u64,
+    },
     /// A track that cannot be used.
     #[error("{field}: {reason}")]
     InvalidTrack {
@@ -140,6 +155,7 @@ impl ScenarioError {
             | ScenarioError::SensorBlocked { field, .. }
             | ScenarioError::InvalidTrack { field, .. } => field,
             ScenarioError::GridTooLarge { .. } => "grid.cell",
+            ScenarioError::LineSpaceTooLarge { .. } => "coverage.n_rho",
             ScenarioError::NoSensors => "sensors",
             ScenarioError::Read { .. } | ScenarioError::Syntax { .. } => "scenario",
         }

@@ -229,6 +229,12 @@ impl Scenario {
         file.validate()
     }
 
+    /// Estimated bytes of the line-space tables: depths (u16) and each
+    /// sensor's prefix table (f32), which the GPU backend keeps all at once.
+    pub fn line_memory_bytes(n_theta: u32, n_rho: u32, n_sensors: usize) -> f64 {
+        n_theta as f64 * (n_rho as f64 + 1.0) * (2.0 + 4.0 * n_sensors as f64)
+    }
+
     /// Estimated bytes of one full field set on this scenario's grid.
     pub fn field_memory_bytes(cells: f64, n_sensors: usize, n_tracks: usize) -> f64 {
         let (n, t) = (n_sensors as f64, n_tracks as f64);
@@ -338,6 +344,7 @@ impl ScenarioFile {
             tracks,
         };
         check_grid_budget(&world, &grid, self.grid.cell)?;
+        check_line_budget(&coverage, world.sensors.len(), &grid)?;
         Ok(Scenario {
             world,
             grid,
@@ -557,6 +564,24 @@ fn check_grid_budget(world: &World, grid: &GridParams, cell: f64) -> Result<(), 
             nx,
             ny,
             cells,
+            needed_mib: needed_mib.ceil(),
+            limit_mib: grid.max_memory_mib,
+        });
+    }
+    Ok(())
+}
+
+fn check_line_budget(
+    coverage: &CoverageParams,
+    n_sensors: usize,
+    grid: &GridParams,
+) -> Result<(), ScenarioError> {
+    let needed = Scenario::line_memory_bytes(coverage.n_theta, coverage.n_rho, n_sensors);
+    let needed_mib = needed / (1024.0 * 1024.0);
+    if needed_mib > grid.max_memory_mib as f64 {
+        return Err(ScenarioError::LineSpaceTooLarge {
+            n_theta: coverage.n_theta,
+            n_rho: coverage.n_rho,
             needed_mib: needed_mib.ceil(),
             limit_mib: grid.max_memory_mib,
         });
