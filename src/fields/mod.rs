@@ -8,6 +8,7 @@
 //! data (no references into the world), so the game and the service never
 //! know which backend ran. [`cpu::CpuBackend`] is the reference.
 
+pub mod cancel;
 pub mod cpu;
 pub mod ctarget;
 pub mod gpu;
@@ -247,6 +248,9 @@ pub enum FieldError {
         /// The timeout.
         seconds: f64,
     },
+    /// The owner of the work cancelled it (see [`cancel::Cancel`]).
+    #[error("the evaluation was cancelled")]
+    Cancelled,
     /// A buffer would exceed the device's limits even for a single tile.
     #[error("{what} needs {bytes} bytes, over the device's storage-binding limit of {limit}")]
     TooLarge {
@@ -266,6 +270,21 @@ pub trait FieldBackend {
 
     /// Evaluates every field.
     fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError>;
+
+    /// Evaluates every field unless `cancel` is set first, then returns
+    /// [`FieldError::Cancelled`]. Backends that can stop part-way (the CPU
+    /// one, between sensors and row bands) override it; the default checks
+    /// only before and after.
+    fn compute_cancellable(
+        &mut self,
+        problem: &FieldProblem,
+        cancel: &cancel::Cancel,
+    ) -> Result<FieldSet, FieldError> {
+        cancel.check()?;
+        let fields = self.compute(problem)?;
+        cancel.check()?;
+        Ok(fields)
+    }
 
     /// Evaluates every field of `problem`, built from `world`. Backends that
     /// work from plain data (all local ones) ignore the world; a remote one
@@ -287,6 +306,13 @@ impl<B: FieldBackend + ?Sized> FieldBackend for Box<B> {
     fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError> {
         (**self).compute(problem)
     }
+    fn compute_cancellable(
+        &mut self,
+        problem: &FieldProblem,
+        cancel: &cancel::Cancel,
+    ) -> Result<FieldSet, FieldError> {
+        (**self).compute_cancellable(problem, cancel)
+    }
     fn compute_world(
         &mut self,
         world: &World,
@@ -302,6 +328,13 @@ impl<B: FieldBackend + ?Sized> FieldBackend for &mut B {
     }
     fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError> {
         (**self).compute(problem)
+    }
+    fn compute_cancellable(
+        &mut self,
+        problem: &FieldProblem,
+        cancel: &cancel::Cancel,
+    ) -> Result<FieldSet, FieldError> {
+        (**self).compute_cancellable(problem, cancel)
     }
     fn compute_world(
         &mut self,

@@ -1,6 +1,7 @@
 //! Track coverage on the CPU: line depths, P_S^k, gain fields, area coverage.
 
 use super::window::{add_window_sums, add_window_sums_direct, table_pays, RowParams, WindowTable};
+use crate::fields::cancel::Cancel;
 use crate::fields::FieldProblem;
 use rayon::prelude::*;
 
@@ -94,7 +95,13 @@ fn excluded_tables(p: &FieldProblem, depth: &[u16], j: usize) -> ExcludedTables 
 }
 
 /// G_j(x) for every sensor j and cell x; NaN off j's free cells.
-pub(super) fn gain_fields(p: &FieldProblem, depth: &[u16], p_now: f64) -> Vec<f32> {
+/// Once `cancel` is set, remaining bands are skipped (the caller discards the result).
+pub(super) fn gain_fields(
+    p: &FieldProblem,
+    depth: &[u16],
+    p_now: f64,
+    cancel: &Cancel,
+) -> Vec<f32> {
     let cells = p.shape.len();
     let nx = p.shape.nx;
     let mut gain = vec![0f32; p.sensors.len() * cells];
@@ -108,6 +115,9 @@ pub(super) fn gain_fields(p: &FieldProblem, depth: &[u16], p_now: f64) -> Vec<f3
     gain.par_chunks_mut(cells)
         .enumerate()
         .for_each(|(j, field)| {
+            if cancel.is_cancelled() {
+                return;
+            }
             let sensor = &p.sensors[j];
             let tables = excluded_tables(p, depth, j);
             let w = sensor.radius * p.lines.inv_step;
@@ -120,6 +130,9 @@ pub(super) fn gain_fields(p: &FieldProblem, depth: &[u16], p_now: f64) -> Vec<f3
                 .par_chunks_mut(band * nx)
                 .enumerate()
                 .for_each(|(index, out)| {
+                    if cancel.is_cancelled() {
+                        return;
+                    }
                     let iy0 = index * band;
                     let mut acc = vec![0f32; out.len()];
                     for a in 0..p.lines.n_theta as usize {

@@ -9,6 +9,7 @@ mod coverage;
 mod track;
 mod window;
 
+use super::cancel::Cancel;
 use super::{FieldBackend, FieldError, FieldProblem, FieldSet};
 
 /// Rayon-parallel reference backend. Stateless: building one is free.
@@ -28,12 +29,25 @@ impl FieldBackend for CpuBackend {
     }
 
     fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError> {
+        self.compute_cancellable(problem, &Cancel::new())
+    }
+
+    fn compute_cancellable(
+        &mut self,
+        problem: &FieldProblem,
+        cancel: &Cancel,
+    ) -> Result<FieldSet, FieldError> {
         problem.check()?;
+        cancel.check()?;
         let depth = coverage::line_depths(problem);
         let p_track_k = coverage::p_track_k(problem, &depth);
-        let gain = coverage::gain_fields(problem, &depth, p_track_k);
+        cancel.check()?;
+        // The gain fields are nearly all the work: they poll `cancel` per row band.
+        let gain = coverage::gain_fields(problem, &depth, p_track_k, cancel);
+        cancel.check()?;
         let area_coverage = coverage::area_coverage(problem);
-        let tracks = track::track_fields(problem);
+        let tracks = track::track_fields(problem, cancel);
+        cancel.check()?;
         Ok(FieldSet {
             nx: problem.shape.nx,
             ny: problem.shape.ny,

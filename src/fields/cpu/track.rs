@@ -1,5 +1,6 @@
 //! Per-track fields on the CPU: C-target masks, P_R and observation cells.
 
+use crate::fields::cancel::Cancel;
 use crate::fields::FieldProblem;
 use rayon::prelude::*;
 
@@ -9,7 +10,8 @@ pub(super) struct TrackFields {
     pub observation: Vec<u8>,
 }
 
-pub(super) fn track_fields(p: &FieldProblem) -> TrackFields {
+/// Stops early once `cancel` is set (the caller discards the result).
+pub(super) fn track_fields(p: &FieldProblem, cancel: &Cancel) -> TrackFields {
     let cells = p.shape.len();
     let n_sensors = p.sensors.len();
     let mut p_r = vec![0f32; p.tracks.len() * n_sensors * cells];
@@ -21,6 +23,9 @@ pub(super) fn track_fields(p: &FieldProblem) -> TrackFields {
     radii.sort_by(f32::total_cmp);
     radii.dedup();
     for (t, cone) in p.tracks.iter().enumerate() {
+        if cancel.is_cancelled() {
+            break;
+        }
         for &radius in &radii {
             let shape = p.cone_shape(radius);
             let (field, mask): (Vec<f32>, Vec<u8>) = (0..cells)
