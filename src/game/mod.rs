@@ -18,10 +18,13 @@
 //! UGV within the capture radius captures; velocity noise that would break
 //! v·v₀ > 0 is dropped for that step.
 
+mod deploy;
+pub mod planner;
 mod run;
 pub mod sensor;
 pub mod target;
 pub mod trace;
 
+pub use planner::{LocalPlanner, Planner, Situation};
 pub use run::{FinalState, Game, GameError, SensorView, TargetView};
 pub use trace::{Record, Summary};

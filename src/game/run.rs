@@ -1,16 +1,16 @@
 //! The game loop itself: state, one step in Figure 3's order, and the run.
+//! Planning glue (routes, deployments, maps) is in `deploy.rs`.
 
+use super::planner::{FieldCache, LocalPlanner, Planner};
 use super::sensor::{SensorAutomaton, SensorInput, SensorMode, SensorState, Task};
 use super::target::{TargetAutomaton, TargetInput, TargetMode, TargetState};
 use super::trace::{AgentState, GridInfo, Record, SensorInfo, Summary, TRACE_VERSION};
 use crate::fields::ctarget::TrackCone;
-use crate::fields::{FieldBackend, FieldError, FieldProblem, FieldSet};
+use crate::fields::{FieldBackend, FieldError, FieldSet};
 use crate::grid::CellGrid;
 use crate::hybrid::network::Network;
 use crate::hybrid::{Execution, HybridAutomaton};
-use crate::plan::deploy::{investigate, sweep_waypoints, PlanContext};
-use crate::plan::pursuit::pursue;
-use crate::plan::{nearest_free_cell, Goal, GridSearch, PlanError, SearchOutcome};
+use crate::plan::PlanError;
 use crate::world::heading::draw_heading;
 use crate::world::{Detection, Scenario, SensorKind, SensorStrategy, Track, World};
 use glam::Vec2;
@@ -35,27 +35,26 @@ pub enum GameError {
     Trace(#[from] std::io::Error),
 }
 
-/// What the fields were computed for (sensor positions, knowledge version),
-/// the problem and the fields.
-type CachedFields = ((Vec<[u32; 2]>, u64), FieldProblem, FieldSet);
-
-struct TargetAgent {
-    id: u64,
-    run: Execution<TargetAutomaton>,
-    trail: Vec<Vec2>,
-    captured_by: Option<usize>,
+pub(super) struct TargetAgent {
+    pub(super) id: u64,
+    pub(super) run: Execution<TargetAutomaton>,
+    pub(super) trail: Vec<Vec2>,
+    pub(super) captured_by: Option<usize>,
 }
 
-struct SensorAgent {
-    automaton: SensorAutomaton,
-    run: Execution<SensorAutomaton>,
-    radius: f32,
-    speed: f32,
-    route: VecDeque<Vec2>,
-    goals: VecDeque<Vec2>,
-    task: Task,
-    task_until: f64,
-    outbox: Vec<(u64, Detection)>,
+pub(super) struct SensorAgent {
+    pub(super) automaton: SensorAutomaton,
+    pub(super) run: Execution<SensorAutomaton>,
+    pub(super) radius: f32,
+    pub(super) speed: f32,
+    /// Cell centres still to visit on the current A* route.
+    pub(super) route: VecDeque<Vec2>,
+    /// Waypoints after the route (sweep legs, pursuit waypoints).
+    pub(super) goals: VecDeque<Vec2>,
+    pub(super) task: Task,
+    pub(super) task_until: f64,
+    /// Detections not yet delivered over G_c.
+    pub(super) outbox: Vec<(u64, Detection)>,
 }
 
 /// What a sensor looks like from outside.
@@ -101,34 +100,48 @@ pub struct FinalState {
 
 /// One game run.
 pub struct Game<'a> {
-    scenario: &'a Scenario,
-    grid: CellGrid,
-    rng: ChaCha8Rng,
-    backend: &'a mut dyn FieldBackend,
-    search: GridSearch,
-    t: f64,
-    steps: u64,
-    targets: Vec<TargetAgent>,
-    sensors: Vec<SensorAgent>,
-    known: BTreeMap<u64, Track>,
-    knowledge_version: u64,
-    detected: BTreeSet<(usize, u64)>,
-    investigator: BTreeMap<u64, usize>,
-    pursuer: BTreeMap<u64, usize>,
-    fields: Option<CachedFields>,
-    next_refresh: f64,
-    next_state: f64,
-    coverage_samples: Vec<(f64, f64)>,
-    summary: Summary,
-    trace: Option<&'a mut dyn Write>,
+    pub(super) scenario: &'a Scenario,
+    pub(super) grid: CellGrid,
+    pub(super) rng: ChaCha8Rng,
+    pub(super) planner: Box<dyn Planner + 'a>,
+    pub(super) t: f64,
+    pub(super) steps: u64,
+    pub(super) targets: Vec<TargetAgent>,
+    pub(super) sensors: Vec<SensorAgent>,
+    /// The team's shared track database, by target id.
+    pub(super) known: BTreeMap<u64, Track>,
+    /// Bumped whenever `known` changes (part of the field cache's stamp).
+    pub(super) knowledge_version: u64,
+    /// (sensor, target) pairs that have detected.
+    pub(super) detected: BTreeSet<(usize, u64)>,
+    pub(super) investigator: BTreeMap<u64, usize>,
+    pub(super) pursuer: BTreeMap<u64, usize>,
+    pub(super) fields: FieldCache,
+    pub(super) next_refresh: f64,
+    pub(super) next_state: f64,
+    pub(super) coverage_samples: Vec<(f64, f64)>,
+    pub(super) summary: Summary,
+    pub(super) trace: Option<&'a mut dyn Write>,
 }
 
 impl<'a> Game<'a> {
-    /// Sets a game up: targets drawn, sensors placed (optionally by
-    /// placement), header written to `trace`.
+    /// Sets a game up that computes everything in this process with
+    /// `backend`: see [`Game::with_planner`].
     pub fn new(
         scenario: &'a Scenario,
         backend: &'a mut dyn FieldBackend,
+        seed: u64,
+        trace: Option<&'a mut dyn Write>,
+    ) -> Result<Game<'a>, GameError> {
+        Game::with_planner(scenario, Box::new(LocalPlanner::new(backend)), seed, trace)
+    }
+
+    /// Sets a game up: targets drawn, sensors placed (optionally by
+    /// placement), header written to `trace`. Every field, route and
+    /// deployment comes from `planner`.
+    pub fn with_planner(
+        scenario: &'a Scenario,
+        mut planner: Box<dyn Planner + 'a>,
         seed: u64,
         trace: Option<&'a mut dyn Write>,
     ) -> Result<Game<'a>, GameError> {
@@ -137,7 +150,7 @@ impl<'a> Game<'a> {
         let setup = &scenario.game;
         let mut positions: Vec<Vec2> = scenario.world.sensors.iter().map(|s| s.position).collect();
         if setup.game.initial_placement {
-            let report = crate::plan::placement::place(scenario, backend, 20)?;
+            let report = crate::plan::placement::place(scenario, planner.backend(), 20)?;
             positions = report.positions;
         }
         let v_max_target = setup.targets.speed[1];
@@ -197,13 +210,11 @@ impl<'a> Game<'a> {
             mean_p_track_k: 0.0,
             mean_area_coverage: 0.0,
         };
-        let cells = grid.shape.len();
         let mut game = Game {
             scenario,
             grid,
             rng,
-            backend,
-            search: GridSearch::new(cells),
+            planner,
             t: 0.0,
             steps: 0,
             targets,
@@ -213,7 +224,7 @@ impl<'a> Game<'a> {
             detected: BTreeSet::new(),
             investigator: BTreeMap::new(),
             pursuer: BTreeMap::new(),
-            fields: None,
+            fields: FieldCache::default(),
             next_refresh: 0.0,
             next_state: 0.0,
             coverage_samples: Vec::new(),
@@ -224,7 +235,7 @@ impl<'a> Game<'a> {
         Ok(game)
     }
 
-    fn emit(&mut self, record: &Record) -> Result<(), GameError> {
+    pub(super) fn emit(&mut self, record: &Record) -> Result<(), GameError> {
         if let Some(out) = self.trace.as_deref_mut() {
             serde_json::to_writer(&mut *out, record).map_err(std::io::Error::from)?;
             out.write_all(b"\n")?;
@@ -373,7 +384,7 @@ impl<'a> Game<'a> {
                 .filter(|t| t.mode != TargetMode::Entering)
                 .collect(),
             cones,
-            fields: self.fields.take().map(|f| f.2),
+            fields: self.fields.latest().cloned(),
         };
         Ok((summary, final_state))
     }
@@ -671,26 +682,6 @@ impl<'a> Game<'a> {
         Ok(step / dt as f32)
     }
 
-    /// Plans an A* route (cell centres) from sensor j to the free cell nearest `goal`.
-    fn route_to(&mut self, j: usize, goal: Vec2) -> Result<(), GameError> {
-        let kind = self.sensors[j].automaton.kind;
-        let from = self.sensors[j].run.state.position;
-        let (Some(start), Some(end)) = (
-            nearest_free_cell(&self.grid, kind, from),
-            nearest_free_cell(&self.grid, kind, goal),
-        ) else {
-            return Ok(());
-        };
-        let costs = crate::plan::astar::DistanceCost { per_length: 1.0 };
-        if let SearchOutcome::Found(path) =
-            self.search
-                .search(&self.grid, kind, start, &Goal::Cell(end), &costs)?
-        {
-            self.sensors[j].route = path.points.into_iter().collect();
-        }
-        Ok(())
-    }
-
     fn expire_tasks(&mut self) {
         for j in 0..self.sensors.len() {
             let task = self.sensors[j].task;
@@ -709,7 +700,7 @@ impl<'a> Game<'a> {
         }
     }
 
-    fn set_idle(&mut self, j: usize) {
+    pub(super) fn set_idle(&mut self, j: usize) {
         let s = &mut self.sensors[j];
         s.task = Task::Idle;
         s.task_until = f64::INFINITY;
@@ -854,184 +845,6 @@ impl<'a> Game<'a> {
                 })?;
                 self.release_tasks(id);
             }
-        }
-        Ok(())
-    }
-
-    // ---- maps and deployments ----------------------------------------------
-
-    fn known_cones(&self) -> Vec<TrackCone> {
-        let k = self.scenario.coverage.k;
-        self.known
-            .values()
-            .filter_map(|t| TrackCone::from_track(t, k))
-            .collect()
-    }
-
-    /// The world as the team knows it now.
-    fn snapshot(&self) -> World {
-        let mut world = self.scenario.world.clone();
-        for (s, agent) in world.sensors.iter_mut().zip(&self.sensors) {
-            s.position = agent.run.state.position;
-        }
-        world.tracks = self
-            .known
-            .values()
-            .filter(|t| t.line().is_some())
-            .cloned()
-            .collect();
-        world
-    }
-
-    /// The fields for the current positions and knowledge (cached).
-    fn fresh_fields(&mut self) -> Result<&FieldSet, GameError> {
-        let key: (Vec<[u32; 2]>, u64) = (
-            self.sensors
-                .iter()
-                .map(|s| s.run.state.position.to_array().map(f32::to_bits))
-                .collect(),
-            self.knowledge_version,
-        );
-        if self.fields.as_ref().map(|f| &f.0) != Some(&key) {
-            let world = self.snapshot();
-            let problem = FieldProblem::for_world(&world, &self.grid, &self.scenario.coverage);
-            let fields = self.backend.compute_world(&world, &problem)?;
-            self.fields = Some((key, problem, fields));
-        }
-        Ok(&self.fields.as_ref().expect("just computed").2)
-    }
-
-    fn deploy(&mut self, target: u64) -> Result<(), GameError> {
-        let k = self.scenario.coverage.k as usize;
-        let active = self.targets.iter().any(|t| {
-            t.id == target
-                && matches!(
-                    t.run.mode,
-                    TargetMode::Active | TargetMode::AvoidingObstacles
-                )
-                && t.captured_by.is_none()
-        });
-        let Some(track) = self.known.get(&target) else {
-            return Ok(());
-        };
-        if !active || track.line().is_none() {
-            return Ok(());
-        }
-        let distinct = track.distinct_sensors();
-        let wants_pursuit = distinct >= k && !self.pursuer.contains_key(&target);
-        let wants_investigation = k >= 3
-            && distinct == k - 1
-            && !self.investigator.contains_key(&target)
-            && !self.pursuer.contains_key(&target);
-        if !wants_pursuit && !wants_investigation {
-            return Ok(());
-        }
-        self.fresh_fields()?;
-        let world = self.snapshot();
-        let (_, problem, fields) = self.fields.as_ref().expect("fresh");
-        let ctx = PlanContext {
-            world: &world,
-            grid: &self.grid,
-            problem,
-            fields,
-            params: &self.scenario.plan,
-        };
-        // A sensor holding an undelivered detection of this target detected it
-        // too, even if the team does not know yet: it may not investigate it.
-        let busy: Vec<bool> = self
-            .sensors
-            .iter()
-            .map(|s| s.task != Task::Idle || s.outbox.iter().any(|(t, _)| *t == target))
-            .collect();
-        let now = self.t;
-        if wants_pursuit {
-            let pursuing: Vec<bool> = self
-                .sensors
-                .iter()
-                .map(|s| matches!(s.task, Task::Pursue { .. }))
-                .collect();
-            let plan = pursue(&ctx, &mut self.search, target, &pursuing, now)?;
-            let Some((j, path, reward)) = plan
-                .deployment
-                .chosen_path()
-                .map(|(j, p, r)| (j, p.clone(), r))
-            else {
-                return Ok(());
-            };
-            let candidates = plan
-                .deployment
-                .bids
-                .iter()
-                .filter(|b| matches!(b, crate::plan::deploy::Bid::Path { .. }))
-                .count();
-            if let Some(inv) = self.investigator.remove(&target) {
-                self.summary.investigations_succeeded += 1;
-                self.set_idle(inv);
-            }
-            self.set_idle(j);
-            self.investigator.retain(|_, s| *s != j);
-            let s = &mut self.sensors[j];
-            s.task = Task::Pursue { target };
-            s.task_until = now + self.scenario.game.game.pursuit_timeout;
-            s.route = path.points.iter().copied().collect();
-            s.goals = plan.waypoints.iter().skip(1).copied().collect();
-            self.pursuer.insert(target, j);
-            self.summary.pursuits += 1;
-            let waypoints = plan.waypoints.iter().map(|p| p.to_array()).collect();
-            self.emit(&Record::Deploy {
-                t: now,
-                task: "pursue",
-                sensor: j,
-                target,
-                reward,
-                candidates,
-                waypoints,
-            })?;
-        } else {
-            let d = investigate(&ctx, &mut self.search, target, &busy, now)?;
-            let Some((j, path, reward)) = d.chosen_path().map(|(j, p, r)| (j, p.clone(), r)) else {
-                return Ok(());
-            };
-            let candidates = d
-                .bids
-                .iter()
-                .filter(|b| matches!(b, crate::plan::deploy::Bid::Path { .. }))
-                .count();
-            let t_index = ctx.cone_index(target)?;
-            let cone = problem.tracks[t_index];
-            let shape = problem.cone_shape(self.sensors[j].radius);
-            let kind = self.sensors[j].automaton.kind;
-            let goal = *path.points.last().expect("paths have a cell");
-            let inv = self.scenario.plan.investigation;
-            let legs = ((inv.sweep_timeout * self.sensors[j].speed)
-                / (inv.sweep_spacing * shape.radius).max(1.0))
-            .clamp(2.0, 24.0) as usize;
-            let sweep = sweep_waypoints(
-                &self.grid,
-                kind,
-                &cone,
-                &shape,
-                cone.to_frame(goal).y,
-                inv.sweep_spacing,
-                legs,
-            );
-            let s = &mut self.sensors[j];
-            s.task = Task::Investigate { target };
-            s.task_until = now + (path.length / s.speed) as f64 + inv.sweep_timeout as f64;
-            s.route = path.points.iter().copied().collect();
-            s.goals = sweep.iter().copied().collect();
-            self.investigator.insert(target, j);
-            self.summary.investigations += 1;
-            let waypoints = sweep.iter().map(|p| p.to_array()).collect();
-            self.emit(&Record::Deploy {
-                t: now,
-                task: "investigate",
-                sensor: j,
-                target,
-                reward,
-                candidates,
-                waypoints,
-            })?;
         }
         Ok(())
     }

@@ -118,6 +118,11 @@ impl GridSearch {
         }
     }
 
+    /// How many cells this state is for.
+    pub fn cells(&self) -> usize {
+        self.nodes.len()
+    }
+
     fn next_generation(&mut self) {
         self.generation += 1;
         if self.generation >= u32::MAX / 2 {

@@ -5,6 +5,7 @@
 //! - [`deploy`]: investigation deployment for partially-observed tracks and
 //!   the sweep manoeuvre inside a C-target;
 //! - [`pursuit`]: pursuit deployment for fully-observed tracks (UGVs only);
+//! - [`task`]: which of the two a track needs, planned as one decision;
 //! - [`placement`]: initial placement maximising P_S^k subject to A_min.
 //!
 //! Planning reads fields (a [`FieldSet`](crate::fields::FieldSet)) and never
@@ -15,6 +16,7 @@ pub mod deploy;
 pub mod placement;
 pub mod pursuit;
 pub mod reward;
+pub mod task;
 
 use crate::world::SensorKind;
 use glam::Vec2;
@@ -107,4 +109,29 @@ pub fn nearest_free_cell(grid: &crate::grid::CellGrid, kind: SensorKind, p: Vec2
             );
             da.total_cmp(&db).then(a.cmp(&b))
         })
+}
+
+/// The shortest route by length for a sensor of `kind` from the free cell
+/// nearest `from` to the free cell nearest `goal`: how sensors travel between
+/// waypoints. `None` when the kind has no free cell or no path joins them.
+pub fn shortest_route(
+    grid: &crate::grid::CellGrid,
+    search: &mut GridSearch,
+    kind: SensorKind,
+    from: Vec2,
+    goal: Vec2,
+) -> Result<Option<Path>, PlanError> {
+    let (Some(start), Some(end)) = (
+        nearest_free_cell(grid, kind, from),
+        nearest_free_cell(grid, kind, goal),
+    ) else {
+        return Ok(None);
+    };
+    let costs = astar::DistanceCost { per_length: 1.0 };
+    Ok(
+        match search.search(grid, kind, start, &Goal::Cell(end), &costs)? {
+            SearchOutcome::Found(path) => Some(path),
+            SearchOutcome::NoPath { .. } => None,
+        },
+    )
 }
