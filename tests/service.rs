@@ -1,8 +1,12 @@
-//! The gRPC service over loopback: round trip, a bad-input suite (each
-//! followed by a good request), random snapshots, health and shutdown.
+//! The gRPC service in process over loopback: round trip, a bad-input suite
+//! (each followed by a good request), random snapshots, Deploy and PlanPath,
+//! health and reflection. `service_cli.rs` drives the `serve` binary.
 
 use marcopolo::fields::{cpu::CpuBackend, FieldBackend, FieldProblem};
 use marcopolo::grid::CellGrid;
+use marcopolo::plan::deploy::PlanContext;
+use marcopolo::plan::task::plan_task;
+use marcopolo::plan::{shortest_route, GridSearch};
 use marcopolo::service::proto::field_service_client::FieldServiceClient;
 use marcopolo::service::proto::{self, ComputeFieldsRequest, PlanPathRequest, WorldSnapshot};
 use marcopolo::service::{serve, snapshot_of, Limits, ServiceConfig};
@@ -150,6 +154,7 @@ async fn every_bad_input_gets_its_code_and_the_field() {
             max_cells: 100_000,
             max_sensors: 20,
             max_tracks: 5,
+            max_lines: 1 << 20,
         },
         ..ServiceConfig::default()
     })
@@ -266,6 +271,49 @@ async fn every_bad_input_gets_its_code_and_the_field() {
     )
     .await;
     expect_refusal(c, |s| s.coverage = None, Code::InvalidArgument, "coverage").await;
+    expect_refusal(
+        c,
+        |s| {
+            let cov = s.coverage.as_mut().unwrap();
+            (cov.n_theta, cov.n_rho) = (4096, 4096);
+        },
+        Code::ResourceExhausted,
+        "lines",
+    )
+    .await;
+    expect_refusal(
+        c,
+        |s| s.pursuit.as_mut().unwrap().strategy = 9,
+        Code::InvalidArgument,
+        "pursuit.strategy",
+    )
+    .await;
+    expect_refusal(
+        c,
+        |s| s.investigation.as_mut().unwrap().sweep_spacing = f32::NAN,
+        Code::InvalidArgument,
+        "investigation.sweep_spacing",
+    )
+    .await;
+    // Deploy: a busy id that is no sensor.
+    let status = c
+        .deploy(proto::DeployRequest {
+            snapshot: Some(good()),
+            target: 1,
+            busy: vec![42],
+        })
+        .await
+        .expect_err("busy 42 accepted");
+    assert_eq!(status.code(), Code::InvalidArgument);
+    assert_eq!(
+        status
+            .get_error_details()
+            .bad_request()
+            .unwrap()
+            .field_violations[0]
+            .field,
+        "busy"
+    );
     // PlanPath: unknown sensor and a goal outside the grid.
     for (sensor, goal, field) in [
         (99u32, (10.0f32, 10.0f32), "sensor"),
@@ -276,6 +324,7 @@ async fn every_bad_input_gets_its_code_and_the_field() {
                 snapshot: Some(good()),
                 sensor,
                 goal: pt(goal.0, goal.1),
+                ..Default::default()
             })
             .await
             .expect_err("accepted");
@@ -291,6 +340,7 @@ async fn every_bad_input_gets_its_code_and_the_field() {
             snapshot: Some(good()),
             sensor: 0,
             goal: pt(180.0, 140.0),
+            ..Default::default()
         })
         .await
         .unwrap();
@@ -393,120 +443,207 @@ async fn health_reports_serving() {
     server.stop().await;
 }
 
-/// The `marcopolo serve` binary on a free port, and its address.
-fn spawn_server() -> (std::process::Child, String) {
-    use std::io::BufRead;
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_marcopolo"))
-        .args(["serve", "--addr", "127.0.0.1:0"])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let stderr = child.stderr.take().unwrap();
-    let mut lines = std::io::BufReader::new(stderr).lines();
-    let addr = loop {
-        let line = lines
-            .next()
-            .expect("the server printed its address")
-            .unwrap();
-        if let Some(a) = line.strip_prefix("listening on ") {
-            break a.to_string();
-        }
-    };
-    // Keep draining stderr so the server never blocks on it.
-    std::thread::spawn(move || for _ in lines {});
-    (child, format!("http://{addr}"))
-}
-
-fn sigterm(child: &std::process::Child) {
-    let ok = std::process::Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(ok.success());
-}
-
-#[test]
-fn sim_through_the_server_equals_the_in_process_run() {
-    let (mut child, url) = spawn_server();
-    let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/figure2.toml");
-    let summary = |extra: &[&str]| -> serde_json::Value {
-        let mut args = vec!["sim", scenario, "--seed", "6", "--json"];
-        args.extend_from_slice(extra);
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_marcopolo"))
-            .args(&args)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let mut v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        for volatile in ["wall_s", "real_time_factor", "backend"] {
-            v.as_object_mut().unwrap().remove(volatile);
-        }
-        v
-    };
-    let via_server = summary(&["--server", &url]);
-    let in_process = summary(&[]);
-    assert_eq!(via_server, in_process);
-    assert!(via_server["mean_p_track_k"].as_f64().unwrap() > 0.0);
-    sigterm(&child);
-    assert!(child.wait().unwrap().success());
-}
-
-#[test]
-fn a_request_in_flight_when_sigterm_arrives_completes() {
-    let (mut child, url) = spawn_server();
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
-    let mut client = runtime
-        .block_on(FieldServiceClient::connect(url))
-        .unwrap()
-        .max_decoding_message_size(usize::MAX);
-    // 400 × 300 cells and a fine line space: about a second of work, so the
-    // request is surely in flight when the signal comes.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn deploy_pursues_a_fully_observed_track_as_plan_task_does() {
+    let mut server = start(ServiceConfig::default()).await;
     let mut snap = good();
-    snap.grid.as_mut().unwrap().cell = 0.5;
-    let cov = snap.coverage.as_mut().unwrap();
-    cov.n_theta = 720;
-    cov.n_rho = 2048;
-    let started = std::time::Instant::now();
-    let call = runtime.spawn(async move { client.compute_fields(request(snap)).await });
-    std::thread::sleep(std::time::Duration::from_millis(200));
-    sigterm(&child);
-    let reply = runtime
-        .block_on(call)
+    snap.time = 20.0;
+    // A third distinct detector makes track 1 fully observed (k = 3).
+    snap.tracks[0].detections.push(proto::Detection {
+        t: 18.0,
+        position: Some(proto::Point { x: 107.0, y: 52.0 }),
+        sensor: 2,
+    });
+    let reply = server
+        .client
+        .deploy(proto::DeployRequest {
+            snapshot: Some(snap.clone()),
+            target: 1,
+            busy: vec![0],
+        })
+        .await
         .unwrap()
-        .expect("the in-flight request failed");
-    assert!(
-        started.elapsed() > std::time::Duration::from_millis(200),
-        "the request ended before the signal"
+        .into_inner();
+    assert_eq!(reply.task, "pursue");
+    // In process, on the same snapshot.
+    let s = marcopolo::service::scenario_from_snapshot(&snap, &Limits::default()).unwrap();
+    let grid = CellGrid::new(&s);
+    let problem = FieldProblem::new(&s, &grid);
+    let fields = CpuBackend::new().compute(&problem).unwrap();
+    let ctx = PlanContext::for_scenario(&s, &grid, &problem, &fields);
+    let mut busy = vec![false; s.world.sensors.len()];
+    busy[0] = true;
+    let plan = plan_task(&ctx, &mut GridSearch::new(grid.shape.len()), 1, &busy, 20.0)
+        .unwrap()
+        .expect("the track needs a pursuer");
+    let a = plan.assignment().expect("a UGV can pursue");
+    assert_eq!(reply.chosen, Some(a.sensor as u32));
+    assert_ne!(a.sensor, 0, "a busy sensor was chosen");
+    assert_eq!(
+        s.world.sensors[a.sensor].kind,
+        marcopolo::world::SensorKind::Ugv
     );
-    assert!(reply.into_inner().p_track_k > 0.0);
-    assert!(
-        child.wait().unwrap().success(),
-        "the server did not exit cleanly"
-    );
+    let xy = |p: &[proto::Point]| p.iter().map(|p| (p.x, p.y)).collect::<Vec<_>>();
+    let exact = |p: &[glam::Vec2]| p.iter().map(|p| (p.x, p.y)).collect::<Vec<_>>();
+    assert_eq!(xy(&reply.path), exact(&a.path));
+    assert_eq!(xy(&reply.waypoints), exact(&a.waypoints));
+    assert_eq!((reply.reward, reply.length), (a.reward, a.length));
+    assert!(!reply.waypoints.is_empty());
+    for c in &reply.candidates {
+        let ugv = s.world.sensors[c.sensor as usize].kind == marcopolo::world::SensorKind::Ugv;
+        assert_eq!(c.eligible, ugv && c.sensor != 0, "{c:?}");
+    }
+    server.stop().await;
 }
 
-#[test]
-fn snapshot_command_writes_the_scenario_as_a_world_snapshot() {
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn plan_path_by_length_is_the_shortest_route_and_can_snap_its_goal() {
+    let mut server = start(ServiceConfig::default()).await;
+    let s = figure2();
+    let grid = CellGrid::new(&s);
+    // A goal inside an obstacle: refused as it is, accepted when snapped.
+    let blocked = s.world.obstacles[0].vertices().iter().sum::<glam::Vec2>()
+        / s.world.obstacles[0].vertices().len() as f32;
+    let ask = |cost: proto::PathCost, snap: bool| PlanPathRequest {
+        snapshot: Some(good()),
+        sensor: 0,
+        goal: Some(proto::Point {
+            x: blocked.x,
+            y: blocked.y,
+        }),
+        cost: cost.into(),
+        nearest_free_goal: snap,
+    };
+    let status = server
+        .client
+        .plan_path(ask(proto::PathCost::Length, false))
+        .await
+        .expect_err("a goal in an obstacle was accepted");
+    assert_eq!(status.code(), Code::InvalidArgument);
+    assert_eq!(
+        status
+            .get_error_details()
+            .bad_request()
+            .unwrap()
+            .field_violations[0]
+            .field,
+        "goal"
+    );
+    let reply = server
+        .client
+        .plan_path(ask(proto::PathCost::Length, true))
+        .await
+        .unwrap()
+        .into_inner();
+    assert!(reply.found);
+    assert_eq!(reply.reward, 0.0);
+    let sensor = &s.world.sensors[0];
+    let local = shortest_route(
+        &grid,
+        &mut GridSearch::new(grid.shape.len()),
+        sensor.kind,
+        sensor.position,
+        blocked,
+    )
+    .unwrap()
+    .expect("a route exists");
+    let xy: Vec<(f32, f32)> = reply.path.iter().map(|p| (p.x, p.y)).collect();
+    let expected: Vec<(f32, f32)> = local.points.iter().map(|p| (p.x, p.y)).collect();
+    assert_eq!(xy, expected);
+    assert_eq!(reply.length, local.length);
+    // The reward cost prices the same snapped goal differently, and an
+    // unknown cost is named.
+    let by_reward = server
+        .client
+        .plan_path(ask(proto::PathCost::Reward, true))
+        .await
+        .unwrap()
+        .into_inner();
+    assert!(by_reward.found && by_reward.reward != 0.0);
+    let mut bad = ask(proto::PathCost::Length, true);
+    bad.cost = 7;
+    let status = server.client.plan_path(bad).await.expect_err("cost 7");
+    assert_eq!(
+        status
+            .get_error_details()
+            .bad_request()
+            .unwrap()
+            .field_violations[0]
+            .field,
+        "cost"
+    );
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn reflection_lists_the_services_and_describes_field_service() {
     use prost::Message;
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("world.binpb");
-    let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/figure2.toml");
-    let status = std::process::Command::new(env!("CARGO_BIN_EXE_marcopolo"))
-        .args(["snapshot", scenario, "--out", out.to_str().unwrap()])
-        .status()
+    let server = start(ServiceConfig::default()).await;
+    let channel = Channel::from_shared(format!("http://{}", server.addr))
+        .unwrap()
+        .connect()
+        .await
         .unwrap();
-    assert!(status.success());
-    let decoded = WorldSnapshot::decode(std::fs::read(&out).unwrap().as_slice()).unwrap();
-    assert_eq!(decoded, good());
-    // And it validates back into the same world.
-    let back = marcopolo::service::scenario_from_snapshot(&decoded, &Limits::default()).unwrap();
-    assert_eq!(back.world, figure2().world);
+    // v1 and v1alpha answer the same questions; both are in use by tools.
+    macro_rules! ask {
+        ($v:ident, $request:expr) => {{
+            use tonic_reflection::pb::$v::{
+                server_reflection_client::ServerReflectionClient,
+                server_reflection_response::MessageResponse, ServerReflectionRequest,
+            };
+            let mut client = ServerReflectionClient::new(channel.clone());
+            let request = ServerReflectionRequest {
+                host: String::new(),
+                message_request: Some($request),
+            };
+            let mut replies = client
+                .server_reflection_info(tokio_stream::iter(vec![request]))
+                .await
+                .unwrap()
+                .into_inner();
+            match replies.message().await.unwrap().unwrap().message_response {
+                Some(MessageResponse::ListServicesResponse(list)) => {
+                    (list.service.into_iter().map(|s| s.name).collect(), vec![])
+                }
+                Some(MessageResponse::FileDescriptorResponse(files)) => {
+                    (vec![], files.file_descriptor_proto)
+                }
+                other => panic!("unexpected reflection reply {other:?}"),
+            }
+        }};
+    }
+    use tonic_reflection::pb::v1::server_reflection_request::MessageRequest as V1;
+    use tonic_reflection::pb::v1alpha::server_reflection_request::MessageRequest as V1a;
+    let (v1, _): (Vec<String>, Vec<Vec<u8>>) = ask!(v1, V1::ListServices(String::new()));
+    let (v1a, _): (Vec<String>, Vec<Vec<u8>>) = ask!(v1alpha, V1a::ListServices(String::new()));
+    for list in [&v1, &v1a] {
+        for name in ["marcopolo.v1.FieldService", "grpc.health.v1.Health"] {
+            assert!(
+                list.iter().any(|s| s == name),
+                "{name} missing from {list:?}"
+            );
+        }
+    }
+    let (_, files): (Vec<String>, Vec<Vec<u8>>) = ask!(
+        v1,
+        V1::FileContainingSymbol("marcopolo.v1.FieldService".into())
+    );
+    let file = files
+        .iter()
+        .map(|b| prost_types::FileDescriptorProto::decode(b.as_slice()).unwrap())
+        .find(|f| f.package() == "marcopolo.v1")
+        .expect("the marcopolo.v1 file");
+    let service = file
+        .service
+        .iter()
+        .find(|s| s.name() == "FieldService")
+        .unwrap();
+    let methods: Vec<&str> = service.method.iter().map(|m| m.name()).collect();
+    assert_eq!(methods, ["ComputeFields", "PlanPath", "Deploy"]);
+    let (_, files): (Vec<String>, Vec<Vec<u8>>) = ask!(
+        v1alpha,
+        V1a::FileContainingSymbol("marcopolo.v1.WorldSnapshot".into())
+    );
+    assert!(!files.is_empty());
+    server.stop().await;
 }

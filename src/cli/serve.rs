@@ -30,6 +30,9 @@ pub struct ServeArgs {
     /// Most tracks in a snapshot.
     #[arg(long, default_value_t = 64)]
     pub max_tracks: usize,
+    /// Most lines (coverage.n_theta × coverage.n_rho) in a snapshot.
+    #[arg(long, default_value_t = 1 << 22)]
+    pub max_lines: u64,
     /// Requests computing at once; others wait (keeps the GPU queue bounded).
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub max_concurrent: u32,
@@ -52,6 +55,7 @@ pub fn run_serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
             max_cells: args.max_cells,
             max_sensors: args.max_sensors,
             max_tracks: args.max_tracks,
+            max_lines: args.max_lines,
         },
         max_message_bytes: (args.max_message_mib as usize) << 20,
         max_concurrent: args.max_concurrent as usize,

@@ -2,7 +2,7 @@
 
 use super::BackendArg;
 use anyhow::Context;
-use marcopolo::game::Game;
+use marcopolo::game::{Game, LocalPlanner, Planner};
 use marcopolo::render::{render_file, FieldOverlay};
 use marcopolo::world::Scenario;
 use std::io::BufWriter;
@@ -21,7 +21,8 @@ pub struct SimArgs {
     /// Field backend.
     #[arg(long, value_enum, default_value = "cpu")]
     pub backend: BackendArg,
-    /// Compute every field on a marcopolo server instead (e.g. http://127.0.0.1:50051).
+    /// Compute every field, route and deployment on a marcopolo server
+    /// instead (e.g. http://127.0.0.1:50051).
     #[arg(long, value_name = "URL", conflicts_with = "backend")]
     pub server: Option<String>,
     /// Print the summary as one JSON object.
@@ -48,10 +49,12 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
         marcopolo::render::check_extension(path)?;
     }
     let seed = args.seed.unwrap_or(scenario.game.game.seed);
-    let mut backend: Box<dyn marcopolo::fields::FieldBackend> = match &args.server {
+    // Everything the game computes comes from its planner: here, or the server.
+    let planner: Box<dyn Planner> = match &args.server {
         Some(url) => Box::new(marcopolo::service::RemoteBackend::connect(url, &scenario)?),
-        None => args.backend.open()?,
+        None => Box::new(LocalPlanner::new(args.backend.open()?)),
     };
+    let backend_name = planner.name().to_string();
     let mut trace_file = match &args.trace {
         Some(path) => Some(BufWriter::new(
             std::fs::File::create(path)
@@ -67,7 +70,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
         (None, Some(_)) => Some(&mut in_memory),
         (None, None) => None,
     };
-    let game = Game::new(&scenario, backend.as_mut(), seed, sink)?;
+    let game = Game::with_planner(&scenario, planner, seed, sink)?;
     let (summary, final_state) = game.run()?;
     let wall = started.elapsed().as_secs_f64();
     drop(trace_file);
@@ -88,7 +91,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
         let mut v = serde_json::to_value(&summary)?;
         v["wall_s"] = serde_json::json!(wall);
         v["real_time_factor"] = serde_json::json!(summary.sim_time / wall.max(1e-9));
-        v["backend"] = serde_json::json!(backend.name());
+        v["backend"] = serde_json::json!(backend_name);
         println!("{}", serde_json::to_string(&v)?);
     } else {
         println!(
@@ -97,7 +100,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
             summary.sim_time,
             wall,
             summary.sim_time / wall.max(1e-9),
-            backend.name()
+            backend_name
         );
         println!(
             "targets: {} entered, {} detected, {} captured, {} escaped",

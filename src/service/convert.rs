@@ -8,7 +8,7 @@
 //! checked first, before anything is allocated.
 
 use super::proto;
-use crate::world::{Scenario, ScenarioError, SensorKind, World};
+use crate::world::{PursuitStrategy, Scenario, ScenarioError, SensorKind, World};
 use std::fmt::Write as _;
 
 /// Caps on what one request may ask for.
@@ -20,6 +20,8 @@ pub struct Limits {
     pub max_sensors: usize,
     /// Most tracks.
     pub max_tracks: usize,
+    /// Most lines in the line space, N_θ·N_ρ (the default is 360·1024).
+    pub max_lines: u64,
 }
 
 impl Default for Limits {
@@ -28,6 +30,7 @@ impl Default for Limits {
             max_cells: 1 << 20,
             max_sensors: 256,
             max_tracks: 64,
+            max_lines: 1 << 22,
         }
     }
 }
@@ -128,6 +131,14 @@ pub fn scenario_from_snapshot(
             what: "tracks",
             value: s.tracks.len() as u64,
             limit: limits.max_tracks as u64,
+        });
+    }
+    let lines = cov.n_theta as u64 * cov.n_rho as u64;
+    if lines > limits.max_lines {
+        return Err(SnapshotError::TooLarge {
+            what: "lines (coverage.n_theta x coverage.n_rho)",
+            value: lines,
+            limit: limits.max_lines,
         });
     }
     // Cells from the area's bounding box, before any allocation.
@@ -250,6 +261,31 @@ pub fn scenario_from_snapshot(
             num(w.w_d_pursuit as f64)
         );
     }
+    if let Some(p) = &s.pursuit {
+        let strategy = match proto::PursuitStrategy::try_from(p.strategy) {
+            Ok(proto::PursuitStrategy::Unspecified | proto::PursuitStrategy::Paper) => "paper",
+            Ok(proto::PursuitStrategy::Intercept) => "intercept",
+            Err(_) => {
+                return Err(invalid(
+                    "pursuit.strategy",
+                    "must be PURSUIT_STRATEGY_PAPER or PURSUIT_STRATEGY_INTERCEPT",
+                ))
+            }
+        };
+        let _ = writeln!(
+            t,
+            "[pursuit]\nstrategy = \"{strategy}\"\ncapture_radius = {}",
+            num(p.capture_radius as f64)
+        );
+    }
+    if let Some(inv) = &s.investigation {
+        let _ = writeln!(
+            t,
+            "[investigation]\nsweep_timeout = {}\nsweep_spacing = {}",
+            num(inv.sweep_timeout as f64),
+            num(inv.sweep_spacing as f64)
+        );
+    }
     Ok(Scenario::from_toml_str(&t, "snapshot")?)
 }
 
@@ -263,10 +299,12 @@ fn to_polygon(p: &crate::world::Polygon) -> proto::Polygon {
     }
 }
 
-/// The snapshot of `world` with the scenario's grid, coverage and reward settings.
+/// The snapshot of `world` with the scenario's grid, coverage and planning
+/// settings (`[reward]`, `[pursuit]`, `[investigation]`).
 pub fn snapshot_of(scenario: &Scenario, world: &World, time: f64) -> proto::WorldSnapshot {
     let c = &scenario.coverage;
     let w = &scenario.plan.reward;
+    let (pursuit, investigation) = (scenario.plan.pursuit, scenario.plan.investigation);
     proto::WorldSnapshot {
         area: Some(to_polygon(&world.area)),
         obstacles: world.obstacles.iter().map(to_polygon).collect(),
@@ -326,5 +364,17 @@ pub fn snapshot_of(scenario: &Scenario, world: &World, time: f64) -> proto::Worl
             w_d_pursuit: w.w_d_pursuit,
         }),
         time,
+        pursuit: Some(proto::Pursuit {
+            strategy: match pursuit.strategy {
+                PursuitStrategy::Paper => proto::PursuitStrategy::Paper,
+                PursuitStrategy::Intercept => proto::PursuitStrategy::Intercept,
+            }
+            .into(),
+            capture_radius: pursuit.capture_radius,
+        }),
+        investigation: Some(proto::Investigation {
+            sweep_timeout: investigation.sweep_timeout,
+            sweep_spacing: investigation.sweep_spacing,
+        }),
     }
 }

@@ -4,11 +4,13 @@
 
 use super::convert::{scenario_from_snapshot, Limits, SnapshotError};
 use super::proto::{self, field_service_server::FieldService};
+use crate::fields::cancel::{Cancel, CancelOnDrop};
 use crate::fields::select::BackendChoice;
 use crate::fields::{FieldBackend, FieldError, FieldProblem, FieldSet};
 use crate::grid::CellGrid;
-use crate::plan::deploy::{investigate, Bid, Deployment, PlanContext};
-use crate::plan::pursuit::pursue;
+use crate::plan::deploy::{Bid, PlanContext};
+use crate::plan::task::plan_task;
+use crate::plan::{free_cell_at, nearest_free_cell, shortest_route};
 use crate::plan::{GridSearch, PlanError, SearchOutcome};
 use crate::world::Scenario;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -84,6 +86,7 @@ impl From<ServiceError> for Status {
             ServiceError::Fields(FieldError::TooLarge { .. }) => {
                 Status::resource_exhausted(message)
             }
+            ServiceError::Fields(FieldError::Cancelled) => Status::cancelled(message),
             ServiceError::Fields(FieldError::Invalid(_) | FieldError::ShapeMismatch { .. }) => {
                 bad("snapshot")
             }
@@ -120,40 +123,67 @@ impl FieldServer {
 
     /// Runs `work` on the blocking pool under the concurrency limit, with a
     /// request id and timing in the log.
+    ///
+    /// The permit travels with the work, so the limit bounds computations,
+    /// not waiting futures. If this future is dropped (the client went away,
+    /// or tonic's `grpc-timeout` deadline passed), `work`'s [`Cancel`] is set
+    /// and the field evaluation stops at its next check.
     async fn run<T: Send + 'static>(
         &self,
         method: &'static str,
-        work: impl FnOnce(&mut dyn FieldBackend) -> Result<T, ServiceError> + Send + 'static,
+        work: impl FnOnce(&mut dyn FieldBackend, &Cancel) -> Result<T, ServiceError> + Send + 'static,
     ) -> Result<T, Status> {
         let id = self.next_id.fetch_add(1, Ordering::Relaxed);
         let started = std::time::Instant::now();
-        let _permit = self
+        let permit = self
             .permits
             .clone()
             .acquire_owned()
             .await
             .map_err(|_| Status::unavailable("shutting down"))?;
+        let cancel = Cancel::new();
+        let _cancel_on_drop = CancelOnDrop(cancel.clone());
         let shared = self.shared.clone();
-        // If the client goes away or the deadline passes, this future is
-        // dropped and the result discarded; the blocking computation itself
-        // runs to its end (field kernels are not interruptible).
-        let result = tokio::task::spawn_blocking(move || match shared {
-            Some(backend) => {
-                let mut guard = backend.lock().unwrap_or_else(|p| p.into_inner());
-                work(guard.as_mut())
+        let result = tokio::task::spawn_blocking(move || {
+            let _permit = permit;
+            let result = match shared {
+                Some(backend) => {
+                    let mut guard = backend.lock().unwrap_or_else(|p| p.into_inner());
+                    work(guard.as_mut(), &cancel)
+                }
+                None => work(&mut crate::fields::cpu::CpuBackend::new(), &cancel),
+            };
+            if cancel.is_cancelled() {
+                // Nobody is left to answer; say so here, the future is gone.
+                let ms = millis(started);
+                let stage = match &result {
+                    Err(ServiceError::Fields(FieldError::Cancelled)) => "stopped part-way",
+                    _ => "finished",
+                };
+                tracing::info!(
+                    request = id,
+                    method,
+                    ms,
+                    "abandoned ({stage}): the client went away or its deadline passed"
+                );
             }
-            None => work(&mut crate::fields::cpu::CpuBackend::new()),
+            result
         })
         .await
         .map_err(|e| ServiceError::Internal(e.to_string()))
         .and_then(|r| r);
-        let ms = started.elapsed().as_secs_f64() * 1e3;
+        let ms = millis(started);
         match &result {
             Ok(_) => tracing::info!(request = id, method, ms, "ok"),
             Err(e) => tracing::info!(request = id, method, ms, error = %e, "refused"),
         }
         result.map_err(Status::from)
     }
+}
+
+/// Milliseconds since `t`, to 0.1 ms, for the request log.
+fn millis(t: std::time::Instant) -> f64 {
+    (t.elapsed().as_secs_f64() * 1e4).round() / 10.0
 }
 
 fn field(shape: Vec<u32>, values: Vec<f32>) -> proto::Field {
@@ -164,11 +194,12 @@ fn fields_for(
     snapshot: &proto::WorldSnapshot,
     limits: &Limits,
     backend: &mut dyn FieldBackend,
+    cancel: &Cancel,
 ) -> Result<(Scenario, CellGrid, FieldProblem, FieldSet), ServiceError> {
     let scenario = scenario_from_snapshot(snapshot, limits)?;
     let grid = CellGrid::new(&scenario);
     let problem = FieldProblem::new(&scenario, &grid);
-    let fields = backend.compute(&problem)?;
+    let fields = backend.compute_cancellable(&problem, cancel)?;
     Ok((scenario, grid, problem, fields))
 }
 
@@ -196,9 +227,9 @@ impl FieldService for FieldServer {
         let snap = snapshot(req.snapshot)?;
         let limits = self.config.limits;
         let reply = self
-            .run("ComputeFields", move |backend| {
+            .run("ComputeFields", move |backend, cancel| {
                 let name = backend.name().to_string();
-                let (_, grid, _, f) = fields_for(&snap, &limits, backend)?;
+                let (_, grid, _, f) = fields_for(&snap, &limits, backend, cancel)?;
                 let (n, t, ny, nx) = (
                     f.n_sensors as u32,
                     f.n_tracks as u32,
@@ -235,8 +266,8 @@ impl FieldService for FieldServer {
         &self,
         request: Request<proto::PlanPathRequest>,
     ) -> Result<Response<proto::PlanPathResponse>, Status> {
-        let req = request.into_inner();
-        let snap = snapshot(req.snapshot)?;
+        let mut req = request.into_inner();
+        let snap = snapshot(req.snapshot.take())?;
         let goal = req.goal.ok_or_else(|| {
             Status::from(ServiceError::Argument {
                 field: "goal",
@@ -245,34 +276,8 @@ impl FieldService for FieldServer {
         })?;
         let limits = self.config.limits;
         let reply = self
-            .run("PlanPath", move |backend| {
-                let (scenario, grid, problem, fields) = fields_for(&snap, &limits, backend)?;
-                let j = req.sensor as usize;
-                let target = glam::Vec2::new(goal.x, goal.y);
-                if !target.is_finite() {
-                    return Err(ServiceError::Argument {
-                        field: "goal",
-                        message: "not a finite point".into(),
-                    });
-                }
-                let ctx = PlanContext::for_scenario(&scenario, &grid, &problem, &fields);
-                let mut search = GridSearch::new(grid.shape.len());
-                let (outcome, reward) = ctx.path_to(&mut search, j, target, "goal")?;
-                Ok(match outcome {
-                    SearchOutcome::Found(path) => proto::PlanPathResponse {
-                        found: true,
-                        reward,
-                        path: points(&path.points),
-                        cost: path.cost,
-                        length: path.length,
-                        expansions: path.expansions as u64,
-                    },
-                    SearchOutcome::NoPath { expansions } => proto::PlanPathResponse {
-                        found: false,
-                        expansions: expansions as u64,
-                        ..Default::default()
-                    },
-                })
+            .run("PlanPath", move |backend, cancel| {
+                plan_path(&req, &snap, goal, &limits, backend, cancel)
             })
             .await?;
         Ok(Response::new(reply))
@@ -282,91 +287,146 @@ impl FieldService for FieldServer {
         &self,
         request: Request<proto::DeployRequest>,
     ) -> Result<Response<proto::DeployResponse>, Status> {
-        let req = request.into_inner();
-        let snap = snapshot(req.snapshot)?;
+        let mut req = request.into_inner();
+        let snap = snapshot(req.snapshot.take())?;
         let limits = self.config.limits;
         let reply = self
-            .run("Deploy", move |backend| {
-                let (scenario, grid, problem, fields) = fields_for(&snap, &limits, backend)?;
-                let n = scenario.world.sensors.len();
-                let mut busy = vec![false; n];
-                for &b in &req.busy {
-                    *busy.get_mut(b as usize).ok_or(ServiceError::Argument {
-                        field: "busy",
-                        message: format!("unknown sensor id {b} (the snapshot has sensors 0..{n})"),
-                    })? = true;
-                }
-                let track = scenario
-                    .world
-                    .tracks
-                    .iter()
-                    .find(|t| t.target == req.target)
-                    .ok_or(PlanError::UnknownTrack(req.target))?;
-                let ctx = PlanContext::for_scenario(&scenario, &grid, &problem, &fields);
-                let mut search = GridSearch::new(grid.shape.len());
-                let k = scenario.coverage.k;
-                let (task, deployment, waypoints): (&str, Option<Deployment>, Vec<glam::Vec2>) =
-                    if track.is_fully_observed(k) {
-                        let plan = pursue(&ctx, &mut search, req.target, &busy, snap.time)?;
-                        ("pursue", Some(plan.deployment), plan.waypoints)
-                    } else if track.is_partially_observed(k) {
-                        (
-                            "investigate",
-                            Some(investigate(
-                                &ctx,
-                                &mut search,
-                                req.target,
-                                &busy,
-                                snap.time,
-                            )?),
-                            Vec::new(),
-                        )
-                    } else {
-                        ("none", None, Vec::new())
-                    };
-                let mut reply = proto::DeployResponse {
-                    task: task.into(),
-                    waypoints: points(&waypoints),
-                    ..Default::default()
-                };
-                if let Some(d) = deployment {
-                    reply.candidates = d
-                        .bids
-                        .iter()
-                        .enumerate()
-                        .map(|(j, bid)| match bid {
-                            Bid::Path { reward, .. } => proto::Candidate {
-                                sensor: j as u32,
-                                eligible: true,
-                                has_path: true,
-                                reward: *reward,
-                                reason: String::new(),
-                            },
-                            Bid::NoFeasibleGoal => proto::Candidate {
-                                sensor: j as u32,
-                                eligible: true,
-                                has_path: false,
-                                reward: 0.0,
-                                reason: "no feasible goal".into(),
-                            },
-                            Bid::Ineligible(why) => proto::Candidate {
-                                sensor: j as u32,
-                                eligible: false,
-                                has_path: false,
-                                reward: 0.0,
-                                reason: why.to_string(),
-                            },
-                        })
-                        .collect();
-                    if let Some((j, path, reward)) = d.chosen_path() {
-                        reply.chosen = Some(j as u32);
-                        reply.path = points(&path.points);
-                        reply.reward = reward;
-                    }
-                }
-                Ok(reply)
+            .run("Deploy", move |backend, cancel| {
+                deploy(&req, &snap, &limits, backend, cancel)
             })
             .await?;
         Ok(Response::new(reply))
     }
+}
+
+fn plan_path(
+    req: &proto::PlanPathRequest,
+    snap: &proto::WorldSnapshot,
+    goal: proto::Point,
+    limits: &Limits,
+    backend: &mut dyn FieldBackend,
+    cancel: &Cancel,
+) -> Result<proto::PlanPathResponse, ServiceError> {
+    let goal = glam::Vec2::new(goal.x, goal.y);
+    if !goal.is_finite() {
+        return Err(ServiceError::Argument {
+            field: "goal",
+            message: "not a finite point".into(),
+        });
+    }
+    let cost = proto::PathCost::try_from(req.cost).map_err(|_| ServiceError::Argument {
+        field: "cost",
+        message: format!("unknown path cost {}", req.cost),
+    })?;
+    let j = req.sensor as usize;
+    let by_length = cost == proto::PathCost::Length;
+    // The shortest path needs the grid alone: no fields.
+    let (scenario, grid, fields) = if by_length {
+        let scenario = scenario_from_snapshot(snap, limits)?;
+        let grid = CellGrid::new(&scenario);
+        (scenario, grid, None)
+    } else {
+        let (scenario, grid, problem, fields) = fields_for(snap, limits, backend, cancel)?;
+        (scenario, grid, Some((problem, fields)))
+    };
+    let count = scenario.world.sensors.len();
+    let sensor = scenario
+        .world
+        .sensors
+        .get(j)
+        .ok_or(PlanError::UnknownSensor { id: j, count })?;
+    let goal = if req.nearest_free_goal {
+        match nearest_free_cell(&grid, sensor.kind, goal) {
+            Some(cell) => grid.shape.centre_of(cell),
+            None => return Ok(proto::PlanPathResponse::default()),
+        }
+    } else {
+        grid.shape
+            .centre_of(free_cell_at(&grid, sensor.kind, goal, "goal")?)
+    };
+    let mut search = GridSearch::new(grid.shape.len());
+    let (outcome, reward) = match &fields {
+        None => match shortest_route(&grid, &mut search, sensor.kind, sensor.position, goal)? {
+            Some(path) => (SearchOutcome::Found(path), 0.0),
+            None => (SearchOutcome::NoPath { expansions: 0 }, 0.0),
+        },
+        Some((problem, fields)) => {
+            let ctx = PlanContext::for_scenario(&scenario, &grid, problem, fields);
+            ctx.path_to(&mut search, j, goal, "goal")?
+        }
+    };
+    Ok(match outcome {
+        SearchOutcome::Found(path) => proto::PlanPathResponse {
+            found: true,
+            reward,
+            path: points(&path.points),
+            cost: path.cost,
+            length: path.length,
+            expansions: path.expansions as u64,
+        },
+        SearchOutcome::NoPath { expansions } => proto::PlanPathResponse {
+            found: false,
+            expansions: expansions as u64,
+            ..Default::default()
+        },
+    })
+}
+
+fn deploy(
+    req: &proto::DeployRequest,
+    snap: &proto::WorldSnapshot,
+    limits: &Limits,
+    backend: &mut dyn FieldBackend,
+    cancel: &Cancel,
+) -> Result<proto::DeployResponse, ServiceError> {
+    let (scenario, grid, problem, fields) = fields_for(snap, limits, backend, cancel)?;
+    let n = scenario.world.sensors.len();
+    let mut busy = vec![false; n];
+    for &b in &req.busy {
+        *busy.get_mut(b as usize).ok_or(ServiceError::Argument {
+            field: "busy",
+            message: format!("unknown sensor id {b} (the snapshot has sensors 0..{n})"),
+        })? = true;
+    }
+    let ctx = PlanContext::for_scenario(&scenario, &grid, &problem, &fields);
+    let mut search = GridSearch::new(grid.shape.len());
+    let Some(plan) = plan_task(&ctx, &mut search, req.target, &busy, snap.time)? else {
+        return Ok(proto::DeployResponse {
+            task: "none".into(),
+            ..Default::default()
+        });
+    };
+    let candidates = plan
+        .deployment
+        .bids
+        .iter()
+        .enumerate()
+        .map(|(j, bid)| {
+            let (eligible, has_path, reward, reason) = match bid {
+                Bid::Path { reward, .. } => (true, true, *reward, String::new()),
+                Bid::NoFeasibleGoal => (true, false, 0.0, "no feasible goal".into()),
+                Bid::Ineligible(why) => (false, false, 0.0, why.to_string()),
+            };
+            proto::Candidate {
+                sensor: j as u32,
+                eligible,
+                has_path,
+                reward,
+                reason,
+            }
+        })
+        .collect();
+    let mut reply = proto::DeployResponse {
+        task: plan.kind.name().into(),
+        waypoints: points(&plan.waypoints),
+        candidates,
+        ..Default::default()
+    };
+    if let Some((j, path, reward)) = plan.deployment.chosen_path() {
+        reply.chosen = Some(j as u32);
+        reply.path = points(&path.points);
+        reply.length = path.length;
+        reply.reward = reward;
+    }
+    Ok(reply)
 }
