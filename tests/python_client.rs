@@ -2,10 +2,12 @@
 //! against a server this test starts on loopback. Skips, saying so, without
 //! grpcio; MARCOPOLO_REQUIRE_PYTHON=1 (set by CI) makes that a failure.
 
-use marcopolo::service::{serve, snapshot_of, ServiceConfig};
-use marcopolo::world::Scenario;
+use marcopolo::service::ServiceConfig;
 use prost::Message;
+use service_common::{good, start};
 use std::process::Command;
+
+mod service_common;
 
 fn python_ready() -> Result<(), String> {
     let out = Command::new("python3")
@@ -28,31 +30,16 @@ fn python_client_computes_fields_and_plans_a_path() {
         eprintln!("SKIPPED: {why}; set MARCOPOLO_REQUIRE_PYTHON=1 to make this a failure");
         return;
     }
-    let s = Scenario::load(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/figure2.toml"
-    )))
-    .unwrap();
     let dir = tempfile::tempdir().unwrap();
     let snapshot = dir.path().join("world.binpb");
-    std::fs::write(&snapshot, snapshot_of(&s, &s.world, 0.0).encode_to_vec()).unwrap();
+    std::fs::write(&snapshot, good().encode_to_vec()).unwrap();
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
         .build()
         .unwrap();
-    let listener = runtime
-        .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
-        .unwrap();
-    let addr = listener.local_addr().unwrap();
-    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
-    let server = runtime.spawn(async move {
-        serve(listener, ServiceConfig::default(), async {
-            let _ = stopped.await;
-        })
-        .await
-        .unwrap()
-    });
+    let server = runtime.block_on(start(ServiceConfig::default()));
+    let addr = server.addr;
     let script = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/clients/python/marcopolo_client.py"
@@ -71,8 +58,7 @@ fn python_client_computes_fields_and_plans_a_path() {
         ])
         .output()
         .unwrap();
-    let _ = stop.send(());
-    runtime.block_on(server).unwrap();
+    runtime.block_on(server.stop());
     let text = format!(
         "{}{}",
         String::from_utf8_lossy(&out.stdout),

@@ -9,68 +9,13 @@ use marcopolo::plan::task::plan_task;
 use marcopolo::plan::{shortest_route, GridSearch};
 use marcopolo::service::proto::field_service_client::FieldServiceClient;
 use marcopolo::service::proto::{self, ComputeFieldsRequest, PlanPathRequest, WorldSnapshot};
-use marcopolo::service::{serve, snapshot_of, Limits, ServiceConfig};
-use marcopolo::world::Scenario;
+use marcopolo::service::{snapshot_of, Limits, ServiceConfig};
+use service_common::{figure2, good, request, start};
 use tonic::transport::Channel;
 use tonic::Code;
 use tonic_types::StatusExt;
 
-fn figure2() -> Scenario {
-    Scenario::load(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/figure2.toml"
-    )))
-    .unwrap()
-}
-
-struct TestServer {
-    client: FieldServiceClient<Channel>,
-    stop: Option<tokio::sync::oneshot::Sender<()>>,
-    task: tokio::task::JoinHandle<()>,
-    addr: std::net::SocketAddr,
-}
-
-async fn start(config: ServiceConfig) -> TestServer {
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let addr = listener.local_addr().unwrap();
-    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
-    let task = tokio::spawn(async move {
-        serve(listener, config, async {
-            let _ = stopped.await;
-        })
-        .await
-        .unwrap();
-    });
-    let client = loop {
-        if let Ok(c) = FieldServiceClient::connect(format!("http://{addr}")).await {
-            break c.max_decoding_message_size(usize::MAX);
-        }
-        tokio::time::sleep(std::time::Duration::from_millis(20)).await;
-    };
-    TestServer {
-        client,
-        stop: Some(stop),
-        task,
-        addr,
-    }
-}
-
-impl TestServer {
-    async fn stop(mut self) {
-        let _ = self.stop.take().unwrap().send(());
-        self.task.await.unwrap();
-    }
-}
-
-fn request(snapshot: WorldSnapshot) -> ComputeFieldsRequest {
-    ComputeFieldsRequest {
-        snapshot: Some(snapshot),
-        gain: true,
-        p_r: true,
-        observation: true,
-        ctarget: true,
-    }
-}
+mod service_common;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn compute_fields_over_loopback_equals_in_process() {
@@ -102,11 +47,6 @@ async fn compute_fields_over_loopback_equals_in_process() {
         .collect();
     assert_eq!(obs, local.observation);
     server.stop().await;
-}
-
-fn good() -> WorldSnapshot {
-    let s = figure2();
-    snapshot_of(&s, &s.world, 0.0)
 }
 
 /// Applies `edit` to a good snapshot and expects `code` naming `field`.

@@ -4,33 +4,14 @@
 
 use marcopolo::service::proto::field_service_client::FieldServiceClient;
 use marcopolo::service::proto::{ComputeFieldsRequest, WorldSnapshot};
-use marcopolo::service::{snapshot_of, Limits};
-use marcopolo::world::Scenario;
+use marcopolo::service::Limits;
+use service_common::{figure2, good, request, FIGURE2};
 use std::io::BufRead;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tonic::Code;
 
-const FIGURE2: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/figure2.toml");
-
-fn figure2() -> Scenario {
-    Scenario::load(std::path::Path::new(FIGURE2)).unwrap()
-}
-
-fn good() -> WorldSnapshot {
-    let s = figure2();
-    snapshot_of(&s, &s.world, 0.0)
-}
-
-fn request(snapshot: WorldSnapshot) -> ComputeFieldsRequest {
-    ComputeFieldsRequest {
-        snapshot: Some(snapshot),
-        gain: true,
-        p_r: true,
-        observation: true,
-        ctarget: true,
-    }
-}
+mod service_common;
 
 /// A running `marcopolo serve` on a free port, with its log lines.
 struct Server {

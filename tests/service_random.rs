@@ -3,23 +3,19 @@
 //! (INVALID_ARGUMENT, RESOURCE_EXHAUSTED), never INTERNAL or a dropped
 //! connection, and the server answers a good request at the end.
 
-use marcopolo::service::proto::field_service_client::FieldServiceClient;
 use marcopolo::service::proto::{self, WorldSnapshot};
-use marcopolo::service::{serve, snapshot_of, ServiceConfig};
-use marcopolo::world::Scenario;
+use marcopolo::service::ServiceConfig;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
-use tonic::transport::Channel;
+use service_common::{good, start};
 use tonic::Code;
+
+mod service_common;
 
 /// figure2 on a coarse grid and line space: a valid request costs about a millisecond.
 fn base() -> WorldSnapshot {
-    let s = Scenario::load(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/figure2.toml"
-    )))
-    .unwrap();
-    let mut snap = snapshot_of(&s, &s.world, 30.0);
+    let mut snap = good();
+    snap.time = 30.0;
     snap.grid.as_mut().unwrap().cell = 8.0;
     let cov = snap.coverage.as_mut().unwrap();
     cov.n_theta = 24;
@@ -184,26 +180,8 @@ fn random_snapshots_get_ok_or_a_client_error_and_the_server_goes_on() {
         .enable_all()
         .build()
         .unwrap();
-    let listener = runtime
-        .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
-        .unwrap();
-    let addr = listener.local_addr().unwrap();
-    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
-    let server = runtime.spawn(async move {
-        serve(listener, ServiceConfig::default(), async {
-            let _ = stopped.await;
-        })
-        .await
-        .unwrap();
-    });
-    let client: FieldServiceClient<Channel> = runtime.block_on(async {
-        loop {
-            if let Ok(c) = FieldServiceClient::connect(format!("http://{addr}")).await {
-                break c.max_decoding_message_size(usize::MAX);
-            }
-            tokio::time::sleep(std::time::Duration::from_millis(20)).await;
-        }
-    });
+    let server = runtime.block_on(start(ServiceConfig::default()));
+    let client = server.client.clone();
     let base = base();
     let codes = std::cell::RefCell::new(std::collections::BTreeMap::<String, u32>::new());
     let mut runner = TestRunner::new(Config {
@@ -283,6 +261,5 @@ fn random_snapshots_get_ok_or_a_client_error_and_the_server_goes_on() {
         .await
     });
     assert!(last.is_ok());
-    let _ = stop.send(());
-    runtime.block_on(server).unwrap();
+    runtime.block_on(server.stop());
 }

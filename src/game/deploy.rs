@@ -5,7 +5,7 @@
 //!
 //! Nothing here searches or evaluates a field: that is the planner's job.
 
-use super::planner::{Situation, Stamp};
+use super::planner::{Planner, Situation, Stamp};
 use super::run::{Game, GameError};
 use super::sensor::Task;
 use super::target::TargetMode;
@@ -64,8 +64,11 @@ impl Game<'_> {
         Ok(fields)
     }
 
-    /// Routes sensor j to the free cell nearest `goal` (shortest path).
-    pub(super) fn route_to(&mut self, j: usize, goal: Vec2) -> Result<(), GameError> {
+    /// Puts `question` to the planner, about the situation now.
+    fn ask<T>(
+        &mut self,
+        question: impl FnOnce(&mut dyn Planner, &mut Situation<'_>) -> Result<T, GameError>,
+    ) -> Result<T, GameError> {
         let (world, stamp) = (self.snapshot(), self.stamp());
         let mut situation = Situation {
             scenario: self.scenario,
@@ -75,7 +78,12 @@ impl Game<'_> {
             fields: &mut self.fields,
             stamp: &stamp,
         };
-        if let Some(route) = self.planner.route(&mut situation, j, goal)? {
+        question(self.planner.as_mut(), &mut situation)
+    }
+
+    /// Routes sensor j to the free cell nearest `goal` (shortest path).
+    pub(super) fn route_to(&mut self, j: usize, goal: Vec2) -> Result<(), GameError> {
+        if let Some(route) = self.ask(|planner, s| planner.route(s, j, goal))? {
             self.sensors[j].route = route.into_iter().collect();
         }
         Ok(())
@@ -122,16 +130,7 @@ impl Game<'_> {
                 .map(|s| s.task != Task::Idle || s.outbox.iter().any(|(t, _)| *t == target))
                 .collect()
         };
-        let (world, stamp) = (self.snapshot(), self.stamp());
-        let mut situation = Situation {
-            scenario: self.scenario,
-            grid: &self.grid,
-            world: &world,
-            time: self.t,
-            fields: &mut self.fields,
-            stamp: &stamp,
-        };
-        let Some(a) = self.planner.deploy(&mut situation, target, &busy)? else {
+        let Some(a) = self.ask(|planner, s| planner.deploy(s, target, &busy))? else {
             return Ok(());
         };
         let now = self.t;
