@@ -301,3 +301,33 @@ fn second_call_reuploads_only_what_changed_and_allocates_nothing() {
     let cpu = CpuBackend::new().compute(&moved).unwrap();
     compare("after a move", &cpu, &g);
 }
+
+#[test]
+fn a_cancelled_evaluation_stops_on_both_backends_and_an_uncancelled_one_is_unchanged() {
+    use marcopolo::fields::cancel::Cancel;
+    use marcopolo::fields::FieldError;
+    let Some(mut gpu) = gpu() else { return };
+    let s = random_world(3, 8, Some(60.0), Some(2));
+    let grid = CellGrid::new(&s);
+    let problem = FieldProblem::new(&s, &grid);
+    let cancelled = Cancel::new();
+    cancelled.cancel();
+    let mut cpu = CpuBackend::new();
+    let backends: [&mut dyn FieldBackend; 2] = [&mut cpu, &mut *gpu];
+    for backend in backends {
+        let name = backend.name().to_string();
+        let stopped = backend.compute_cancellable(&problem, &cancelled);
+        assert!(
+            matches!(stopped, Err(FieldError::Cancelled)),
+            "{name}: {stopped:?}"
+        );
+        let plain = backend.compute(&problem).unwrap();
+        let live = backend
+            .compute_cancellable(&problem, &Cancel::new())
+            .unwrap();
+        assert!(
+            plain.same_bits(&live),
+            "{name}: a live token changed the fields"
+        );
+    }
+}

@@ -23,6 +23,7 @@ mod resources;
 
 pub use resources::UploadReport;
 
+use super::cancel::Cancel;
 use super::{FieldBackend, FieldError, FieldProblem, FieldSet};
 use layout::{mask, LineRaw, ParamsRaw, SensorRaw, TileRaw, TrackRaw};
 use resources::{Resources, SizeKey};
@@ -388,7 +389,17 @@ impl FieldBackend for GpuBackend {
     }
 
     fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError> {
+        self.compute_cancellable(problem, &Cancel::new())
+    }
+
+    /// Stops between tiles once `cancel` is set (a submitted tile runs to its end).
+    fn compute_cancellable(
+        &mut self,
+        problem: &FieldProblem,
+        cancel: &Cancel,
+    ) -> Result<FieldSet, FieldError> {
         problem.check()?;
+        cancel.check()?;
         self.check_errors()?;
         self.timings = GpuTimings::default();
         let started = Instant::now();
@@ -543,6 +554,7 @@ impl FieldBackend for GpuBackend {
         let mut tiles = (0u32, 0u32);
         let mut offset = 0u32;
         while (offset as usize) < n_sensors {
+            cancel.check()?;
             let len = sensor_tile.min(n_sensors as u32 - offset);
             let res = self.resources.as_ref().expect("built");
             self.queue.write_buffer(
@@ -580,6 +592,7 @@ impl FieldBackend for GpuBackend {
         let mut ctarget = Vec::with_capacity(n_tracks * n_sensors * cells);
         let mut offset = 0u32;
         while (offset as u64) < pairs {
+            cancel.check()?;
             let len = pair_tile.min(pairs as u32 - offset);
             let res = self.resources.as_ref().expect("built");
             self.queue.write_buffer(
