@@ -1,7 +1,7 @@
 //! A cancellation flag for long evaluations. Whoever owns the work sets it
 //! (the service does when a client goes away or its deadline passes) and
 //! backends poll it between pieces of work, returning
-//! [`FieldError::Cancelled`](super::FieldError::Cancelled) soon after.
+//! [`super::FieldError::Cancelled`] soon after.
 //!
 //! It is not a timeout: nothing here reads a clock.
 

@@ -6,7 +6,7 @@
 //! u = ((p − c)·n(θ_a) + R)·N_ρ/(2R) − ½, in which ρ_b sits at u = b, and the
 //! radius in index units w = r·N_ρ/(2R): the disc meets the lines with
 //! |b − u| ≤ w. With m = ⌊u⌋, f = u − m, i_w = ⌊w⌋ and f_w = w − i_w (all
-//! exact in f32) that is b ∈ [m − i_w + [f > f_w], m + i_w + [f + f_w ≥ 1]]
+//! exact in f32) that is b ∈ \[m − i_w + \[f > f_w\], m + i_w + \[f + f_w ≥ 1\]\]
 //! ([`window`]). Written this way the window depends on u only through m and
 //! one of three cases, which lets the gain kernels use one table lookup per
 //! cell, and makes the CPU's depth counts, its gain windows and the WGSL

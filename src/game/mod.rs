@@ -11,6 +11,11 @@
 //! comes from one ChaCha8 generator seeded by `[game] seed`: the same scenario
 //! and seed give the same run, trace and summary.
 //!
+//! The game keeps the books; every field, route and deployment decision comes
+//! from a [`Planner`]: [`LocalPlanner`] in this process, or the service's
+//! `RemoteBackend` over gRPC, with the same results (`run.rs` is the loop,
+//! `deploy.rs` the glue to the planner, `planner.rs` the trait).
+//!
 //! Modelling choices where SPEC is silent (documented in the README too):
 //! detections travel over G_c and are held by a sensor with no neighbour
 //! until it has one; the team's knowledge is shared (the paper's sensors are

@@ -16,13 +16,13 @@ pub fn draw_heading<R: Rng + ?Sized>(theta0: f64, rng: &mut R) -> f64 {
 /// Mean and variance of the along-bisector walk after `n` straight legs of length `d`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WalkMoments {
-    /// E[A_n], A_n = Σ d cos θ_i (across the bisector): 0.
+    /// E\[A_n\], A_n = Σ d cos θ_i (across the bisector): 0.
     pub mean_a: f64,
-    /// Var[A_n] = n d² / 2.
+    /// Var\[A_n\] = n d² / 2.
     pub var_a: f64,
-    /// E[B_n], B_n = Σ d sin θ_i (along the bisector): 2 n d / π.
+    /// E\[B_n\], B_n = Σ d sin θ_i (along the bisector): 2 n d / π.
     pub mean_b: f64,
-    /// Var[B_n] = n d² (π² − 8) / (2π²).
+    /// Var\[B_n\] = n d² (π² − 8) / (2π²).
     pub var_b: f64,
 }
 
