@@ -123,7 +123,7 @@ fn sim(scenario: &std::path::Path, extra: &[&str]) -> (serde_json::Value, String
 fn sim_through_the_server_is_the_in_process_run_with_every_plan_served() {
     let server = Server::spawn(&[]);
     // The bundled scenario, and a variant with the intercept pursuit and
-    // other sweep settings: those must travel in the snapshot too.
+    // another sweep spacing: those must travel in the snapshot too.
     let dir = tempfile::tempdir().unwrap();
     let variant = dir.path().join("intercept.toml");
     let text = std::fs::read_to_string(FIGURE2).unwrap();
@@ -132,7 +132,18 @@ fn sim_through_the_server_is_the_in_process_run_with_every_plan_served() {
         .replace("sweep_spacing = 1.0", "sweep_spacing = 1.5");
     assert!(text.contains("intercept") && text.contains("sweep_spacing = 1.5"));
     std::fs::write(&variant, text).unwrap();
-    for scenario in [std::path::Path::new(FIGURE2), variant.as_path()] {
+    // And one whose sensors are first placed, through ComputeFields too
+    // (with seed 6 it deploys a sensor whose path is a single cell).
+    let placed = dir.path().join("placed.toml");
+    let text = std::fs::read_to_string(FIGURE2).unwrap();
+    let text = text.replace("initial_placement = false", "initial_placement = true");
+    assert!(text.contains("initial_placement = true"));
+    std::fs::write(&placed, text).unwrap();
+    for scenario in [
+        std::path::Path::new(FIGURE2),
+        variant.as_path(),
+        placed.as_path(),
+    ] {
         let (served, served_trace) = sim(scenario, &["--server", &server.url]);
         let (local, local_trace) = sim(scenario, &[]);
         assert_eq!(served, local, "{}", scenario.display());

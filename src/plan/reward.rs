@@ -95,7 +95,9 @@ impl RewardField {
             .windows(2)
             .zip(path.points.windows(2))
             .map(|(c, p)| self.step_reward(c[0], c[1], p[0].distance(p[1])))
-            .sum()
+            // Not `sum()`, which starts at −0.0: a one-cell path would get a
+            // reward of −0.0, which proto3 cannot carry (it sends 0.0).
+            .fold(0.0, |total, r| total + r)
     }
 }
 
