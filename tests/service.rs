@@ -587,3 +587,41 @@ async fn reflection_lists_the_services_and_describes_field_service() {
     assert!(!files.is_empty());
     server.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_server_timeout_ends_a_request_without_a_deadline_and_the_server_goes_on() {
+    let mut server = start(ServiceConfig {
+        request_timeout: Some(std::time::Duration::from_millis(300)),
+        max_concurrent: 1,
+        ..ServiceConfig::default()
+    })
+    .await;
+    // About ten seconds of work: 1000 × 750 cells and 1440 × 2048 lines.
+    let mut huge = good();
+    huge.grid.as_mut().unwrap().cell = 0.2;
+    let cov = huge.coverage.as_mut().unwrap();
+    (cov.n_theta, cov.n_rho) = (1440, 2048);
+    let started = std::time::Instant::now();
+    let status = server
+        .client
+        .compute_fields(request(huge))
+        .await
+        .expect_err("the server's timeout passed, yet an answer came");
+    assert_eq!(status.code(), Code::Cancelled, "{status:?}");
+    // The abandoned computation gives its only slot back when it stops; the
+    // next request runs then, long before the huge one could have finished.
+    let ok = server
+        .client
+        .compute_fields(ComputeFieldsRequest {
+            snapshot: Some(good()),
+            ..Default::default()
+        })
+        .await;
+    assert!(ok.is_ok(), "{ok:?}");
+    assert!(
+        started.elapsed() < std::time::Duration::from_secs(3),
+        "{:?}",
+        started.elapsed()
+    );
+    server.stop().await;
+}

@@ -291,3 +291,24 @@ fn snapshot_command_writes_the_scenario_as_a_world_snapshot() {
     assert_eq!(back.world, figure2().world);
     assert_eq!(back.plan, figure2().plan);
 }
+
+#[test]
+fn bad_serve_flags_name_the_flag_and_exit_2() {
+    for (flag, value, says) in [
+        ("--request-timeout", "0", "must be > 0"),
+        ("--request-timeout", "soon", "not a number"),
+        ("--max-concurrent", "0", "max-concurrent"),
+        ("--max-message-mib", "99999", "max-message-mib"),
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_marcopolo"))
+            .args(["serve", "--addr", "127.0.0.1:0", flag, value])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flag} {value}: {err}");
+        assert!(
+            err.contains(flag) && err.contains(says),
+            "{flag} {value}: {err}"
+        );
+    }
+}

@@ -36,6 +36,21 @@ pub struct ServeArgs {
     /// Requests computing at once; others wait (keeps the GPU queue bounded).
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub max_concurrent: u32,
+    /// Longest time any request may take, queueing included (seconds); a
+    /// client's shorter deadline still wins. Default: only the client's.
+    #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
+    pub request_timeout: Option<f64>,
+}
+
+fn positive_seconds(text: &str) -> Result<f64, String> {
+    let s: f64 = text
+        .parse()
+        .map_err(|_| format!("{text:?} is not a number of seconds"))?;
+    if s.is_finite() && s > 0.0 && s <= 86_400.0 {
+        Ok(s)
+    } else {
+        Err(format!("{text} must be > 0 and at most 86400 (one day)"))
+    }
 }
 
 /// Arguments of `marcopolo snapshot`.
@@ -59,6 +74,7 @@ pub fn run_serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
         },
         max_message_bytes: (args.max_message_mib as usize) << 20,
         max_concurrent: args.max_concurrent as usize,
+        request_timeout: args.request_timeout.map(std::time::Duration::from_secs_f64),
     };
     let runtime = tokio::runtime::Runtime::new()?;
     runtime.block_on(async move {

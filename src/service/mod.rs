@@ -36,6 +36,7 @@ pub async fn serve(
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let max = config.max_message_bytes;
+    let timeout = config.request_timeout;
     let service = FieldServiceServer::new(FieldServer::new(config)?)
         .max_decoding_message_size(max)
         .max_encoding_message_size(max);
@@ -62,7 +63,12 @@ pub async fn serve(
     // Field sets are megabytes: wide HTTP/2 windows and no Nagle delay keep a
     // reply from crawling through 64 KiB flow-control steps.
     let incoming = tonic::transport::server::TcpIncoming::from(listener).with_nodelay(Some(true));
-    tonic::transport::Server::builder()
+    let mut builder = tonic::transport::Server::builder();
+    if let Some(limit) = timeout {
+        // Combined with each request's grpc-timeout: the earlier wins.
+        builder = builder.timeout(limit);
+    }
+    builder
         .initial_stream_window_size(Some(8 << 20))
         .initial_connection_window_size(Some(16 << 20))
         .add_service(health)

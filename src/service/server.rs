@@ -30,6 +30,10 @@ pub struct ServiceConfig {
     pub max_message_bytes: usize,
     /// Requests computing at once; the others wait.
     pub max_concurrent: usize,
+    /// The longest any request may take, queueing included, whatever its
+    /// client's deadline; the earlier of the two applies. `None`: only the
+    /// client's.
+    pub request_timeout: Option<std::time::Duration>,
 }
 
 impl Default for ServiceConfig {
@@ -40,6 +44,7 @@ impl Default for ServiceConfig {
             // A 1024² field set for 64 sensors is 256 MiB of f32 gains.
             max_message_bytes: 512 << 20,
             max_concurrent: 4,
+            request_timeout: None,
         }
     }
 }
