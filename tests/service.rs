@@ -49,6 +49,17 @@ async fn compute_fields_over_loopback_equals_in_process() {
     server.stop().await;
 }
 
+/// The field a status's `BadRequest` detail names first.
+fn violated_field(status: &tonic::Status) -> String {
+    let details = status.get_error_details();
+    let bad = details.bad_request().expect("BadRequest details");
+    bad.field_violations[0].field.clone()
+}
+
+fn point(x: f32, y: f32) -> Option<proto::Point> {
+    Some(proto::Point { x, y })
+}
+
 /// Applies `edit` to a good snapshot and expects `code` naming `field`.
 async fn expect_refusal(
     client: &mut FieldServiceClient<Channel>,
@@ -100,141 +111,112 @@ async fn every_bad_input_gets_its_code_and_the_field() {
     })
     .await;
     let c = &mut server.client;
+    // Each edit of the good snapshot, the code it gets and the field named.
+    type Edit = fn(&mut WorldSnapshot);
+    let cases: Vec<(Edit, Code, &str)> = vec![
+        (
+            |s| s.sensors[0].position = point(f32::NAN, 1.0),
+            Code::InvalidArgument,
+            "sensors[0].position.x",
+        ),
+        (
+            |s| s.area.as_mut().unwrap().vertices[1].y = f32::INFINITY,
+            Code::InvalidArgument,
+            "area.polygon[1].y",
+        ),
+        (
+            |s| s.sensors[2].radius = -1.0,
+            Code::InvalidArgument,
+            "sensors[2].radius",
+        ),
+        (
+            |s| s.sensors[3].radius = 0.0,
+            Code::InvalidArgument,
+            "sensors[3].radius",
+        ),
+        (
+            |s| s.area.as_mut().unwrap().vertices.clear(),
+            Code::InvalidArgument,
+            "area.polygon",
+        ),
+        (
+            |s| s.area.as_mut().unwrap().vertices.swap(1, 2),
+            Code::InvalidArgument,
+            "area.polygon",
+        ),
+        (
+            |s| {
+                s.obstacles[0]
+                    .vertices
+                    .insert(2, proto::Point { x: 50.0, y: 47.0 })
+            },
+            Code::InvalidArgument,
+            "obstacles[0].polygon",
+        ),
+        (
+            |s| s.sensors[0].position = point(-50.0, 10.0),
+            Code::InvalidArgument,
+            "sensors[0].position",
+        ),
+        (
+            |s| s.tracks[0].detections[1].sensor = 99,
+            Code::InvalidArgument,
+            "tracks[0].detections[1].sensor",
+        ),
+        (
+            |s| s.tracks[0].detections.truncate(1),
+            Code::InvalidArgument,
+            "tracks[0].detections",
+        ),
+        (
+            |s| s.grid.as_mut().unwrap().cell = 0.0,
+            Code::InvalidArgument,
+            "grid.cell",
+        ),
+        (
+            |s| s.grid.as_mut().unwrap().cell = 0.01,
+            Code::ResourceExhausted,
+            "grid cells",
+        ),
+        (
+            |s| s.sensors.extend(std::iter::repeat_n(s.sensors[0], 20)),
+            Code::ResourceExhausted,
+            "sensors",
+        ),
+        (
+            |s| s.sensors[0].kind = 0,
+            Code::InvalidArgument,
+            "sensors[0].kind",
+        ),
+        (
+            |s| s.coverage.as_mut().unwrap().k = 0,
+            Code::InvalidArgument,
+            "coverage.k",
+        ),
+        (|s| s.coverage = None, Code::InvalidArgument, "coverage"),
+        (
+            |s| {
+                let cov = s.coverage.as_mut().unwrap();
+                (cov.n_theta, cov.n_rho) = (4096, 4096);
+            },
+            Code::ResourceExhausted,
+            "lines",
+        ),
+        (
+            |s| s.pursuit.as_mut().unwrap().strategy = 9,
+            Code::InvalidArgument,
+            "pursuit.strategy",
+        ),
+        (
+            |s| s.investigation.as_mut().unwrap().sweep_spacing = f32::NAN,
+            Code::InvalidArgument,
+            "investigation.sweep_spacing",
+        ),
+    ];
+    for (edit, code, field) in cases {
+        expect_refusal(c, edit, code, field).await;
+    }
     let pt = |x, y| Some(proto::Point { x, y });
-    expect_refusal(
-        c,
-        |s| s.sensors[0].position = pt(f32::NAN, 1.0),
-        Code::InvalidArgument,
-        "sensors[0].position.x",
-    )
-    .await;
-    expect_refusal(
-        c,
-        |s| s.area.as_mut().unwrap().vertices[1].y = f32::INFINITY,
-        Code::InvalidArgument,
-        "area.polygon[1].y",
-    )
-    .await;
-    expect_refusal(
-        c,
-        |s| s.sensors[2].radius = -1.0,
-        Code::InvalidArgument,
-        "sensors[2].radius",
-    )
-    .await;
-    expect_refusal(
-        c,
-        |s| s.sensors[3].radius = 0.0,
-        Code::InvalidArgument,
-        "sensors[3].radius",
-    )
-    .await;
-    expect_refusal(
-        c,
-        |s| s.area.as_mut().unwrap().vertices.clear(),
-        Code::InvalidArgument,
-        "area.polygon",
-    )
-    .await;
-    expect_refusal(
-        c,
-        |s| s.area.as_mut().unwrap().vertices.swap(1, 2),
-        Code::InvalidArgument,
-        "area.polygon",
-    )
-    .await;
-    expect_refusal(
-        c,
-        |s| {
-            s.obstacles[0]
-                .vertices
-                .insert(2, proto::Point { x: 50.0, y: 47.0 })
-        },
-        Code::InvalidArgument,
-        "obstacles[0].polygon",
-    )
-    .await;
-    expect_refusal(
-        c,
-        |s| s.sensors[0].position = pt(-50.0, 10.0),
-        Code::InvalidArgument,
-        "sensors[0].position",
-    )
-    .await;
-    expect_refusal(
-        c,
-        |s| s.tracks[0].detections[1].sensor = 99,
-        Code::InvalidArgument,
-        "tracks[0].detections[1].sensor",
-    )
-    .await;
-    expect_refusal(
-        c,
-        |s| s.tracks[0].detections.truncate(1),
-        Code::InvalidArgument,
-        "tracks[0].detections",
-    )
-    .await;
-    expect_refusal(
-        c,
-        |s| s.grid.as_mut().unwrap().cell = 0.0,
-        Code::InvalidArgument,
-        "grid.cell",
-    )
-    .await;
-    expect_refusal(
-        c,
-        |s| s.grid.as_mut().unwrap().cell = 0.01,
-        Code::ResourceExhausted,
-        "grid cells",
-    )
-    .await;
-    expect_refusal(
-        c,
-        |s| s.sensors.extend(std::iter::repeat_n(s.sensors[0], 20)),
-        Code::ResourceExhausted,
-        "sensors",
-    )
-    .await;
-    expect_refusal(
-        c,
-        |s| s.sensors[0].kind = 0,
-        Code::InvalidArgument,
-        "sensors[0].kind",
-    )
-    .await;
-    expect_refusal(
-        c,
-        |s| s.coverage.as_mut().unwrap().k = 0,
-        Code::InvalidArgument,
-        "coverage.k",
-    )
-    .await;
-    expect_refusal(c, |s| s.coverage = None, Code::InvalidArgument, "coverage").await;
-    expect_refusal(
-        c,
-        |s| {
-            let cov = s.coverage.as_mut().unwrap();
-            (cov.n_theta, cov.n_rho) = (4096, 4096);
-        },
-        Code::ResourceExhausted,
-        "lines",
-    )
-    .await;
-    expect_refusal(
-        c,
-        |s| s.pursuit.as_mut().unwrap().strategy = 9,
-        Code::InvalidArgument,
-        "pursuit.strategy",
-    )
-    .await;
-    expect_refusal(
-        c,
-        |s| s.investigation.as_mut().unwrap().sweep_spacing = f32::NAN,
-        Code::InvalidArgument,
-        "investigation.sweep_spacing",
-    )
-    .await;
     // Deploy: a busy id that is no sensor.
     let status = c
         .deploy(proto::DeployRequest {
@@ -245,15 +227,7 @@ async fn every_bad_input_gets_its_code_and_the_field() {
         .await
         .expect_err("busy 42 accepted");
     assert_eq!(status.code(), Code::InvalidArgument);
-    assert_eq!(
-        status
-            .get_error_details()
-            .bad_request()
-            .unwrap()
-            .field_violations[0]
-            .field,
-        "busy"
-    );
+    assert_eq!(violated_field(&status), "busy");
     // PlanPath: unknown sensor and a goal outside the grid.
     for (sensor, goal, field) in [
         (99u32, (10.0f32, 10.0f32), "sensor"),
@@ -269,11 +243,7 @@ async fn every_bad_input_gets_its_code_and_the_field() {
             .await
             .expect_err("accepted");
         assert_eq!(status.code(), Code::InvalidArgument, "{}", status.message());
-        let details = status.get_error_details();
-        assert_eq!(
-            details.bad_request().unwrap().field_violations[0].field,
-            field
-        );
+        assert_eq!(violated_field(&status), field);
     }
     let ok = c
         .plan_path(PlanPathRequest {
@@ -363,11 +333,7 @@ async fn deploy_chooses_an_investigator_that_did_not_detect_the_target() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn health_reports_serving() {
     let server = start(ServiceConfig::default()).await;
-    let channel = Channel::from_shared(format!("http://{}", server.addr))
-        .unwrap()
-        .connect()
-        .await
-        .unwrap();
+    let channel = server.channel().await;
     let mut health = tonic_health::pb::health_client::HealthClient::new(channel);
     let reply = health
         .check(tonic_health::pb::HealthCheckRequest {
@@ -460,15 +426,7 @@ async fn plan_path_by_length_is_the_shortest_route_and_can_snap_its_goal() {
         .await
         .expect_err("a goal in an obstacle was accepted");
     assert_eq!(status.code(), Code::InvalidArgument);
-    assert_eq!(
-        status
-            .get_error_details()
-            .bad_request()
-            .unwrap()
-            .field_violations[0]
-            .field,
-        "goal"
-    );
+    assert_eq!(violated_field(&status), "goal");
     let reply = server
         .client
         .plan_path(ask(proto::PathCost::Length, true))
@@ -503,15 +461,7 @@ async fn plan_path_by_length_is_the_shortest_route_and_can_snap_its_goal() {
     let mut bad = ask(proto::PathCost::Length, true);
     bad.cost = 7;
     let status = server.client.plan_path(bad).await.expect_err("cost 7");
-    assert_eq!(
-        status
-            .get_error_details()
-            .bad_request()
-            .unwrap()
-            .field_violations[0]
-            .field,
-        "cost"
-    );
+    assert_eq!(violated_field(&status), "cost");
     server.stop().await;
 }
 
@@ -519,11 +469,7 @@ async fn plan_path_by_length_is_the_shortest_route_and_can_snap_its_goal() {
 async fn reflection_lists_the_services_and_describes_field_service() {
     use prost::Message;
     let server = start(ServiceConfig::default()).await;
-    let channel = Channel::from_shared(format!("http://{}", server.addr))
-        .unwrap()
-        .connect()
-        .await
-        .unwrap();
+    let channel = server.channel().await;
     // v1 and v1alpha answer the same questions; both are in use by tools.
     macro_rules! ask {
         ($v:ident, $request:expr) => {{

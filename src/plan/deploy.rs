@@ -114,12 +114,18 @@ impl PlanContext<'_> {
             .ok_or(PlanError::UnknownTrack(target))
     }
 
-    /// The sensors that detected `target`.
-    pub fn detectors(&self, target: u64) -> Vec<usize> {
+    /// The world's track of `target`.
+    pub fn track(&self, target: u64) -> Result<&'_ crate::world::Track, PlanError> {
         self.world
             .tracks
             .iter()
             .find(|t| t.target == target)
+            .ok_or(PlanError::UnknownTrack(target))
+    }
+
+    /// The sensors that detected `target`.
+    pub fn detectors(&self, target: u64) -> Vec<usize> {
+        self.track(target)
             .map(|t| t.detections.iter().map(|d| d.sensor).collect())
             .unwrap_or_default()
     }

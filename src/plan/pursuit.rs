@@ -98,12 +98,7 @@ pub fn pursue(
 ) -> Result<PursuitPlan, PlanError> {
     let t = ctx.cone_index(target)?;
     let cone = ctx.problem.tracks[t];
-    let track = ctx
-        .world
-        .tracks
-        .iter()
-        .find(|tr| tr.target == target)
-        .ok_or(PlanError::UnknownTrack(target))?;
+    let track = ctx.track(target)?;
     let last = track
         .detections
         .last()

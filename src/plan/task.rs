@@ -98,12 +98,7 @@ pub fn plan_task(
     busy: &[bool],
     now: f64,
 ) -> Result<Option<TaskPlan>, PlanError> {
-    let track = ctx
-        .world
-        .tracks
-        .iter()
-        .find(|t| t.target == target)
-        .ok_or(PlanError::UnknownTrack(target))?;
+    let track = ctx.track(target)?;
     let k = ctx.problem.k;
     if track.is_fully_observed(k) {
         let plan = pursue(ctx, search, target, busy, now)?;

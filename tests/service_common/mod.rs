@@ -69,6 +69,15 @@ pub async fn start(config: ServiceConfig) -> TestServer {
 }
 
 impl TestServer {
+    /// A new channel to the server, for the other services on it.
+    pub async fn channel(&self) -> Channel {
+        Channel::from_shared(format!("http://{}", self.addr))
+            .unwrap()
+            .connect()
+            .await
+            .unwrap()
+    }
+
     /// Shuts the server down and waits for it.
     pub async fn stop(mut self) {
         let _ = self.stop.take().unwrap().send(());
