@@ -8,6 +8,7 @@
 //! graceful shutdown.
 
 mod convert;
+mod linger;
 mod remote;
 mod server;
 
@@ -63,6 +64,10 @@ pub async fn serve(
     // Field sets are megabytes: wide HTTP/2 windows and no Nagle delay keep a
     // reply from crawling through 64 KiB flow-control steps.
     let incoming = tonic::transport::server::TcpIncoming::from(listener).with_nodelay(Some(true));
+    // Closing connections linger until the client has read everything.
+    let incoming = tokio_stream::StreamExt::map(incoming, |accepted| {
+        accepted.map(linger::LingeringClose::new)
+    });
     let mut builder = tonic::transport::Server::builder();
     if let Some(limit) = timeout {
         // Combined with each request's grpc-timeout: the earlier wins.
