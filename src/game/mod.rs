@@ -14,7 +14,8 @@
 //! The game keeps the books; every field, route and deployment decision comes
 //! from a [`Planner`]: [`LocalPlanner`] in this process, or the service's
 //! `RemoteBackend` over gRPC, with the same results (`run.rs` is the loop,
-//! `deploy.rs` the glue to the planner, `planner.rs` the trait).
+//! `deploy.rs` the glue to the planner, `planner.rs` the trait, `targets.rs`
+//! the targets).
 //!
 //! Modelling choices where SPEC is silent (documented in the README too):
 //! detections travel over G_c and are held by a sensor with no neighbour
@@ -28,6 +29,7 @@ pub mod planner;
 mod run;
 pub mod sensor;
 pub mod target;
+mod targets;
 pub mod trace;
 
 pub use planner::{LocalPlanner, Planner, Situation};
