@@ -1,19 +1,11 @@
 //! The `marcopolo` binary end to end: JSON keys, NumPy outputs, and bad input
 //! ending in a clear message and a non-zero exit, never a panic.
 
+use cli_common::{marcopolo, marcopolo_ok, scenario_path};
 use std::path::Path;
 use std::process::{Command, Output};
 
-fn marcopolo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_marcopolo"))
-        .args(args)
-        .output()
-        .expect("binary runs")
-}
-
-fn scenario_path(name: &str) -> String {
-    format!("{}/scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
-}
+mod cli_common;
 
 /// Reads a .npy header: (descr, shape) and checks the data length.
 fn npy_header(path: &Path) -> (String, Vec<usize>) {
@@ -54,12 +46,7 @@ fn npy_header(path: &Path) -> (String, Vec<usize>) {
 
 #[test]
 fn coverage_json_has_the_promised_keys() {
-    let out = marcopolo(&["coverage", &scenario_path("figure2.toml"), "--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = marcopolo_ok(&["coverage", &scenario_path("figure2.toml"), "--json"]);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["backend"], "cpu");
     assert_eq!(v["k"], 3);
@@ -90,17 +77,12 @@ fn human_summary_is_short_and_names_the_numbers() {
 fn fields_out_writes_numpy_arrays_of_the_documented_shapes() {
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().join("fields");
-    let out = marcopolo(&[
+    marcopolo_ok(&[
         "coverage",
         &scenario_path("figure2.toml"),
         "--fields-out",
         out_dir.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     assert_eq!(
         npy_header(&out_dir.join("gain.npy")),
         ("<f4".into(), vec![10, 75, 100])
@@ -290,18 +272,13 @@ fn auto_backend_picks_the_gpu_only_when_it_is_real() {
     let real_gpu = marcopolo::fields::gpu::adapters()
         .iter()
         .any(|a| !marcopolo::fields::gpu::is_software(a));
-    let out = marcopolo(&[
+    let out = marcopolo_ok(&[
         "coverage",
         &scenario_path("figure2.toml"),
         "--backend",
         "auto",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["backend"], if real_gpu { "gpu" } else { "cpu" });
 }
@@ -316,18 +293,13 @@ fn gpu_backend_from_the_cli_matches_the_cpu() {
         return;
     }
     let run = |backend: &str| -> serde_json::Value {
-        let out = marcopolo(&[
+        let out = marcopolo_ok(&[
             "coverage",
             &scenario_path("figure2.toml"),
             "--backend",
             backend,
             "--json",
         ]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
         serde_json::from_slice(&out.stdout).unwrap()
     };
     let (cpu, gpu) = (run("cpu"), run("gpu"));
@@ -342,7 +314,7 @@ fn gpu_backend_from_the_cli_matches_the_cpu() {
 
 #[test]
 fn plan_prints_path_cost_reward_and_expansions() {
-    let out = marcopolo(&[
+    let out = marcopolo_ok(&[
         "plan",
         &scenario_path("figure2.toml"),
         "--sensor",
@@ -351,11 +323,6 @@ fn plan_prints_path_cost_reward_and_expansions() {
         "180,140",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["found"], true);
     let path = v["path"].as_array().unwrap();
@@ -407,18 +374,13 @@ fn plan_rejects_blocked_goals_unknown_sensors_and_bad_points() {
 fn place_reports_before_and_after_and_writes_a_loadable_scenario() {
     let dir = tempfile::tempdir().unwrap();
     let placed = dir.path().join("placed.toml");
-    let out = marcopolo(&[
+    let out = marcopolo_ok(&[
         "place",
         &scenario_path("figure2.toml"),
         "--json",
         "--out",
         placed.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let (before, after) = (
         v["before"]["p_track_k"].as_f64().unwrap(),

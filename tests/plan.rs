@@ -268,13 +268,7 @@ fn deployment_world(extra: &str) -> String {
 fn investigation_picks_the_greatest_path_reward_and_never_a_detector() {
     let s = scenario(&deployment_world(""));
     let (grid, problem, fields) = cpu_fields(&s);
-    let ctx = PlanContext {
-        world: &s.world,
-        grid: &grid,
-        problem: &problem,
-        fields: &fields,
-        params: &s.plan,
-    };
+    let ctx = PlanContext::for_scenario(&s, &grid, &problem, &fields);
     let mut search = GridSearch::new(grid.shape.len());
     let now = 20.0;
     let d = investigate(&ctx, &mut search, 5, &[false; 5], now).unwrap();
@@ -333,13 +327,7 @@ fn investigation_picks_the_greatest_path_reward_and_never_a_detector() {
 fn busy_sensors_do_not_bid() {
     let s = scenario(&deployment_world(""));
     let (grid, problem, fields) = cpu_fields(&s);
-    let ctx = PlanContext {
-        world: &s.world,
-        grid: &grid,
-        problem: &problem,
-        fields: &fields,
-        params: &s.plan,
-    };
+    let ctx = PlanContext::for_scenario(&s, &grid, &problem, &fields);
     let mut search = GridSearch::new(grid.shape.len());
     let busy = [false, false, true, true, true];
     let d = investigate(&ctx, &mut search, 5, &busy, 20.0).unwrap();
@@ -357,13 +345,7 @@ fn only_ugvs_pursue() {
     let s = scenario(&text);
     let (grid, problem, fields) = cpu_fields(&s);
     assert!(!problem.tracks[0].partial);
-    let ctx = PlanContext {
-        world: &s.world,
-        grid: &grid,
-        problem: &problem,
-        fields: &fields,
-        params: &s.plan,
-    };
+    let ctx = PlanContext::for_scenario(&s, &grid, &problem, &fields);
     let mut search = GridSearch::new(grid.shape.len());
     let plan = pursue(&ctx, &mut search, 5, &[false; 5], 30.0).unwrap();
     let chosen = plan.deployment.chosen.expect("a UGV pursues");
@@ -405,13 +387,7 @@ fn intercept_strategy_meets_the_predicted_track() {
         .replace("speed = 1.0", "speed = 3.0");
     let s = scenario(&text);
     let (grid, problem, fields) = cpu_fields(&s);
-    let ctx = PlanContext {
-        world: &s.world,
-        grid: &grid,
-        problem: &problem,
-        fields: &fields,
-        params: &s.plan,
-    };
+    let ctx = PlanContext::for_scenario(&s, &grid, &problem, &fields);
     let mut search = GridSearch::new(grid.shape.len());
     let plan = pursue(&ctx, &mut search, 5, &[false; 5], 30.0).unwrap();
     let j = plan.deployment.chosen.unwrap();

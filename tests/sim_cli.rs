@@ -1,13 +1,8 @@
 //! `sim`, `batch` and `report` from the command line.
 
-use std::process::{Command, Output};
+use cli_common::{marcopolo, marcopolo_ok};
 
-fn marcopolo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_marcopolo"))
-        .args(args)
-        .output()
-        .expect("binary runs")
-}
+mod cli_common;
 
 fn figure2() -> String {
     format!("{}/scenarios/figure2.toml", env!("CARGO_MANIFEST_DIR"))
@@ -25,12 +20,7 @@ fn short_scenario(dir: &std::path::Path) -> String {
 
 #[test]
 fn sim_json_has_the_promised_keys() {
-    let out = marcopolo(&["sim", &figure2(), "--seed", "2", "--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = marcopolo_ok(&["sim", &figure2(), "--seed", "2", "--json"]);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     for key in [
         "seed",
@@ -60,7 +50,7 @@ fn sim_writes_trace_and_pictures() {
     let trace = dir.path().join("t.jsonl");
     let svg = dir.path().join("f.svg");
     let png = dir.path().join("f.png");
-    let out = marcopolo(&[
+    marcopolo_ok(&[
         "sim",
         &scenario,
         "--trace",
@@ -68,11 +58,6 @@ fn sim_writes_trace_and_pictures() {
         "--render",
         svg.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let text = std::fs::read_to_string(&trace).unwrap();
     let first: serde_json::Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
     let last: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
@@ -86,7 +71,7 @@ fn sim_writes_trace_and_pictures() {
             && picture.contains(r#"fill="black""#)
             && picture.contains("purple")
     );
-    let out = marcopolo(&[
+    marcopolo_ok(&[
         "sim",
         &scenario,
         "--render",
@@ -94,11 +79,6 @@ fn sim_writes_trace_and_pictures() {
         "--render-field",
         "gain",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let bytes = std::fs::read(&png).unwrap();
     assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n") && bytes.len() > 1000);
 }
@@ -116,14 +96,9 @@ fn shards_concatenate_to_the_whole_batch_and_report_summarises() {
     let scenario = short_scenario(dir.path());
     let path = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
     let all = path("all.jsonl");
-    let out = marcopolo(&[
+    marcopolo_ok(&[
         "batch", &scenario, "--seeds", "10..16", "--jobs", "2", "--out", &all,
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let mut shards = Vec::new();
     for i in 0..3 {
         let file = path(&format!("shard{i}.jsonl"));
@@ -155,12 +130,7 @@ fn shards_concatenate_to_the_whole_batch_and_report_summarises() {
     shards.sort();
     assert_eq!(whole, shards, "shards are not a partition of the batch");
     let figure = path("report.png");
-    let out = marcopolo(&["report", &all, "--png", &figure]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = marcopolo_ok(&["report", &all, "--png", &figure]);
     let table = String::from_utf8(out.stdout).unwrap();
     assert!(
         table.contains("6 runs") && table.contains("| capture rate | 6 |") && table.contains("95%"),

@@ -2,15 +2,11 @@
 //! Chromium through playwright-core when present), and malformed traces are
 //! clear CLI errors naming the line.
 
+use cli_common::{marcopolo, marcopolo_ok};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
-fn marcopolo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_marcopolo"))
-        .args(args)
-        .output()
-        .expect("binary runs")
-}
+mod cli_common;
 
 fn seeded_trace(dir: &Path) -> PathBuf {
     let text = std::fs::read_to_string(concat!(
@@ -22,7 +18,7 @@ fn seeded_trace(dir: &Path) -> PathBuf {
     let scenario = dir.join("s.toml");
     std::fs::write(&scenario, text).unwrap();
     let trace = dir.join("trace.jsonl");
-    let out = marcopolo(&[
+    marcopolo_ok(&[
         "sim",
         scenario.to_str().unwrap(),
         "--seed",
@@ -30,11 +26,6 @@ fn seeded_trace(dir: &Path) -> PathBuf {
         "--trace",
         trace.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     trace
 }
 
@@ -91,17 +82,12 @@ fn the_page_is_self_contained_and_carries_the_trace() {
     let dir = tempfile::tempdir().unwrap();
     let trace = seeded_trace(dir.path());
     let html = dir.path().join("replay.html");
-    let out = marcopolo(&[
+    marcopolo_ok(&[
         "view",
         trace.to_str().unwrap(),
         "--out",
         html.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let page = std::fs::read_to_string(&html).unwrap();
     assert!(page.contains("window.marcopolo") && page.contains("<canvas"));
     for remote in ["http://", "https://", "<link", "src=\""] {
@@ -120,7 +106,7 @@ fn sim_view_writes_the_same_page_as_view() {
     let trace = seeded_trace(dir.path());
     let scenario = dir.path().join("s.toml");
     let (a, b) = (dir.path().join("a.html"), dir.path().join("b.html"));
-    let out = marcopolo(&[
+    marcopolo_ok(&[
         "sim",
         scenario.to_str().unwrap(),
         "--seed",
@@ -128,11 +114,6 @@ fn sim_view_writes_the_same_page_as_view() {
         "--view",
         a.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     assert!(marcopolo(&[
         "view",
         trace.to_str().unwrap(),
