@@ -268,22 +268,19 @@ pub trait FieldBackend {
     /// Short name for logs and JSON (`"cpu"`, `"gpu"`).
     fn name(&self) -> &str;
 
-    /// Evaluates every field.
-    fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError>;
-
-    /// Evaluates every field unless `cancel` is set first, then returns
-    /// [`FieldError::Cancelled`]. Backends that can stop part-way (the CPU
-    /// one, between sensors and row bands) override it; the default checks
-    /// only before and after.
+    /// Evaluates every field, returning [`FieldError::Cancelled`] once
+    /// `cancel` is set. Each backend checks it between pieces of work (the
+    /// CPU one per row band, the GPU one between tiles); a backend that has
+    /// nothing to interrupt checks it before it starts.
     fn compute_cancellable(
         &mut self,
         problem: &FieldProblem,
         cancel: &cancel::Cancel,
-    ) -> Result<FieldSet, FieldError> {
-        cancel.check()?;
-        let fields = self.compute(problem)?;
-        cancel.check()?;
-        Ok(fields)
+    ) -> Result<FieldSet, FieldError>;
+
+    /// Evaluates every field.
+    fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError> {
+        self.compute_cancellable(problem, &cancel::Cancel::new())
     }
 
     /// Evaluates every field of `problem`, built from `world`. Backends that
@@ -299,48 +296,28 @@ pub trait FieldBackend {
     }
 }
 
-impl<B: FieldBackend + ?Sized> FieldBackend for Box<B> {
-    fn name(&self) -> &str {
-        (**self).name()
-    }
-    fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError> {
-        (**self).compute(problem)
-    }
-    fn compute_cancellable(
-        &mut self,
-        problem: &FieldProblem,
-        cancel: &cancel::Cancel,
-    ) -> Result<FieldSet, FieldError> {
-        (**self).compute_cancellable(problem, cancel)
-    }
-    fn compute_world(
-        &mut self,
-        world: &World,
-        problem: &FieldProblem,
-    ) -> Result<FieldSet, FieldError> {
-        (**self).compute_world(world, problem)
-    }
+/// Boxed and borrowed backends are backends.
+macro_rules! forward_backend {
+    ($($ty:ty),*) => {$(
+        impl<B: FieldBackend + ?Sized> FieldBackend for $ty {
+            fn name(&self) -> &str {
+                (**self).name()
+            }
+            fn compute_cancellable(
+                &mut self,
+                problem: &FieldProblem,
+                cancel: &cancel::Cancel,
+            ) -> Result<FieldSet, FieldError> {
+                (**self).compute_cancellable(problem, cancel)
+            }
+            fn compute_world(
+                &mut self,
+                world: &World,
+                problem: &FieldProblem,
+            ) -> Result<FieldSet, FieldError> {
+                (**self).compute_world(world, problem)
+            }
+        }
+    )*};
 }
-
-impl<B: FieldBackend + ?Sized> FieldBackend for &mut B {
-    fn name(&self) -> &str {
-        (**self).name()
-    }
-    fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError> {
-        (**self).compute(problem)
-    }
-    fn compute_cancellable(
-        &mut self,
-        problem: &FieldProblem,
-        cancel: &cancel::Cancel,
-    ) -> Result<FieldSet, FieldError> {
-        (**self).compute_cancellable(problem, cancel)
-    }
-    fn compute_world(
-        &mut self,
-        world: &World,
-        problem: &FieldProblem,
-    ) -> Result<FieldSet, FieldError> {
-        (**self).compute_world(world, problem)
-    }
-}
+forward_backend!(Box<B>, &mut B);

@@ -6,6 +6,7 @@
 //! `gpu` accepts it. Under `auto` a GPU failure mid-run (device lost, shader
 //! or validation error, timeout) is logged once and the CPU takes over.
 
+use super::cancel::Cancel;
 use super::cpu::CpuBackend;
 use super::gpu::{GpuBackend, GpuOptions};
 use super::{FieldBackend, FieldError, FieldProblem, FieldSet};
@@ -77,14 +78,21 @@ impl<P: FieldBackend, S: FieldBackend> FieldBackend for Fallback<P, S> {
         }
     }
 
-    fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError> {
+    fn compute_cancellable(
+        &mut self,
+        problem: &FieldProblem,
+        cancel: &Cancel,
+    ) -> Result<FieldSet, FieldError> {
         if let Some(primary) = &mut self.primary {
-            match primary.compute(problem) {
+            match primary.compute_cancellable(problem, cancel) {
                 Ok(fields) => return Ok(fields),
-                // Bad input fails on every backend: report it, do not switch.
-                Err(e @ (FieldError::ShapeMismatch { .. } | FieldError::Invalid(_))) => {
-                    return Err(e)
-                }
+                // Bad input fails on every backend, and a cancelled request
+                // is no device failure: report them, do not switch.
+                Err(
+                    e @ (FieldError::ShapeMismatch { .. }
+                    | FieldError::Invalid(_)
+                    | FieldError::Cancelled),
+                ) => return Err(e),
                 Err(e) => {
                     tracing::warn!(
                         "{} backend failed ({e}); falling back to the {} backend for the rest of the run",
@@ -95,7 +103,7 @@ impl<P: FieldBackend, S: FieldBackend> FieldBackend for Fallback<P, S> {
                 }
             }
         }
-        self.secondary.compute(problem)
+        self.secondary.compute_cancellable(problem, cancel)
     }
 }
 
@@ -114,7 +122,11 @@ mod tests {
         fn name(&self) -> &str {
             "broken"
         }
-        fn compute(&mut self, _: &FieldProblem) -> Result<FieldSet, FieldError> {
+        fn compute_cancellable(
+            &mut self,
+            _: &FieldProblem,
+            _: &Cancel,
+        ) -> Result<FieldSet, FieldError> {
             self.calls += 1;
             Err(FieldError::Device("device lost (test)".into()))
         }
@@ -133,6 +145,36 @@ mod tests {
         let second = backend.compute(&problem).unwrap();
         assert!(first.same_bits(&second));
         assert!(first.same_bits(&CpuBackend::new().compute(&problem).unwrap()));
+    }
+
+    /// A backend whose request is cancelled while it computes.
+    struct CancelledMidway;
+
+    impl FieldBackend for CancelledMidway {
+        fn name(&self) -> &str {
+            "cancelled midway"
+        }
+        fn compute_cancellable(
+            &mut self,
+            _: &FieldProblem,
+            cancel: &Cancel,
+        ) -> Result<FieldSet, FieldError> {
+            cancel.cancel();
+            cancel.check().map(|_| unreachable!())
+        }
+    }
+
+    #[test]
+    fn a_cancelled_request_is_passed_on_and_keeps_the_primary() {
+        let s = square_world(16, 3, 30, 64, 1);
+        let grid = CellGrid::new(&s);
+        let problem = FieldProblem::new(&s, &grid);
+        let mut backend = Fallback::new(CancelledMidway, CpuBackend::new());
+        let cancel = Cancel::new();
+        let stopped = backend.compute_cancellable(&problem, &cancel);
+        assert!(matches!(stopped, Err(FieldError::Cancelled)), "{stopped:?}");
+        assert!(cancel.is_cancelled(), "the primary got another flag");
+        assert!(!backend.fell_back(), "a cancellation counted as a failure");
     }
 
     #[test]

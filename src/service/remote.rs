@@ -90,7 +90,11 @@ impl FieldBackend for RemoteBackend {
         "remote"
     }
 
-    fn compute(&mut self, _problem: &FieldProblem) -> Result<FieldSet, FieldError> {
+    fn compute_cancellable(
+        &mut self,
+        _problem: &FieldProblem,
+        _cancel: &crate::fields::cancel::Cancel,
+    ) -> Result<FieldSet, FieldError> {
         Err(FieldError::Invalid(
             "the remote backend sends world snapshots: call compute_world".into(),
         ))

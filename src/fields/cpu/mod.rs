@@ -28,10 +28,6 @@ impl FieldBackend for CpuBackend {
         "cpu"
     }
 
-    fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError> {
-        self.compute_cancellable(problem, &Cancel::new())
-    }
-
     fn compute_cancellable(
         &mut self,
         problem: &FieldProblem,

@@ -388,10 +388,6 @@ impl FieldBackend for GpuBackend {
         "gpu"
     }
 
-    fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError> {
-        self.compute_cancellable(problem, &Cancel::new())
-    }
-
     /// Stops between tiles once `cancel` is set (a submitted tile runs to its end).
     fn compute_cancellable(
         &mut self,
