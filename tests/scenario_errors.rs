@@ -313,3 +313,168 @@ fn missing_file() {
         &["cannot read scenario", "/nonexistent/s.toml"],
     );
 }
+
+// ---- where targets enter ------------------------------------------------------
+
+#[test]
+fn an_obstacle_equal_to_the_area_leaves_targets_nowhere_to_enter() {
+    let area = "[[0.0, 0.0], [100.0, 0.0], [100.0, 100.0], [0.0, 100.0]]";
+    // UAVs only: a UGV could not stand anywhere.
+    let text = with(
+        "polygon = [[40.0, 40.0], [60.0, 40.0], [60.0, 60.0], [40.0, 60.0]]",
+        &format!("polygon = {area}"),
+    )
+    .replace("kind = \"ugv\"", "kind = \"uav\"");
+    let (e, msg) = err(&text);
+    assert!(
+        matches!(e, ScenarioError::NoEntry { count: 10, .. }),
+        "{e:?}"
+    );
+    assert_eq!(e.field(), "targets");
+    assert_mentions(&msg, &["targets", "boundary", "enter", "targets.count = 0"]);
+    // Without targets the same world is fine.
+    let s = Scenario::from_toml_str(&format!("{text}\n[targets]\ncount = 0\n"), "ok").unwrap();
+    assert!(s.game.targets.entry.is_empty());
+}
+
+#[test]
+fn an_area_thinner_than_the_entry_offset_is_refused_with_targets() {
+    let text = r#"
+[area]
+polygon = [[0.0, 0.0], [100.0, 0.0], [50.0, 0.01]]
+[grid]
+cell = 1.0
+[coverage]
+n_theta = 16
+n_rho = 32
+[[sensors]]
+kind = "uav"
+position = [50.0, 0.004]
+radius = 5.0
+speed = 2.0
+[targets]
+count = 3
+"#;
+    // A sliver 1 cm high: its inradius is below δ = 0.025 m.
+    let (e, msg) = err(text);
+    assert!(
+        matches!(e, ScenarioError::NoEntry { count: 3, .. }),
+        "{e:?}"
+    );
+    assert_mentions(&msg, &["targets", "0.025 m inward"]);
+    // A strip as thin has its two short ends to enter by (along the strip).
+    let strip = text.replace(
+        "[[0.0, 0.0], [100.0, 0.0], [50.0, 0.01]]",
+        "[[0.0, 0.0], [100.0, 0.0], [100.0, 0.01], [0.0, 0.01]]",
+    );
+    let s = Scenario::from_toml_str(&strip, "strip").unwrap();
+    let ends: Vec<usize> = s
+        .game
+        .targets
+        .entry
+        .stretches()
+        .iter()
+        .map(|x| x.edge)
+        .collect();
+    assert_eq!(ends, [1, 3]);
+}
+
+#[test]
+fn the_validated_scenario_carries_its_entry_stretches() {
+    let s = Scenario::from_toml_str(GOOD, "good").unwrap();
+    let entry = &s.game.targets.entry;
+    assert_eq!(entry.stretches().len(), 4);
+    assert!((entry.total_length() - 400.0).abs() < 1e-6);
+    // δ = diagonal / 4000.
+    assert!((entry.offset() - 100.0 * 2f64.sqrt() / 4000.0).abs() < 1e-12);
+}
+
+// ---- values that only break in f32 ------------------------------------------
+
+#[test]
+fn epsilon_that_rounds_to_one_in_f32_is_refused() {
+    let (e, msg) = err(&with("epsilon = 0.2", "epsilon = 0.99999999"));
+    assert_eq!(e.field(), "coverage.epsilon");
+    assert_mentions(&msg, &["coverage.epsilon", "f32"]);
+    let (e, _) = err(&with("epsilon = 0.2", "epsilon = 1e-50"));
+    assert_eq!(e.field(), "coverage.epsilon");
+    // The largest f32 below 1 is fine, and so is its default β (< π/2).
+    let s = Scenario::from_toml_str(&with("epsilon = 0.2", "epsilon = 0.9999999"), "ok").unwrap();
+    assert!(s.coverage.cone.half_angle < std::f32::consts::FRAC_PI_2);
+    assert!(s.coverage.cone.half_angle.tan() > 0.0);
+}
+
+#[test]
+fn a_half_angle_that_rounds_to_ninety_degrees_in_f32_is_refused() {
+    let base = with(
+        "min_area_coverage = 0.0",
+        "min_area_coverage = 0.0\nctarget_half_angle_deg = HALF",
+    );
+    for bad in ["89.999999999", "1e-50", "90.0"] {
+        let (e, msg) = err(&base.replace("HALF", bad));
+        assert_eq!(e.field(), "coverage.ctarget_half_angle_deg", "{bad}");
+        assert_mentions(&msg, &["between 0 and 90"]);
+    }
+    let s = Scenario::from_toml_str(&base.replace("HALF", "89.99"), "ok").unwrap();
+    assert!(s.coverage.cone.half_angle.tan() > 0.0);
+}
+
+#[test]
+fn positive_values_that_vanish_in_f32_are_refused_by_name() {
+    for (from, to, field) in [
+        ("radius = 8.0", "radius = 1e-50", "sensors[0].radius"),
+        ("speed = 5.0", "speed = 1e-45", "sensors[1].speed"),
+        ("cell = 2.0", "cell = 1e-40", "grid.cell"),
+    ] {
+        let (e, msg) = err(&with(from, to));
+        assert_eq!(e.field(), field);
+        assert_mentions(&msg, &[field, "single precision"]);
+    }
+    for (section, key) in [
+        ("pursuit", "capture_radius"),
+        ("reward", "w_d"),
+        ("investigation", "sweep_timeout"),
+        ("game", "comm_range"),
+        ("game", "dt"),
+        ("targets", "mean_interarrival"),
+    ] {
+        let (e, msg) = err(&format!("{GOOD}\n[{section}]\n{key} = 1e-50\n"));
+        let field = format!("{section}.{key}");
+        assert_eq!(e.field(), field);
+        assert_mentions(&msg, &[&field, "single precision"]);
+    }
+    let (e, _) = err(&format!("{GOOD}\n[targets]\nspeed = [1e-50, 1.0]\n"));
+    assert_eq!(e.field(), "targets.speed[0]");
+}
+
+#[test]
+fn values_that_overflow_f32_are_refused_by_name() {
+    for (section, key) in [
+        ("grid", "inflation"),
+        ("noise", "position"),
+        ("noise", "velocity"),
+        ("game", "min_separation"),
+        ("reward", "w_r"),
+    ] {
+        let text = if section == "grid" {
+            with("cell = 2.0", "cell = 2.0\ninflation = 1e300")
+        } else {
+            format!("{GOOD}\n[{section}]\n{key} = 1e300\n")
+        };
+        let (e, msg) = err(&text);
+        let field = format!("{section}.{key}");
+        assert_eq!(e.field(), field);
+        assert!(matches!(e, ScenarioError::OutOfRange { .. }), "{e:?}");
+        assert_mentions(&msg, &[&field, "f32"]);
+    }
+    let (e, _) = err(&with(
+        "min_area_coverage = 0.0",
+        "min_area_coverage = 0.0\nheading_prior = { direction_deg = 1e300, spread_deg = 10.0 }",
+    ));
+    assert_eq!(e.field(), "coverage.heading_prior.direction_deg");
+    let (e, _) = err(&with(
+        "min_area_coverage = 0.0",
+        "min_area_coverage = 0.0\nheading_prior = { direction_deg = 0.0, spread_deg = 1e-50 }",
+    ));
+    assert_eq!(e.field(), "coverage.heading_prior.spread_deg");
+}

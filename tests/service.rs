@@ -212,9 +212,72 @@ async fn every_bad_input_gets_its_code_and_the_field() {
             Code::InvalidArgument,
             "investigation.sweep_spacing",
         ),
+        (
+            |s| s.pursuit.as_mut().unwrap().capture = 7,
+            Code::InvalidArgument,
+            "pursuit.capture",
+        ),
+        (|s| s.time = f64::NAN, Code::InvalidArgument, "time"),
+        (|s| s.time = f64::INFINITY, Code::InvalidArgument, "time"),
+        (
+            |s| s.time = f64::NEG_INFINITY,
+            Code::InvalidArgument,
+            "time",
+        ),
+        // figure2's track was last seen at t = 12.
+        (|s| s.time = 11.5, Code::InvalidArgument, "time"),
+        (|s| s.time = -1.0, Code::InvalidArgument, "time"),
+        (
+            |s| s.coverage.as_mut().unwrap().epsilon = 0.99999999,
+            Code::InvalidArgument,
+            "coverage.epsilon",
+        ),
+        (
+            |s| s.coverage.as_mut().unwrap().ctarget_half_angle_deg = Some(89.999999),
+            Code::InvalidArgument,
+            "coverage.ctarget_half_angle_deg",
+        ),
+        (
+            |s| s.sensors[1].speed = 1e-40,
+            Code::InvalidArgument,
+            "sensors[1].speed",
+        ),
     ];
     for (edit, code, field) in cases {
         expect_refusal(c, edit, code, field).await;
+    }
+    // A bad time is refused by every RPC, not only ComputeFields: Deploy
+    // would otherwise plan an investigation against a clock in the past.
+    for time in [f64::NAN, f64::INFINITY, 5.0] {
+        let mut snap = good();
+        snap.time = time;
+        let deploy = c
+            .deploy(proto::DeployRequest {
+                snapshot: Some(snap.clone()),
+                target: 1,
+                busy: vec![],
+            })
+            .await
+            .expect_err("Deploy took a bad time");
+        let plan = c
+            .plan_path(PlanPathRequest {
+                snapshot: Some(snap),
+                sensor: 0,
+                goal: point(180.0, 140.0),
+                cost: proto::PathCost::Length.into(),
+                ..Default::default()
+            })
+            .await
+            .expect_err("PlanPath took a bad time");
+        for status in [deploy, plan] {
+            assert_eq!(status.code(), Code::InvalidArgument, "{}", status.message());
+            assert_eq!(violated_field(&status), "time", "{}", status.message());
+            assert!(
+                status.message().starts_with("time: "),
+                "{}",
+                status.message()
+            );
+        }
     }
     let pt = |x, y| Some(proto::Point { x, y });
     // Deploy: a busy id that is no sensor.
@@ -256,6 +319,79 @@ async fn every_bad_input_gets_its_code_and_the_field() {
         .unwrap();
     assert!(ok.into_inner().found);
     server.stop().await;
+}
+
+#[test]
+fn the_capture_rule_round_trips_through_a_snapshot() {
+    use marcopolo::service::scenario_from_snapshot;
+    use marcopolo::world::CaptureRule;
+    let mut s = figure2();
+    for rule in [CaptureRule::Observed, CaptureRule::Any] {
+        s.plan.pursuit.capture = rule;
+        let snap = snapshot_of(&s, &s.world, 30.0);
+        let expected = match rule {
+            CaptureRule::Any => proto::CaptureRule::Any,
+            CaptureRule::Observed => proto::CaptureRule::Observed,
+        };
+        assert_eq!(snap.pursuit.as_ref().unwrap().capture, expected as i32);
+        let back = scenario_from_snapshot(&snap, &Limits::default()).unwrap();
+        assert_eq!(back.plan, s.plan, "{rule:?}");
+        // And back again, byte for byte.
+        assert_eq!(snapshot_of(&back, &back.world, 30.0), snap);
+    }
+    // Unset (0) is the scenario format's default, "any".
+    let mut snap = snapshot_of(&s, &s.world, 30.0);
+    snap.pursuit.as_mut().unwrap().capture = 0;
+    let back = scenario_from_snapshot(&snap, &Limits::default()).unwrap();
+    assert_eq!(back.plan.pursuit.capture, CaptureRule::Any);
+    // A scenario file's "observed" reaches the snapshot.
+    let text = std::fs::read_to_string(service_common::FIGURE2)
+        .unwrap()
+        .replace(
+            "capture_radius = 3.0",
+            "capture_radius = 3.0\ncapture = \"observed\"",
+        );
+    let file = marcopolo::world::Scenario::from_toml_str(&text, "observed").unwrap();
+    let snap = snapshot_of(&file, &file.world, 0.0);
+    assert_eq!(
+        snap.pursuit.unwrap().capture,
+        proto::CaptureRule::Observed as i32
+    );
+}
+
+#[test]
+fn a_snapshot_time_before_the_tracks_is_raised_to_the_last_detection() {
+    let s = figure2();
+    // figure2's track 1 was last seen at t = 12.
+    assert_eq!(snapshot_of(&s, &s.world, 0.0).time, 12.0);
+    assert_eq!(snapshot_of(&s, &s.world, 40.0).time, 40.0);
+    let mut bare = s.world.clone();
+    bare.tracks.clear();
+    assert_eq!(snapshot_of(&s, &bare, 0.0).time, 0.0);
+    // At exactly the last detection the snapshot is valid.
+    assert!(marcopolo::service::scenario_from_snapshot(&good(), &Limits::default()).is_ok());
+}
+
+#[test]
+fn a_snapshot_whose_boundary_no_target_could_enter_is_still_valid() {
+    // The service simulates no targets: an obstacle over the whole area is
+    // no reason to refuse a snapshot (a scenario file with targets is refused).
+    let mut snap = good();
+    snap.sensors
+        .retain(|x| x.kind == proto::SensorKind::Uav as i32);
+    snap.tracks.clear();
+    // A convex area (figure2's is not) and an obstacle equal to it.
+    let hull = proto::Polygon {
+        vertices: [(0.0, 0.0), (200.0, 0.0), (200.0, 150.0), (0.0, 150.0)]
+            .iter()
+            .map(|&(x, y)| proto::Point { x, y })
+            .collect(),
+    };
+    snap.area = Some(hull.clone());
+    snap.obstacles = vec![hull];
+    let s = marcopolo::service::scenario_from_snapshot(&snap, &Limits::default()).unwrap();
+    assert_eq!(s.game.targets.count, 0);
+    assert!(s.game.targets.entry.is_empty());
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -62,6 +62,9 @@ pub struct TargetInput {
     /// Whether the noisy position would be inside an obstacle (then the
     /// position noise is dropped for this step).
     pub noise_blocked: bool,
+    /// `[targets] speed` = [v_min, v_max]: velocity noise is reflected at
+    /// these bounds so the speed stays in range (`None`: unbounded).
+    pub speed_range: Option<[f32; 2]>,
 }
 
 /// The target automaton (stateless: everything lives in the state and input).
@@ -114,8 +117,13 @@ impl HybridAutomaton for TargetAutomaton {
                 None => return, // boxed in: wait for a step
             }
         }
-        // Velocity noise may never turn the target back across its entry line.
-        let noisy = s.velocity + i.noise.1;
+        // Velocity noise may never turn the target back across its entry
+        // line (such a step keeps the velocity as it was), and never takes
+        // the speed out of [v_min, v_max]: it is reflected at the bounds.
+        let mut noisy = s.velocity + i.noise.1;
+        if let Some(range) = i.speed_range {
+            noisy = reflect_speed(noisy, s.velocity, range);
+        }
         if noisy.dot(s.heading0) > 0.0 {
             s.velocity = noisy;
         }
@@ -129,5 +137,92 @@ impl HybridAutomaton for TargetAutomaton {
 
     fn domain(&self, mode: TargetMode, s: &TargetState) -> bool {
         !matches!(mode, Active | AvoidingObstacles) || s.velocity.dot(s.heading0) > 0.0
+    }
+}
+
+/// `v` with its speed reflected into `[lo, hi]`, direction kept: a speed
+/// that overshoots a bound by d comes back d inside it (folded again if the
+/// step is wider than the range), so a random walk of the speed stays in
+/// range without piling up at the bounds as clamping would. A zero `v` takes
+/// the direction of `previous`.
+pub fn reflect_speed(v: Vec2, previous: Vec2, [lo, hi]: [f32; 2]) -> Vec2 {
+    let speed = v.length();
+    if speed >= lo && speed <= hi {
+        return v;
+    }
+    let width = hi - lo;
+    let folded = if width > 0.0 {
+        let m = (speed - lo).rem_euclid(2.0 * width);
+        lo + if m <= width { m } else { 2.0 * width - m }
+    } else {
+        lo
+    };
+    let dir = if speed > 0.0 {
+        v / speed
+    } else {
+        previous.normalize_or_zero()
+    };
+    // Rounding may leave the product a hair outside: clamp that hair.
+    dir * folded.clamp(lo, hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reflected_speeds_stay_in_range_and_keep_their_direction() {
+        let range = [0.4, 0.8];
+        let d = Vec2::new(0.6, 0.8);
+        let r = reflect_speed(d * 0.9, d, range);
+        assert!((r.length() - 0.7).abs() < 1e-6 && (r.normalize() - d).length() < 1e-6);
+        let r = reflect_speed(d * 0.3, d, range);
+        assert!((r.length() - 0.5).abs() < 1e-6);
+        assert_eq!(reflect_speed(d * 0.5, d, range), d * 0.5);
+        // A step wider than the range folds twice: 1.5 → 0.8 − 0.7 = 0.1 → 0.7.
+        let r = reflect_speed(d * 1.5, d, range);
+        assert!((r.length() - 0.7).abs() < 1e-6, "{}", r.length());
+        // 0 reflects at 0.4 to 0.8, along the previous direction.
+        let r = reflect_speed(Vec2::ZERO, d, range);
+        assert!((r - d * 0.8).length() < 1e-6, "{r}");
+        assert_eq!(reflect_speed(d * 2.0, d, [0.5, 0.5]).length(), 0.5);
+    }
+
+    #[test]
+    fn velocity_noise_keeps_the_speed_in_range_over_a_long_walk() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let noise = Normal::new(0.0f32, 0.05).unwrap();
+        let heading0 = Vec2::Y;
+        let mut s = TargetState {
+            position: Vec2::ZERO,
+            velocity: heading0 * 0.5,
+            heading0,
+            entry_time: 0.0,
+            next_turn: f64::INFINITY,
+        };
+        let (mut low, mut high) = (f32::MAX, 0.0f32);
+        for _ in 0..20_000 {
+            let input = TargetInput {
+                noise: (
+                    Vec2::ZERO,
+                    Vec2::new(noise.sample(&mut rng), noise.sample(&mut rng)),
+                ),
+                speed_range: Some([0.4, 0.8]),
+                ..TargetInput::default()
+            };
+            TargetAutomaton.flow(Active, &mut s, &input, 0.5);
+            let v = s.velocity.length();
+            // In range up to f32 rounding of the product direction × speed.
+            assert!(
+                (0.4 - 1e-6..=0.8 + 1e-6).contains(&v),
+                "speed {v} left [0.4, 0.8]"
+            );
+            assert!(s.velocity.dot(heading0) > 0.0);
+            (low, high) = (low.min(v), high.max(v));
+        }
+        // The walk did reach both bounds' neighbourhoods.
+        assert!(low < 0.42 && high > 0.78, "{low} {high}");
     }
 }

@@ -9,7 +9,7 @@ use super::target::{TargetAutomaton, TargetInput, TargetMode, TargetState};
 use super::trace::Record;
 use crate::hybrid::Execution;
 use crate::world::heading::draw_heading;
-use crate::world::{Scenario, World};
+use crate::world::{EntryStretches, Scenario, World};
 use glam::Vec2;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -27,8 +27,9 @@ impl Game<'_> {
     /// Heading changes, motion with obstacle avoidance and noise, then the
     /// mode records (entries, escapes) of every target.
     pub(super) fn step_targets(&mut self, dt: f64) -> Result<(), GameError> {
-        let setup = self.scenario.game;
+        let setup = &self.scenario.game;
         let world = &self.scenario.world;
+        let speed_range = setup.targets.speed;
         let pos_noise = Normal::new(0.0, setup.noise.position.max(0.0)).expect("σ ≥ 0");
         let vel_noise = Normal::new(0.0, setup.noise.velocity.max(0.0)).expect("σ ≥ 0");
         let mut events = Vec::new();
@@ -36,6 +37,7 @@ impl Game<'_> {
             let (mode, state) = (self.targets[i].run.mode, self.targets[i].run.state.clone());
             let mut input = TargetInput {
                 t: self.t,
+                speed_range: Some(speed_range),
                 ..TargetInput::default()
             };
             let moving = matches!(mode, TargetMode::Active | TargetMode::AvoidingObstacles);
@@ -45,9 +47,7 @@ impl Game<'_> {
                 if moving && self.t >= state.next_turn {
                     let base = state.heading0.y.atan2(state.heading0.x) as f64;
                     let theta = draw_heading(base, &mut self.rng) as f32;
-                    let speed = self
-                        .rng
-                        .random_range(setup.targets.speed[0]..=setup.targets.speed[1]);
+                    let speed = self.rng.random_range(speed_range[0]..=speed_range[1]);
                     let next = self.t
                         + self.rng.random_range(
                             setup.targets.heading_interval[0]..=setup.targets.heading_interval[1],
@@ -144,33 +144,38 @@ fn free_heading(world: &World, state: &TargetState, velocity: Vec2, dt: f64) -> 
 }
 
 /// Arrival times (exponential gaps), entry points on ∂S and inward headings.
+///
+/// Entry points are uniform by length over the stretches of ∂S where a
+/// target may enter (`[targets]`'s `entry`, computed at validation; see
+/// `world::EntryStretches`): one random number each, no rejection. A
+/// scenario built by hand without them gets them computed here; if there is
+/// still none (validation refuses that when targets are due), no target is
+/// drawn.
 pub(super) fn draw_targets(scenario: &Scenario, rng: &mut ChaCha8Rng) -> Vec<TargetAgent> {
-    let params = scenario.game.targets;
-    let area = &scenario.world.area;
-    let edges: Vec<(Vec2, Vec2)> = area.edges().collect();
-    let lengths: Vec<f32> = edges.iter().map(|(a, b)| a.distance(*b)).collect();
-    let perimeter: f32 = lengths.iter().sum();
+    let params = &scenario.game.targets;
+    let computed;
+    let entry = if params.entry.is_empty() {
+        let world = &scenario.world;
+        computed = EntryStretches::compute(&world.area, &world.obstacles);
+        &computed
+    } else {
+        &params.entry
+    };
+    if entry.is_empty() {
+        if params.count > 0 {
+            tracing::warn!("no point of the area's boundary lets a target enter: no targets");
+        }
+        return Vec::new();
+    }
+    let total = entry.total_length();
     let gaps = Exp::new(1.0 / params.mean_interarrival).expect("positive rate");
     let mut t = 0.0;
     let mut out = Vec::new();
     for id in 0..params.count as u64 {
         t += gaps.sample(rng);
-        let (position, heading0) = loop {
-            let mut s = rng.random_range(0.0..perimeter);
-            let mut e = 0;
-            while e + 1 < edges.len() && s > lengths[e] {
-                s -= lengths[e];
-                e += 1;
-            }
-            let (a, b) = edges[e];
-            let dir = (b - a).normalize();
-            // Vertices are counter-clockwise, so the inward normal is dir turned left.
-            let inward = Vec2::new(-dir.y, dir.x);
-            let p = a + dir * s.min(lengths[e]) + inward * 0.05;
-            if area.contains(p) && !scenario.world.obstacles.iter().any(|o| o.contains(p)) {
-                break (p, inward);
-            }
-        };
+        let (position, heading0) = entry
+            .point_at(rng.random_range(0.0..total))
+            .expect("some stretch");
         let speed = rng.random_range(params.speed[0]..=params.speed[1]);
         let next_turn =
             t + rng.random_range(params.heading_interval[0]..=params.heading_interval[1]) as f64;

@@ -5,10 +5,15 @@
 //! scenario TOML and parsed with [`Scenario::from_toml_str`], so a snapshot
 //! and a file are checked by exactly the same code and their errors name the
 //! same fields (`sensors[2].radius`, `area.polygon`, …). Size caps are
-//! checked first, before anything is allocated.
+//! checked first, before anything is allocated; the snapshot's own `time`
+//! last (finite, and not before any track's last detection).
+//!
+//! A snapshot has no `[targets]`: the service simulates none, so its
+//! scenario has `targets.count = 0` (and a boundary that no target could
+//! enter is no reason to refuse it).
 
 use super::proto;
-use crate::world::{PursuitStrategy, Scenario, ScenarioError, SensorKind, World};
+use crate::world::{CaptureRule, PursuitStrategy, Scenario, ScenarioError, SensorKind, World};
 use std::fmt::Write as _;
 
 /// Caps on what one request may ask for.
@@ -40,11 +45,11 @@ impl Default for Limits {
 #[non_exhaustive]
 pub enum SnapshotError {
     /// A field is missing or invalid.
-    #[error("{field}: {message}")]
+    #[error("{message}")]
     Invalid {
         /// Dotted path of the field.
         field: String,
-        /// What is wrong.
+        /// What is wrong, the field named first.
         message: String,
     },
     /// A size over the service's caps.
@@ -70,6 +75,10 @@ impl From<ScenarioError> for SnapshotError {
 }
 
 fn invalid(field: &str, message: &str) -> SnapshotError {
+    invalid_owned(field, message.to_string())
+}
+
+fn invalid_owned(field: &str, message: String) -> SnapshotError {
     SnapshotError::Invalid {
         field: field.into(),
         message: format!("{field}: {message}"),
@@ -164,8 +173,15 @@ pub fn scenario_from_snapshot(
             });
         }
     }
+    if !s.time.is_finite() {
+        return Err(invalid_owned(
+            "time",
+            format!("{} is not a finite number", num(s.time)),
+        ));
+    }
     let mut t = String::new();
     let _ = writeln!(t, "[area]\npolygon = {}", polygon(area, "area.polygon")?);
+    let _ = writeln!(t, "[targets]\ncount = 0");
     let _ = writeln!(
         t,
         "[grid]\ncell = {}\ninflation = {}",
@@ -272,10 +288,21 @@ pub fn scenario_from_snapshot(
                 ))
             }
         };
+        let capture = match proto::CaptureRule::try_from(p.capture) {
+            Ok(proto::CaptureRule::Any) => CaptureRule::Any,
+            Ok(proto::CaptureRule::Observed) => CaptureRule::Observed,
+            Err(_) => {
+                return Err(invalid(
+                    "pursuit.capture",
+                    "must be CAPTURE_RULE_ANY or CAPTURE_RULE_OBSERVED",
+                ))
+            }
+        };
         let _ = writeln!(
             t,
-            "[pursuit]\nstrategy = \"{strategy}\"\ncapture_radius = {}",
-            num(p.capture_radius as f64)
+            "[pursuit]\nstrategy = \"{strategy}\"\ncapture_radius = {}\ncapture = \"{}\"",
+            num(p.capture_radius as f64),
+            capture.name()
         );
     }
     if let Some(inv) = &s.investigation {
@@ -286,7 +313,37 @@ pub fn scenario_from_snapshot(
             num(inv.sweep_spacing as f64)
         );
     }
-    Ok(Scenario::from_toml_str(&t, "snapshot")?)
+    let scenario = Scenario::from_toml_str(&t, "snapshot")?;
+    // Not before what the snapshot already knows: feasibility (a sensor's
+    // travel time against the target's) counts from `time`.
+    let last = scenario
+        .world
+        .tracks
+        .iter()
+        .filter_map(|track| track.detections.last().map(|d| (track.target, d.t)))
+        .max_by(|a, b| a.1.total_cmp(&b.1));
+    if let Some((target, at)) = last {
+        if s.time < at {
+            return Err(invalid_owned(
+                "time",
+                format!(
+                    "{} is before the last detection of target {target} (t = {at}); a \
+                     snapshot's time is its present",
+                    num(s.time)
+                ),
+            ));
+        }
+    }
+    Ok(scenario)
+}
+
+/// The latest detection time of `world`'s tracks (`None` without one).
+fn last_detection(world: &World) -> Option<f64> {
+    world
+        .tracks
+        .iter()
+        .filter_map(|t| t.detections.last().map(|d| d.t))
+        .max_by(f64::total_cmp)
 }
 
 fn to_point(p: glam::Vec2) -> proto::Point {
@@ -300,8 +357,14 @@ fn to_polygon(p: &crate::world::Polygon) -> proto::Polygon {
 }
 
 /// The snapshot of `world` with the scenario's grid, coverage and planning
-/// settings (`[reward]`, `[pursuit]`, `[investigation]`).
+/// settings (`[reward]`, `[pursuit]`, `[investigation]`), at `time`.
+///
+/// A time before the world's last detection is raised to it: a scenario
+/// file has no clock, and its present is at least its last detection (the
+/// service refuses a snapshot whose time comes earlier). So `0.0` means "as
+/// of the tracks".
 pub fn snapshot_of(scenario: &Scenario, world: &World, time: f64) -> proto::WorldSnapshot {
+    let time = last_detection(world).map_or(time, |last| time.max(last));
     let c = &scenario.coverage;
     let w = &scenario.plan.reward;
     let (pursuit, investigation) = (scenario.plan.pursuit, scenario.plan.investigation);
@@ -371,6 +434,11 @@ pub fn snapshot_of(scenario: &Scenario, world: &World, time: f64) -> proto::Worl
             }
             .into(),
             capture_radius: pursuit.capture_radius,
+            capture: match pursuit.capture {
+                CaptureRule::Any => proto::CaptureRule::Any,
+                CaptureRule::Observed => proto::CaptureRule::Observed,
+            }
+            .into(),
         }),
         investigation: Some(proto::Investigation {
             sweep_timeout: investigation.sweep_timeout,

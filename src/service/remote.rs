@@ -105,6 +105,8 @@ impl FieldBackend for RemoteBackend {
         world: &World,
         _problem: &FieldProblem,
     ) -> Result<FieldSet, FieldError> {
+        // Fields do not depend on the time; `snapshot_of` raises 0 to the
+        // last detection, which the server requires.
         let request = proto::ComputeFieldsRequest {
             snapshot: Some(snapshot_of(&self.scenario, world, 0.0)),
             gain: true,

@@ -33,7 +33,7 @@ pub enum ScenarioError {
         value: f64,
     },
     /// A size, radius or speed that must be positive.
-    #[error("{field}: must be greater than 0, got {value}")]
+    #[error("{field}: must be greater than 0, got {}", num(*value))]
     NonPositive {
         /// Dotted path of the field.
         field: String,
@@ -41,7 +41,7 @@ pub enum ScenarioError {
         value: f64,
     },
     /// A number outside its allowed range.
-    #[error("{field}: {value} is out of range, expected {expected}")]
+    #[error("{field}: {} is out of range, expected {expected}", num(*value))]
     OutOfRange {
         /// Dotted path of the field.
         field: String,
@@ -140,6 +140,30 @@ pub enum ScenarioError {
     /// No `[[sensors]]` at all.
     #[error("sensors: the scenario has no sensors; add at least one [[sensors]] table")]
     NoSensors,
+    /// Targets are due but no point of ∂S lets one enter.
+    #[error(
+        "targets: {count} targets are due but no point of the area's boundary (∂S) lets a \
+         target enter: every boundary point moved {offset} m inward lies inside an obstacle \
+         or outside the area (an obstacle covers the boundary, or the area is thinner \
+         than that); free part of the boundary or set targets.count = 0"
+    )]
+    NoEntry {
+        /// `targets.count`.
+        count: u32,
+        /// The inward offset δ tried, m.
+        offset: f64,
+    },
+}
+
+/// A number as a message shows it: plain in the everyday range, in
+/// scientific notation beyond it (1e300 rather than 301 digits).
+fn num(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() || (1e-4..1e16).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
 }
 
 impl ScenarioError {
@@ -157,6 +181,7 @@ impl ScenarioError {
             ScenarioError::GridTooLarge { .. } => "grid.cell",
             ScenarioError::LineSpaceTooLarge { .. } => "coverage.n_rho",
             ScenarioError::NoSensors => "sensors",
+            ScenarioError::NoEntry { .. } => "targets",
             ScenarioError::Read { .. } | ScenarioError::Syntax { .. } => "scenario",
         }
     }

@@ -1,8 +1,9 @@
 //! The game sections of a scenario: `[targets]`, `[game]` and `[noise]`
 //! (SPEC §2, §7). All optional, with documented defaults.
 
+use super::entry::EntryStretches;
 use super::error::ScenarioError;
-use super::validate::{finite, positive};
+use super::validate::{finite_f32, positive};
 use serde::Deserialize;
 
 /// Which sensor behaviour runs the game.
@@ -19,7 +20,7 @@ pub enum SensorStrategy {
 }
 
 /// Target arrivals and motion (`[targets]`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TargetParams {
     /// Targets entering over the game.
     pub count: u32,
@@ -29,6 +30,10 @@ pub struct TargetParams {
     pub speed: [f32; 2],
     /// Heading-change period range [T_min, T_max], s.
     pub heading_interval: [f32; 2],
+    /// Where targets may enter: computed from the area and the obstacles
+    /// when the scenario is validated (empty in [`GameSetup::default`]; the
+    /// game then computes it from the world itself).
+    pub entry: EntryStretches,
 }
 
 /// Noise levels (`[noise]`), standard deviations.
@@ -68,7 +73,7 @@ pub struct GameParams {
 }
 
 /// All game parameters.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct GameSetup {
     /// Targets.
     pub targets: TargetParams,
@@ -86,6 +91,7 @@ impl Default for GameSetup {
                 mean_interarrival: 60.0,
                 speed: [0.5, 1.0],
                 heading_interval: [10.0, 40.0],
+                entry: EntryStretches::default(),
             },
             game: GameParams {
                 seed: 1,
@@ -146,7 +152,7 @@ fn pos(field: &str, v: Option<f64>, default: f64) -> Result<f64, ScenarioError> 
 
 fn sigma(field: &str, v: Option<f64>, default: f32) -> Result<f32, ScenarioError> {
     let Some(v) = v else { return Ok(default) };
-    let v = finite(field, v)?;
+    let single = finite_f32(field, v)?;
     if v < 0.0 {
         return Err(ScenarioError::OutOfRange {
             field: field.into(),
@@ -154,7 +160,7 @@ fn sigma(field: &str, v: Option<f64>, default: f32) -> Result<f32, ScenarioError
             expected: "a standard deviation >= 0",
         });
     }
-    Ok(v as f32)
+    Ok(single)
 }
 
 fn range(field: &str, v: Option<[f64; 2]>, default: [f32; 2]) -> Result<[f32; 2], ScenarioError> {
@@ -217,6 +223,8 @@ pub(super) fn validate(
                 t.heading_interval,
                 d.targets.heading_interval,
             )?,
+            // Filled in by the scenario, which has the geometry.
+            entry: EntryStretches::default(),
         },
         game: GameParams {
             seed: g.seed.unwrap_or(d.game.seed),

@@ -6,6 +6,7 @@
 //! service's snapshot conversion) validate. Grids and fields are built from it
 //! elsewhere (`grid`, `fields`).
 
+mod entry;
 mod error;
 mod game_params;
 pub mod heading;
@@ -17,10 +18,11 @@ pub mod synthetic;
 mod track;
 mod validate;
 
+pub use entry::{entry_offset, EntryStretch, EntryStretches, ENTRY_OFFSET_SHARE};
 pub use error::ScenarioError;
 pub use game_params::{GameParams, GameSetup, NoiseParams, SensorStrategy, TargetParams};
 pub use plan_params::{
-    InvestigationParams, PlanParams, PursuitParams, PursuitStrategy, RewardWeights,
+    CaptureRule, InvestigationParams, PlanParams, PursuitParams, PursuitStrategy, RewardWeights,
 };
 pub use polygon::{Polygon, PolygonError};
 pub use scenario::{

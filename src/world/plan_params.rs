@@ -42,13 +42,37 @@ pub enum PursuitStrategy {
     Intercept,
 }
 
+/// Which targets a UGV captures when it comes within the capture radius.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CaptureRule {
+    /// Any target, pursued or not (Figure 3, lines 22–26): the default.
+    #[default]
+    Any,
+    /// Only a target the team has already seen with k distinct detections
+    /// (the false-alarm guard of §II).
+    Observed,
+}
+
+impl CaptureRule {
+    /// `"any"` or `"observed"`, as in scenario files.
+    pub fn name(self) -> &'static str {
+        match self {
+            CaptureRule::Any => "any",
+            CaptureRule::Observed => "observed",
+        }
+    }
+}
+
 /// Pursuit parameters (`[pursuit]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PursuitParams {
     /// Strategy; the paper's by default.
     pub strategy: PursuitStrategy,
-    /// A UGV within this distance of a target captures it.
+    /// A UGV within this distance of a target captures it, m.
     pub capture_radius: f32,
+    /// Which targets may be captured.
+    pub capture: CaptureRule,
 }
 
 /// Investigation parameters (`[investigation]`).
@@ -56,7 +80,8 @@ pub struct PursuitParams {
 pub struct InvestigationParams {
     /// Give up sweeping a C-target after this long without the k-th detection (s).
     pub sweep_timeout: f32,
-    /// Forward spacing of the sweep's zig-zag legs, as a multiple of the sensor radius.
+    /// Spacing of the sweep's legs along the cone's bisector, as a multiple
+    /// of the sensor radius.
     pub sweep_spacing: f32,
 }
 
@@ -78,6 +103,7 @@ impl Default for PlanParams {
             pursuit: PursuitParams {
                 strategy: PursuitStrategy::Paper,
                 capture_radius: 2.0,
+                capture: CaptureRule::Any,
             },
             investigation: InvestigationParams {
                 sweep_timeout: 60.0,
@@ -101,6 +127,7 @@ pub(super) struct RewardFile {
 pub(super) struct PursuitFile {
     strategy: Option<PursuitStrategy>,
     capture_radius: Option<f64>,
+    capture: Option<CaptureRule>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -110,17 +137,41 @@ pub(super) struct InvestigationFile {
     sweep_spacing: Option<f64>,
 }
 
-fn non_negative(field: &str, value: Option<f64>, default: f32) -> Result<f32, ScenarioError> {
+/// The largest reward weight: edge costs are sums of weights times lengths
+/// in f32, and beyond this a long path's cost could overflow to infinity.
+pub const MAX_WEIGHT: f64 = 1e6;
+
+fn weight(
+    field: &str,
+    value: Option<f64>,
+    default: f32,
+    zero_ok: bool,
+) -> Result<f32, ScenarioError> {
     let Some(v) = value else { return Ok(default) };
     let v = finite(field, v)?;
-    if v < 0.0 {
+    let ok = if zero_ok { v >= 0.0 } else { v > 0.0 };
+    if !ok || v > MAX_WEIGHT {
         return Err(ScenarioError::OutOfRange {
             field: field.into(),
             value: v,
-            expected: "a weight >= 0",
+            expected: if zero_ok {
+                "a weight in [0, 1e6]"
+            } else {
+                "a weight in (0, 1e6]"
+            },
         });
     }
     Ok(v as f32)
+}
+
+fn non_negative(field: &str, value: Option<f64>, default: f32) -> Result<f32, ScenarioError> {
+    weight(field, value, default, true)
+}
+
+/// A per-metre weight: a positive normal f32, at most [`MAX_WEIGHT`].
+fn distance_weight(field: &str, value: Option<f64>, default: f32) -> Result<f32, ScenarioError> {
+    let Some(v) = value else { return Ok(default) };
+    weight(field, Some(positive(field, v)? as f64), default, false)
 }
 
 pub(super) fn validate(
@@ -132,14 +183,13 @@ pub(super) fn validate(
     let weights = RewardWeights {
         w_r: non_negative("reward.w_r", reward.w_r, d.reward.w_r)?,
         w_s: non_negative("reward.w_s", reward.w_s, d.reward.w_s)?,
-        w_d: match reward.w_d {
-            Some(v) => positive("reward.w_d", v)?,
-            None => d.reward.w_d,
-        },
-        w_d_pursuit: match reward.w_d_pursuit {
-            Some(v) => positive("reward.w_d_pursuit", v)?,
-            None => d.reward.w_d_pursuit,
-        },
+        // Positive: w_d·distance is the A* heuristic, and a normal f32.
+        w_d: distance_weight("reward.w_d", reward.w_d, d.reward.w_d)?,
+        w_d_pursuit: distance_weight(
+            "reward.w_d_pursuit",
+            reward.w_d_pursuit,
+            d.reward.w_d_pursuit,
+        )?,
     };
     let optional_positive = |field: &str, v: Option<f64>, default: f32| match v {
         Some(v) => positive(field, v),
@@ -154,6 +204,7 @@ pub(super) fn validate(
                 pursuit.capture_radius,
                 d.pursuit.capture_radius,
             )?,
+            capture: pursuit.capture.unwrap_or_default(),
         },
         investigation: InvestigationParams {
             sweep_timeout: optional_positive(

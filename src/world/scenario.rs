@@ -1,17 +1,21 @@
 //! Scenario files: the TOML format, and its validation into a [`Scenario`].
 //!
 //! Parsing rejects unknown keys (toml reports key, line and column); validation
-//! then checks every number and polygon and names the offending field. Nothing
-//! here allocates a grid: the grid's size is checked against a memory budget
-//! before anyone builds it.
+//! then checks every number and polygon and names the offending field. Numbers
+//! are checked as the f32 they become (`validate.rs`): 1e-50 is not a positive
+//! radius, 0.99999999 not an ε below 1. Validation also computes where targets
+//! may enter ∂S (`entry.rs`) and refuses a scenario with targets and no such
+//! place (`targets`). Nothing here allocates a grid: the grid's size is
+//! checked against a memory budget before anyone builds it.
 
+use super::entry::EntryStretches;
 use super::error::ScenarioError;
 use super::game_params::{self, GameFile, GameSetup, NoiseFile, TargetsFile};
 use super::plan_params::{self, InvestigationFile, PlanParams, PursuitFile, RewardFile};
 use super::polygon::Polygon;
 use super::sensor::{Sensor, SensorKind};
 use super::track::{Detection, Track};
-use super::validate::{finite, int_range, point, positive};
+use super::validate::{angle_deg, finite, finite_f32, int_range, open_unit, point, positive};
 use super::World;
 use serde::Deserialize;
 use std::path::Path;
@@ -335,7 +339,20 @@ impl ScenarioFile {
         }
 
         let plan = plan_params::validate(&self.reward, &self.pursuit, &self.investigation)?;
-        let game = game_params::validate(&self.targets, &self.game, &self.noise)?;
+        let mut game = game_params::validate(&self.targets, &self.game, &self.noise)?;
+        // Where targets may enter, once, from the geometry (entry.rs); a
+        // scenario without targets (every gRPC snapshot) needs none.
+        if game.targets.count > 0 {
+            game.targets.entry = EntryStretches::compute(&area, &obstacles);
+        }
+        if game.targets.count > 0 && game.targets.entry.is_empty() {
+            let offset = game.targets.entry.offset();
+            return Err(ScenarioError::NoEntry {
+                count: game.targets.count,
+                // Three significant digits are enough to say how far inward.
+                offset: format!("{offset:.2e}").parse().unwrap_or(offset),
+            });
+        }
         let world = World {
             area,
             obstacles,
@@ -358,7 +375,7 @@ impl ScenarioFile {
 impl GridFile {
     fn validate(&self) -> Result<GridParams, ScenarioError> {
         let cell = positive("grid.cell", self.cell)?;
-        let inflation = finite("grid.inflation", self.inflation)?;
+        let inflation = finite_f32("grid.inflation", self.inflation)?;
         if inflation < 0.0 {
             return Err(ScenarioError::OutOfRange {
                 field: "grid.inflation".into(),
@@ -374,7 +391,7 @@ impl GridFile {
         }
         Ok(GridParams {
             cell,
-            inflation: inflation as f32,
+            inflation,
             max_memory_mib: self.max_memory_mib,
         })
     }
@@ -389,14 +406,7 @@ impl CoverageFile {
             64,
             "an integer k >= 1 (at most 64)",
         )?;
-        let epsilon = finite("coverage.epsilon", self.epsilon)?;
-        if !(epsilon > 0.0 && epsilon < 1.0) {
-            return Err(ScenarioError::OutOfRange {
-                field: "coverage.epsilon".into(),
-                value: epsilon,
-                expected: "a probability strictly between 0 and 1",
-            });
-        }
+        let epsilon = open_unit("coverage.epsilon", self.epsilon)?;
         let n_theta = int_range("coverage.n_theta", self.n_theta, 1, 65_536, "1..=65536")?;
         let n_rho = int_range("coverage.n_rho", self.n_rho, 1, 65_536, "1..=65536")?;
         let a_min = finite("coverage.min_area_coverage", self.min_area_coverage)?;
@@ -411,21 +421,30 @@ impl CoverageFile {
             Some(a) => Some(positive("coverage.ctarget_apex_half_width", a)?),
             None => None,
         };
+        // β in (0, π/2) as the f32 the cone uses: at π/2 in f32, tan β < 0
+        // and every cone would be empty.
         let half_angle = match self.ctarget_half_angle_deg {
-            Some(deg) => {
-                let deg = finite("coverage.ctarget_half_angle_deg", deg)?;
-                if !(deg > 0.0 && deg < 90.0) {
-                    return Err(ScenarioError::OutOfRange {
-                        field: "coverage.ctarget_half_angle_deg".into(),
-                        value: deg,
-                        expected: "an angle strictly between 0 and 90 degrees",
-                    });
-                }
-                deg.to_radians() as f32
-            }
+            Some(deg) => angle_deg(
+                "coverage.ctarget_half_angle_deg",
+                deg,
+                90.0,
+                false,
+                "an angle strictly between 0 and 90 degrees (also once in f32 radians)",
+            )?,
             // From the f32 ε actually stored, so a snapshot (which carries ε as
             // f32) reproduces the very same β.
-            None => default_half_angle(epsilon as f32),
+            None => {
+                let beta = default_half_angle(epsilon);
+                if !(beta > 0.0 && beta < std::f32::consts::FRAC_PI_2) {
+                    return Err(ScenarioError::OutOfRange {
+                        field: "coverage.epsilon".into(),
+                        value: self.epsilon,
+                        expected: "a probability whose default C-target half-angle π·ε/2 \
+                                   lies strictly between 0 and π/2 in f32",
+                    });
+                }
+                beta
+            }
         };
         let n_offsets = int_range(
             "coverage.hypotheses[0]",
@@ -444,24 +463,23 @@ impl CoverageFile {
         let heading_prior = match &self.heading_prior {
             Some(p) => {
                 let direction = finite("coverage.heading_prior.direction_deg", p.direction_deg)?;
-                let spread = finite("coverage.heading_prior.spread_deg", p.spread_deg)?;
-                if !(spread > 0.0 && spread <= 90.0) {
-                    return Err(ScenarioError::OutOfRange {
-                        field: "coverage.heading_prior.spread_deg".into(),
-                        value: spread,
-                        expected: "an angle in (0, 90] degrees",
-                    });
-                }
+                let spread = angle_deg(
+                    "coverage.heading_prior.spread_deg",
+                    p.spread_deg,
+                    90.0,
+                    true,
+                    "an angle in (0, 90] degrees",
+                )?;
                 Some(HeadingPrior {
                     direction: direction.to_radians() as f32,
-                    spread: spread.to_radians() as f32,
+                    spread,
                 })
             }
             None => None,
         };
         Ok(CoverageParams {
             k,
-            epsilon: epsilon as f32,
+            epsilon,
             n_theta,
             n_rho,
             min_area_coverage: a_min as f32,
