@@ -240,3 +240,125 @@ fn the_planner_beats_a_random_walk_on_capture_rate() {
         "reward {planned} vs random walk {walk} captures of {entered}"
     );
 }
+
+#[test]
+fn successes_and_pursuer_captures_are_counted_as_they_happen() {
+    let s = figure2();
+    let k = s.coverage.k as u64;
+    let (mut successes, mut by_pursuer) = (0, 0);
+    for seed in 1..7 {
+        let (summary, trace) = run(&s, seed);
+        let recs = records(&trace);
+        // An investigation succeeds when its own sensor makes the k-th
+        // distinct detection before the task's timeout.
+        let mut expected = 0;
+        for (i, d) in recs.iter().enumerate() {
+            if d["type"] != "deploy" || d["task"] != "investigate" {
+                continue;
+            }
+            let (sensor, target) = (&d["sensor"], &d["target"]);
+            let until = d["until"].as_f64().unwrap();
+            let next_deploy = recs[i + 1..]
+                .iter()
+                .position(|r| {
+                    r["type"] == "deploy" && r["target"] == *target && r["task"] == "investigate"
+                })
+                .map_or(recs.len(), |p| i + 1 + p);
+            expected += recs[i + 1..next_deploy]
+                .iter()
+                .filter(|r| {
+                    r["type"] == "detection"
+                        && r["sensor"] == *sensor
+                        && r["target"] == *target
+                        && r["distinct"].as_u64() == Some(k)
+                        && r["t"].as_f64().unwrap() <= until
+                })
+                .count() as u32;
+        }
+        assert_eq!(summary.investigations_succeeded, expected, "seed {seed}");
+        assert!(summary.investigations_succeeded <= summary.investigations);
+        // A capture is the pursuer's when the capturing UGV pursues that target.
+        let mut pursuer = BTreeMap::new();
+        let mut expected = 0;
+        for r in &recs {
+            if r["type"] == "deploy" && r["task"] == "pursue" {
+                pursuer.insert(r["target"].as_u64().unwrap(), r["sensor"].as_u64().unwrap());
+            }
+            if r["type"] == "capture" {
+                let mine =
+                    pursuer.get(&r["target"].as_u64().unwrap()) == r["sensor"].as_u64().as_ref();
+                assert_eq!(r["by_pursuer"].as_bool(), Some(mine), "seed {seed}: {r}");
+                expected += mine as u32;
+            }
+        }
+        assert_eq!(summary.captures_by_pursuer, expected, "seed {seed}");
+        assert!(summary.captures_by_pursuer <= summary.targets_captured);
+        successes += summary.investigations_succeeded;
+        by_pursuer += summary.captures_by_pursuer;
+    }
+    assert!(
+        successes > 0 && by_pursuer > 0,
+        "nothing to check in six runs"
+    );
+}
+
+#[test]
+fn the_observed_capture_rule_spares_targets_seen_fewer_than_k_times() {
+    let mut s = figure2();
+    s.plan.pursuit.capture = marcopolo::world::CaptureRule::Observed;
+    let k = s.coverage.k as usize;
+    let mut captures = 0;
+    for seed in 1..7 {
+        let (summary, trace) = run(&s, seed);
+        let mut seen: BTreeMap<u64, BTreeSet<u64>> = BTreeMap::new();
+        for r in records(&trace) {
+            if r["type"] == "detection" {
+                seen.entry(r["target"].as_u64().unwrap())
+                    .or_default()
+                    .insert(r["sensor"].as_u64().unwrap());
+            }
+            if r["type"] == "capture" {
+                let target = r["target"].as_u64().unwrap();
+                let n = seen.get(&target).map_or(0, |s| s.len());
+                assert!(
+                    n >= k,
+                    "seed {seed}: target {target} captured after {n} detections"
+                );
+            }
+        }
+        captures += summary.targets_captured;
+    }
+    // Standing still, "any" captures whatever walks into a UGV; "observed" nothing
+    // that nobody saw k times.
+    let mut still = figure2();
+    still.game.game.strategy = SensorStrategy::Static;
+    let (any, _) = total_captures(&still, SensorStrategy::Static, 0..20);
+    still.plan.pursuit.capture = marcopolo::world::CaptureRule::Observed;
+    let (observed, _) = total_captures(&still, SensorStrategy::Static, 0..20);
+    assert!(observed < any, "observed {observed} vs any {any}");
+    assert!(captures > 0);
+}
+
+#[test]
+fn deployed_sensors_move_even_from_a_cell_centre() {
+    // Placement leaves every sensor exactly on a cell centre, the first
+    // point of any route it is given: that point must not hold it forever.
+    let mut s = figure2();
+    s.game.game.initial_placement = true;
+    let mut deployed = 0;
+    for seed in 1..4 {
+        let (summary, trace) = run(&s, seed);
+        for r in records(&trace) {
+            if r["type"] == "deploy" {
+                let j = r["sensor"].as_u64().unwrap() as usize;
+                deployed += 1;
+                assert!(
+                    summary.distance_per_sensor[j] > 0.0,
+                    "seed {seed}: sensor {j} was deployed at t = {} and never moved",
+                    r["t"]
+                );
+            }
+        }
+    }
+    assert!(deployed > 0, "no deployment in three runs");
+}

@@ -265,60 +265,22 @@ fn deployment_world(extra: &str) -> String {
 }
 
 #[test]
-fn investigation_picks_the_greatest_path_reward_and_never_a_detector() {
+fn investigation_picks_the_greatest_bid_and_never_a_detector() {
+    // The best goal of each bid is checked by brute force in tests/decisions.rs.
     let s = scenario(&deployment_world(""));
     let (grid, problem, fields) = cpu_fields(&s);
     let ctx = PlanContext::for_scenario(&s, &grid, &problem, &fields);
-    let mut search = GridSearch::new(grid.shape.len());
-    let now = 20.0;
-    let d = investigate(&ctx, &mut search, 5, &[false; 5], now).unwrap();
+    let d = investigate(&ctx, 5, &[false; 5], 20.0).unwrap();
     let chosen = d.chosen.expect("someone can investigate");
     assert!(chosen >= 2, "a detector ({chosen}) was chosen");
     assert!(matches!(d.bids[0], Bid::Ineligible(_)) && matches!(d.bids[1], Bid::Ineligible(_)));
     let (_, _, best) = d.chosen_path().unwrap();
-    // Brute force: each eligible sensor's cheapest feasible observation cell,
-    // found by trying every cell as a single goal, has the bid's reward.
-    let cone = problem.tracks[0];
-    for (j, bid) in d.bids.iter().enumerate().skip(2) {
-        let sensor = s.world.sensors[j];
-        let rewards = ctx.reward_field(j, Some(0), false);
-        let start = grid.shape.cell_at(sensor.position).unwrap();
-        let mut cheapest: Option<(f32, usize, f32)> = None;
-        for cell in 0..grid.shape.len() {
-            let p_r = fields.p_r_of(0, j)[cell];
-            if p_r.is_nan() || p_r <= problem.epsilon {
-                continue;
+    for (j, bid) in d.bids.iter().enumerate() {
+        if let Bid::Path { reward, .. } = bid {
+            assert!(*reward <= best, "sensor {j} bid more than the chosen one");
+            if *reward == best {
+                assert!(j >= chosen, "ties go to the lowest id");
             }
-            if let SearchOutcome::Found(path) = search
-                .search(&grid, sensor.kind, start, &Goal::Cell(cell), &rewards)
-                .unwrap()
-            {
-                let t =
-                    marcopolo::plan::deploy::target_time_to(&cone, grid.shape.centre_of(cell), now);
-                if path.length / sensor.speed < t && cheapest.is_none_or(|(c, _, _)| path.cost < c)
-                {
-                    cheapest = Some((path.cost, cell, rewards.path_reward(&path)));
-                }
-            }
-        }
-        match (bid, cheapest) {
-            (Bid::Path { path, reward }, Some((cost, _, r))) => {
-                assert!(
-                    (path.cost - cost).abs() < 1e-3,
-                    "sensor {j}: cost {} vs brute force {cost}",
-                    path.cost
-                );
-                assert!(
-                    (reward - r).abs() < 1e-2 * r.abs().max(1.0),
-                    "sensor {j}: reward {reward} vs {r}"
-                );
-                assert!(
-                    *reward <= best + 1e-6,
-                    "sensor {j} has a greater reward than the chosen one"
-                );
-            }
-            (Bid::NoFeasibleGoal, None) => {}
-            (bid, brute) => panic!("sensor {j}: bid {bid:?} but brute force {brute:?}"),
         }
     }
 }
@@ -328,9 +290,8 @@ fn busy_sensors_do_not_bid() {
     let s = scenario(&deployment_world(""));
     let (grid, problem, fields) = cpu_fields(&s);
     let ctx = PlanContext::for_scenario(&s, &grid, &problem, &fields);
-    let mut search = GridSearch::new(grid.shape.len());
     let busy = [false, false, true, true, true];
-    let d = investigate(&ctx, &mut search, 5, &busy, 20.0).unwrap();
+    let d = investigate(&ctx, 5, &busy, 20.0).unwrap();
     assert_eq!(d.chosen, None);
     assert!(d.bids.iter().all(|b| matches!(b, Bid::Ineligible(_))));
 }

@@ -7,6 +7,8 @@
 //! queries when the adapter has them) and read-back, and every row after the first backend of a
 //! case gives its speed-up over that first one, measured side by side.
 
+mod deploy;
+
 use marcopolo::fields::cpu::CpuBackend;
 use marcopolo::fields::gpu::{GpuBackend, GpuOptions, GpuTimings};
 use marcopolo::fields::{FieldBackend, FieldProblem};
@@ -22,6 +24,8 @@ pub enum BenchCommand {
     Fields(FieldsArgs),
     /// Load the gRPC service on loopback: C clients for T seconds per size.
     Load(LoadArgs),
+    /// Time an investigation decision against the field set it reads.
+    Deploy(deploy::DeployArgs),
 }
 
 /// Arguments of `marcopolo bench load`.
@@ -65,6 +69,14 @@ pub struct FieldsArgs {
     /// Backends to time side by side, e.g. `cpu,gpu`.
     #[arg(long, value_delimiter = ',', value_enum, default_values_t = [BenchBackend::Cpu])]
     pub backend: Vec<BenchBackend>,
+    /// Line space, repetitions, output.
+    #[command(flatten)]
+    pub timing: TimingArgs,
+}
+
+/// What every field-timing benchmark shares.
+#[derive(Debug, clap::Args)]
+pub struct TimingArgs {
     /// Line-space angles N_θ.
     #[arg(long, default_value_t = 360)]
     pub n_theta: u32,
@@ -79,10 +91,21 @@ pub struct FieldsArgs {
     pub json: bool,
 }
 
+impl TimingArgs {
+    /// An error for an empty line space.
+    pub fn check(&self) -> anyhow::Result<()> {
+        if self.n_theta == 0 || self.n_rho == 0 {
+            anyhow::bail!("--n-theta and --n-rho must be at least 1");
+        }
+        Ok(())
+    }
+}
+
 pub fn run(cmd: BenchCommand) -> anyhow::Result<ExitCode> {
     match cmd {
         BenchCommand::Fields(args) => fields(args),
         BenchCommand::Load(args) => load(args),
+        BenchCommand::Deploy(args) => deploy::run(args),
     }
 }
 
@@ -114,11 +137,21 @@ fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
     if let Some(bad) = args.sensors.iter().find(|&&s| !(1..=1024).contains(&s)) {
         anyhow::bail!("--sensors: {bad} is out of range, expected 1..=1024");
     }
-    if args.n_theta == 0 || args.n_rho == 0 {
-        anyhow::bail!("--n-theta and --n-rho must be at least 1");
-    }
+    args.timing.check()?;
+    let FieldsArgs {
+        sizes,
+        sensors,
+        backend,
+        timing:
+            TimingArgs {
+                n_theta,
+                n_rho,
+                repeats,
+                json,
+            },
+    } = args;
     let mut backends = Vec::new();
-    for b in &args.backend {
+    for b in &backend {
         backends.push(match b {
             BenchBackend::Cpu => Timed::Cpu(CpuBackend::new()),
             BenchBackend::Gpu => {
@@ -129,15 +162,15 @@ fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
             }
         });
     }
-    if !args.json {
+    if !json {
         println!(
             "| cells | sensors | backend | ms per field set | Meval/s | speed-up | upload / compute / read-back ms |"
         );
         println!("|---|---|---|---|---|---|---|");
     }
-    for &size in &args.sizes {
-        for &n in &args.sensors {
-            let scenario = square_world(size, n, args.n_theta, args.n_rho, 7);
+    for &size in &sizes {
+        for &n in &sensors {
+            let scenario = square_world(size, n, n_theta, n_rho, 7);
             let grid = CellGrid::new(&scenario);
             let problem = FieldProblem::new(&scenario, &grid);
             let mut reference = None;
@@ -145,7 +178,7 @@ fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
                 std::hint::black_box(timed.backend().compute(&problem)?);
                 let mut best = f64::INFINITY;
                 let mut split = None;
-                for _ in 0..args.repeats {
+                for _ in 0..repeats {
                     let t = Instant::now();
                     let out = timed.backend().compute(&problem)?;
                     let secs = t.elapsed().as_secs_f64();
@@ -157,10 +190,10 @@ fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
                 }
                 let reference_secs = *reference.get_or_insert(best);
                 let speedup = reference_secs / best;
-                let evals = (size * size * n) as f64 * args.n_theta as f64;
+                let evals = (size * size * n) as f64 * n_theta as f64;
                 let rate = evals / best / 1e6;
                 let name = timed.backend().name().to_string();
-                if args.json {
+                if json {
                     let split = split.map(|s| {
                         serde_json::json!({
                             "upload_s": s.upload.as_secs_f64(),
@@ -176,7 +209,7 @@ fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
                             "cells": size * size, "side": size, "sensors": n,
                             "backend": name, "seconds": best, "meval_per_s": rate,
                             "speedup_vs_first": speedup, "gpu": split,
-                            "n_theta": args.n_theta, "n_rho": args.n_rho,
+                            "n_theta": n_theta, "n_rho": n_rho,
                         })
                     );
                 } else {

@@ -103,10 +103,11 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
             backend_name
         );
         println!(
-            "targets: {} entered, {} detected, {} captured, {} escaped",
+            "targets: {} entered, {} detected, {} captured ({} by their pursuer), {} escaped",
             summary.targets_entered,
             summary.targets_detected,
             summary.targets_captured,
+            summary.captures_by_pursuer,
             summary.targets_escaped
         );
         println!(

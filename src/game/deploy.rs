@@ -137,8 +137,9 @@ impl Game<'_> {
         let j = a.sensor;
         match a.kind {
             TaskKind::Pursue => {
+                // The investigation is over (its success, if it was one, was
+                // counted at the k-th detection).
                 if let Some(inv) = self.investigator.remove(&target) {
-                    self.summary.investigations_succeeded += 1;
                     self.set_idle(inv);
                 }
                 self.set_idle(j);
@@ -171,6 +172,7 @@ impl Game<'_> {
             reward: a.reward,
             candidates: a.candidates,
             waypoints: a.waypoints.iter().map(|p| p.to_array()).collect(),
+            until: self.sensors[j].task_until,
         })
     }
 }

@@ -21,8 +21,13 @@
 //! detections travel over G_c and are held by a sensor with no neighbour
 //! until it has one; the team's knowledge is shared (the paper's sensors are
 //! fully connected); a sensor back in Sensing watches from where it is; any
-//! UGV within the capture radius captures; velocity noise that would break
-//! v·v₀ > 0 is dropped for that step.
+//! UGV within the capture radius captures (`[pursuit] capture = "any"`,
+//! Figure 3), or only targets the team knows from k distinct sensors
+//! (`"observed"`), and the capture is the pursuer's when the target's own
+//! pursuer is within reach; an investigation succeeds at the k-th distinct
+//! detection if the investigating sensor makes it; velocity noise that would
+//! break v·v₀ > 0 is dropped for that step, and a speed that noise pushes out
+//! of [v_min, v_max] is reflected back into it.
 
 mod deploy;
 pub mod planner;

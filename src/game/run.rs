@@ -13,7 +13,7 @@ use crate::grid::CellGrid;
 use crate::hybrid::network::Network;
 use crate::hybrid::{Execution, HybridAutomaton};
 use crate::plan::PlanError;
-use crate::world::{Detection, Scenario, SensorKind, SensorStrategy, Track};
+use crate::world::{CaptureRule, Detection, Scenario, SensorKind, SensorStrategy, Track};
 use glam::Vec2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -191,6 +191,7 @@ impl<'a> Game<'a> {
             targets_partially_observed: 0,
             targets_fully_observed: 0,
             targets_captured: 0,
+            captures_by_pursuer: 0,
             targets_escaped: 0,
             detections: 0,
             investigations: 0,
@@ -532,17 +533,20 @@ impl<'a> Game<'a> {
         }
         if self.sensors[j].route.is_empty() {
             let next_goal = self.sensors[j].goals.pop_front().or_else(|| {
-                (strategy == SensorStrategy::RandomWalk && self.sensors[j].task == Task::Idle).then(
-                    || {
+                (strategy == SensorStrategy::RandomWalk && self.sensors[j].task == Task::Idle)
+                    .then(|| {
                         let kind = self.sensors[j].automaton.kind;
                         let free: Vec<usize> = (0..self.grid.shape.len())
                             .filter(|&c| self.grid.is_free(kind, c))
                             .collect();
-                        self.grid
-                            .shape
-                            .centre_of(free[self.rng.random_range(0..free.len())])
-                    },
-                )
+                        // A kind without free cells has nowhere to walk: it stays.
+                        (!free.is_empty()).then(|| {
+                            self.grid
+                                .shape
+                                .centre_of(free[self.rng.random_range(0..free.len())])
+                        })
+                    })
+                    .flatten()
             });
             if let Some(goal) = next_goal {
                 self.route_to(j, goal)?;
@@ -564,11 +568,21 @@ impl<'a> Game<'a> {
                 self.sensors[j].route = VecDeque::from([p]);
             }
         }
+        // A route starts at the cell the sensor stands in; when it stands
+        // exactly on that cell's centre (after placement, say) the first
+        // point is already reached, and a zero step would never consume it.
+        let here = self.sensors[j].run.state.position;
+        while self.sensors[j]
+            .route
+            .front()
+            .is_some_and(|w| w.distance(here) < 1e-3)
+        {
+            self.sensors[j].route.pop_front();
+        }
         let sensor = &self.sensors[j];
         let Some(&waypoint) = sensor.route.front() else {
             return Ok(Vec2::ZERO);
         };
-        let here = sensor.run.state.position;
         let reach = sensor.speed * dt as f32;
         let offset = waypoint - here;
         let step = if offset.length() <= reach {
@@ -657,6 +671,14 @@ impl<'a> Game<'a> {
                 self.sensors[j].outbox.push((id, detection));
                 self.summary.detections += 1;
                 let distinct = self.detected.iter().filter(|(_, tid)| *tid == id).count();
+                // SPEC §6: an investigation succeeds when the investigating
+                // sensor itself makes the k-th distinct detection in time
+                // (tasks past their timeout were ended before this).
+                if self.investigator.get(&id) == Some(&j)
+                    && distinct == self.scenario.coverage.k as usize
+                {
+                    self.summary.investigations_succeeded += 1;
+                }
                 self.emit(&Record::Detection {
                     t: self.t,
                     sensor: j,
@@ -720,8 +742,13 @@ impl<'a> Game<'a> {
         changed
     }
 
+    /// Figure 3, lines 22–26: a UGV within the capture radius of a target
+    /// removes it, pursued or not (`[pursuit] capture = "any"`), or only once
+    /// the team knows it from k distinct sensors (`"observed"`).
     fn captures(&mut self) -> Result<(), GameError> {
         let radius = self.scenario.plan.pursuit.capture_radius;
+        let rule = self.scenario.plan.pursuit.capture;
+        let k = self.scenario.coverage.k as usize;
         for i in 0..self.targets.len() {
             let target = &self.targets[i];
             if !matches!(
@@ -731,14 +758,33 @@ impl<'a> Game<'a> {
             {
                 continue;
             }
-            let p = target.run.state.position;
-            let capturer = self.sensors.iter().position(|s| {
+            let (id, p) = (target.id, target.run.state.position);
+            if rule == CaptureRule::Observed
+                && self
+                    .known
+                    .get(&id)
+                    .is_none_or(|track| track.distinct_sensors() < k)
+            {
+                continue;
+            }
+            let can_capture = |s: &SensorAgent| {
                 s.automaton.kind.can_capture() && s.run.state.position.distance(p) <= radius
-            });
+            };
+            // The target's own pursuer, when it is within reach, made the
+            // capture; otherwise the lowest-id UGV within reach.
+            let pursuer = self
+                .pursuer
+                .get(&id)
+                .copied()
+                .filter(|&j| can_capture(&self.sensors[j]));
+            let capturer = pursuer.or_else(|| self.sensors.iter().position(can_capture));
             if let Some(j) = capturer {
-                let (id, entry) = (target.id, target.run.state.entry_time);
+                let entry = target.run.state.entry_time;
                 self.targets[i].captured_by = Some(j);
                 self.summary.targets_captured += 1;
+                if pursuer.is_some() {
+                    self.summary.captures_by_pursuer += 1;
+                }
                 let time_to_capture = self.t - entry;
                 self.summary.capture_times.push(time_to_capture);
                 self.emit(&Record::Capture {
@@ -746,6 +792,7 @@ impl<'a> Game<'a> {
                     sensor: j,
                     target: id,
                     time_to_capture,
+                    by_pursuer: pursuer.is_some(),
                 })?;
                 self.release_tasks(id);
             }

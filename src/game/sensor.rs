@@ -49,8 +49,9 @@ pub enum Task {
 pub struct SensorState {
     /// Position.
     pub position: Vec2,
-    /// Distance travelled.
-    pub distance: f32,
+    /// Distance travelled, m: an f64 odometer, since an f32 one stops
+    /// growing by a step of a few centimetres after a few hundred km.
+    pub distance: f64,
 }
 
 /// The step's inputs.
@@ -121,6 +122,6 @@ impl HybridAutomaton for SensorAutomaton {
         }
         let step = i.u * dt as f32;
         s.position += step;
-        s.distance += step.length();
+        s.distance += step.length() as f64;
     }
 }

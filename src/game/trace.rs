@@ -127,6 +127,8 @@ pub enum Record {
         candidates: usize,
         /// Planned waypoints after the path.
         waypoints: Vec<[f32; 2]>,
+        /// When the task times out, s.
+        until: f64,
     },
     /// A capture.
     Capture {
@@ -138,6 +140,8 @@ pub enum Record {
         target: u64,
         /// Time from entry to capture, s.
         time_to_capture: f64,
+        /// Whether the capturing UGV was the target's own pursuer.
+        by_pursuer: bool,
     },
     /// A target left S.
     Escape {
@@ -196,15 +200,22 @@ pub struct Summary {
     pub targets_partially_observed: u32,
     /// Targets detected by at least k distinct sensors.
     pub targets_fully_observed: u32,
-    /// Targets captured.
+    /// Targets captured, by any UGV (Figure 3, lines 22–26).
     pub targets_captured: u32,
+    /// Of those, captured by the UGV pursuing that very target: the method's
+    /// captures, as opposed to chance ones by a passing UGV. (0 when
+    /// reading summaries written before it existed.)
+    #[serde(default)]
+    pub captures_by_pursuer: u32,
     /// Targets that escaped.
     pub targets_escaped: u32,
     /// Detections.
     pub detections: u32,
     /// Investigations launched.
     pub investigations: u32,
-    /// Investigations during which the k-th detection came.
+    /// Investigations whose own sensor made the k-th distinct detection of
+    /// its target before the task's timeout (counted at that detection;
+    /// distinct sensors that detected the target, delivered or not).
     pub investigations_succeeded: u32,
     /// Pursuits launched.
     pub pursuits: u32,
@@ -216,8 +227,8 @@ pub struct Summary {
     pub sim_time: f64,
     /// Steps.
     pub steps: u64,
-    /// Distance travelled per sensor.
-    pub distance_per_sensor: Vec<f32>,
+    /// Distance travelled per sensor, m (accumulated in f64).
+    pub distance_per_sensor: Vec<f64>,
     /// Mean P_S^k over map refreshes.
     pub mean_p_track_k: f64,
     /// Mean area coverage over map refreshes.

@@ -60,6 +60,28 @@ pub enum SearchOutcome {
     },
 }
 
+/// A cell as a search closes it: its least cost from the start is final.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Closed {
+    /// The cell.
+    pub cell: usize,
+    /// The cell it is reached from on its cheapest path (`None` for the start).
+    pub parent: Option<usize>,
+    /// Least cost from the start.
+    pub cost: f32,
+    /// Length of that cheapest path.
+    pub length: f32,
+}
+
+/// Whether a search goes on after a closed cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Explore {
+    /// Expand this cell and go on.
+    Continue,
+    /// Stop here (the cell is not expanded).
+    Stop,
+}
+
 /// A heap entry: f (high 32 bits) over the cell (low 32 bits). f is a
 /// non-negative float, whose bit pattern orders like its value, so one u64
 /// comparison orders by f, then by cell: deterministic and cheap. g is read
@@ -144,12 +166,6 @@ impl GridSearch {
         costs: &C,
     ) -> Result<SearchOutcome, PlanError> {
         let cells = grid.shape.len();
-        if self.nodes.len() != cells {
-            *self = GridSearch::new(cells);
-        }
-        if start >= cells || !grid.is_free(kind, start) {
-            return Err(PlanError::StartNotFree { cell: start, kind });
-        }
         let target = match goal {
             Goal::Cell(c) => {
                 if *c >= cells || !grid.is_free(kind, *c) {
@@ -189,7 +205,65 @@ impl GridSearch {
             Goal::Mask(m) => m[cell] != 0,
             Goal::Predicate(p) => p(cell, length),
         };
+        let mut found = None;
+        let expansions = self.run(grid, kind, start, costs, heuristic, |closed| {
+            if is_goal(closed.cell, closed.length) {
+                found = Some(closed.cell);
+                Explore::Stop
+            } else {
+                Explore::Continue
+            }
+        })?;
+        Ok(match found {
+            Some(cell) => SearchOutcome::Found(self.path_to(grid, cell, expansions)),
+            None => SearchOutcome::NoPath { expansions },
+        })
+    }
 
+    /// A single-source search without a goal (Dijkstra: the heuristic is
+    /// zero): cells are closed in order of their least cost from `start`, and
+    /// `visit` sees each one as it closes, its parent already closed, until
+    /// it answers [`Explore::Stop`] or every reachable cell is closed.
+    /// Returns the number of cells closed. Afterwards
+    /// [`path_to_closed`](GridSearch::path_to_closed) gives the cheapest path
+    /// to any closed cell: one search yields the whole tree of cheapest paths.
+    pub fn explore<C: CostModel + ?Sized>(
+        &mut self,
+        grid: &CellGrid,
+        kind: SensorKind,
+        start: usize,
+        costs: &C,
+        visit: impl FnMut(Closed) -> Explore,
+    ) -> Result<usize, PlanError> {
+        self.run(grid, kind, start, costs, |_, _| 0.0, visit)
+    }
+
+    /// The cheapest path to `cell`, closed by the last [`explore`](GridSearch::explore).
+    /// `None` if the last search did not close it.
+    pub fn path_to_closed(&self, grid: &CellGrid, cell: usize) -> Option<Path> {
+        let closed = 2 * self.generation + 1;
+        (self.nodes.get(cell)?.stamp == closed).then(|| self.path_to(grid, cell, 0))
+    }
+
+    /// The search itself: best-first by cost plus `heuristic` (which must be
+    /// consistent), reporting every closed cell to `on_close`.
+    fn run<C: CostModel + ?Sized>(
+        &mut self,
+        grid: &CellGrid,
+        kind: SensorKind,
+        start: usize,
+        costs: &C,
+        heuristic: impl Fn(usize, usize) -> f32,
+        mut on_close: impl FnMut(Closed) -> Explore,
+    ) -> Result<usize, PlanError> {
+        let cells = grid.shape.len();
+        if self.nodes.len() != cells {
+            *self = GridSearch::new(cells);
+        }
+        if start >= cells || !grid.is_free(kind, start) {
+            return Err(PlanError::StartNotFree { cell: start, kind });
+        }
+        let shape = grid.shape;
         self.next_generation();
         let open = 2 * self.generation;
         let closed = open + 1;
@@ -216,8 +290,14 @@ impl GridSearch {
             let g = node.g;
             self.nodes[cell].stamp = closed;
             expansions += 1;
-            if is_goal(cell, node.length) {
-                return Ok(SearchOutcome::Found(self.path_to(grid, cell, expansions)));
+            let report = Closed {
+                cell,
+                parent: (node.parent != u32::MAX).then_some(node.parent as usize),
+                cost: g,
+                length: node.length,
+            };
+            if on_close(report) == Explore::Stop {
+                return Ok(expansions);
             }
             // The 8-neighbourhood inline (same rule as CellGrid::neighbours:
             // no diagonal past a blocked orthogonal cell).
@@ -271,7 +351,7 @@ impl GridSearch {
                 relax!(cell - nx - 1, x - 1, y - 1, diagonal);
             }
         }
-        Ok(SearchOutcome::NoPath { expansions })
+        Ok(expansions)
     }
 
     fn path_to(&self, grid: &CellGrid, goal: usize, expansions: usize) -> Path {

@@ -2,12 +2,13 @@
 //! manoeuvre inside a C-target (SPEC §5–§6).
 //!
 //! Every eligible sensor (free, and not one that already detected the
-//! target) searches for its cheapest path to a *feasible* observation cell of
-//! the track: P_R > ε and reachable before the target gets there, judged from
-//! the path length, the sensor's speed and the target's estimated speed along
-//! its line. The candidate with the greatest path reward Σ R is deployed.
+//! target) bids with its best *feasible* observation cell of the track: P_R
+//! above ε and reachable before the target gets there, judged from the path
+//! length, the sensor's speed and the target's estimated speed along its
+//! line; the best is the one whose cheapest reward-cost path has the greatest
+//! Σ R. The candidate with the greatest bid is deployed (lowest id on ties).
 
-use super::astar::{Goal, GridSearch, Path, SearchOutcome};
+use super::astar::{Explore, Goal, GridSearch, Path, SearchOutcome};
 use super::reward::RewardField;
 use super::PlanError;
 use crate::fields::ctarget::{ConeShape, TrackCone};
@@ -188,61 +189,132 @@ pub fn target_time_to(cone: &TrackCone, p: Vec2, now: f64) -> f32 {
 
 /// Deploys a sensor to investigate the partially observed track of `target`.
 /// `busy[j]` marks sensors already investigating or pursuing.
+///
+/// Each eligible sensor bids with its *best* feasible observation cell
+/// (SPEC §6): among the cells with P_R > ε that its cheapest reward-cost path
+/// reaches before the target (path length / speed below the target's
+/// estimated time to that cell's ordinate), the one whose path has the
+/// greatest Σ R, the goal cell's own R included; a sensor standing on such a
+/// cell may bid staying, worth the R of its cell. One single-source search
+/// per sensor gives the cheapest path to every cell, and Σ R is accumulated
+/// along that tree as cells close, so no cell needs a search of its own.
+/// Sensors bid in parallel, each with its own search state; the result does
+/// not depend on the thread count.
 pub fn investigate(
     ctx: &PlanContext<'_>,
-    search: &mut GridSearch,
     target: u64,
     busy: &[bool],
     now: f64,
 ) -> Result<Deployment, PlanError> {
+    use rayon::prelude::*;
     let t = ctx.cone_index(target)?;
-    let cone = ctx.problem.tracks[t];
     let detectors = ctx.detectors(target);
-    let mut bids = Vec::with_capacity(ctx.world.sensors.len());
-    for (j, sensor) in ctx.world.sensors.iter().enumerate() {
-        if detectors.contains(&j) {
-            bids.push(Bid::Ineligible("already detected this target"));
-            continue;
-        }
-        if busy.get(j).copied().unwrap_or(false) {
-            bids.push(Bid::Ineligible("busy investigating or pursuing"));
-            continue;
-        }
-        let Some(start) = super::nearest_free_cell(ctx.grid, sensor.kind, sensor.position) else {
-            bids.push(Bid::NoFeasibleGoal);
-            continue;
-        };
-        let p_r = ctx.fields.p_r_of(t, j);
-        let epsilon = ctx.problem.epsilon;
-        let speed = sensor.speed;
-        let feasible = |cell: usize, length: f32| {
-            let v = p_r[cell];
-            !v.is_nan()
-                && v > epsilon
-                && length / speed < target_time_to(&cone, ctx.grid.shape.centre_of(cell), now)
-        };
-        let rewards = ctx.reward_field(j, Some(t), false);
-        match search.search(
-            ctx.grid,
-            sensor.kind,
-            start,
-            &Goal::Predicate(&feasible),
-            &rewards,
-        )? {
-            SearchOutcome::Found(path) => {
-                let reward = rewards.path_reward(&path);
-                bids.push(Bid::Path { path, reward });
-            }
-            SearchOutcome::NoPath { .. } => bids.push(Bid::NoFeasibleGoal),
-        }
-    }
+    let cells = ctx.grid.shape.len();
+    let bids = (0..ctx.world.sensors.len())
+        .into_par_iter()
+        .map_init(
+            || GridSearch::new(cells),
+            |search, j| {
+                if detectors.contains(&j) {
+                    return Ok(Bid::Ineligible("already detected this target"));
+                }
+                if busy.get(j).copied().unwrap_or(false) {
+                    return Ok(Bid::Ineligible("busy investigating or pursuing"));
+                }
+                investigation_bid(ctx, search, t, j, now)
+            },
+        )
+        .collect::<Result<Vec<Bid>, PlanError>>()?;
     Ok(Deployment::decide(target, bids))
 }
 
-/// The sweep inside a C-target: a zig-zag across the cone, orthogonal to its
-/// bisector, from `from_y` forwards, `spacing`·r apart, each leg reaching the
-/// cone's edges less one radius (so the disc still covers the edge). Waypoints
-/// a sensor of `kind` may not occupy are dropped.
+/// Sensor `j`'s bid for cone `t`: its best feasible observation cell and
+/// the cheapest path there (see [`investigate`]).
+fn investigation_bid(
+    ctx: &PlanContext<'_>,
+    search: &mut GridSearch,
+    t: usize,
+    j: usize,
+    now: f64,
+) -> Result<Bid, PlanError> {
+    let sensor = &ctx.world.sensors[j];
+    let Some(start) = super::nearest_free_cell(ctx.grid, sensor.kind, sensor.position) else {
+        return Ok(Bid::NoFeasibleGoal);
+    };
+    let cone = ctx.problem.tracks[t];
+    let p_r = ctx.fields.p_r_of(t, j);
+    let epsilon = ctx.problem.epsilon;
+    let shape = ctx.grid.shape;
+    // How long the target takes to reach each observation cell (None for
+    // the others): the latest of these bounds how far the search must go.
+    let deadline = |cell: usize| -> Option<f32> {
+        let v = p_r[cell];
+        (!v.is_nan() && v > epsilon && ctx.grid.is_free(sensor.kind, cell))
+            .then(|| target_time_to(&cone, shape.centre_of(cell), now))
+    };
+    let latest = (0..cells_of(ctx))
+        .filter_map(deadline)
+        .fold(f32::NEG_INFINITY, f32::max);
+    if latest <= 0.0 {
+        return Ok(Bid::NoFeasibleGoal);
+    }
+    let rewards = ctx.reward_field(j, Some(t), false);
+    // A path of cost c is at least c / max_cost_per_length long, so past this
+    // cost no cell is reached in time (with a margin for f32 rounding).
+    let cost_bound = rewards.max_cost_per_length() * sensor.speed * latest * 1.001;
+    let mut path_reward = vec![0f32; cells_of(ctx)];
+    let mut best: Option<(f32, usize)> = None;
+    search.explore(ctx.grid, sensor.kind, start, &rewards, |closed| {
+        if closed.cost > cost_bound {
+            return Explore::Stop;
+        }
+        let cell = closed.cell;
+        // The same additions, in the same order, as RewardField::path_reward.
+        let reward = match closed.parent {
+            Some(parent) => {
+                let step = shape.centre_of(parent).distance(shape.centre_of(cell));
+                path_reward[parent] + rewards.step_reward(parent, cell, step)
+            }
+            None => 0.0,
+        };
+        path_reward[cell] = reward;
+        let in_time = deadline(cell).is_some_and(|due| closed.length / sensor.speed < due);
+        if in_time {
+            let bid = if cell == start {
+                rewards.step_reward(start, start, 0.0)
+            } else {
+                reward
+            };
+            if best.is_none_or(|(b, _)| bid > b) {
+                best = Some((bid, cell));
+            }
+        }
+        Explore::Continue
+    })?;
+    let Some((reward, goal)) = best else {
+        return Ok(Bid::NoFeasibleGoal);
+    };
+    let path = search
+        .path_to_closed(ctx.grid, goal)
+        .expect("the best goal was closed by this search");
+    Ok(Bid::Path { path, reward })
+}
+
+fn cells_of(ctx: &PlanContext<'_>) -> usize {
+    ctx.grid.shape.len()
+}
+
+/// The sweep inside a C-target (SPEC §6): legs orthogonal to the bisector,
+/// from `from_y` forwards, `spacing`·r apart along the bisector, each leg
+/// running across the cone so that the disc reaches both edges (its centre
+/// stops one radius short of each edge), alternating direction. Where the
+/// cone is narrower than the disc (half-width a + y·tan β ≤ r) one point on
+/// the bisector covers the whole width, so the sweep there is one pass along
+/// the bisector. Each leg is clipped to the cells a sensor of `kind` may
+/// occupy (its first and last free point along the leg); a leg with no free
+/// point is dropped. Legs are added while the path, from the first leg on,
+/// stays within `budget` metres (at least one leg, at most
+/// [`MAX_SWEEP_LEGS`]).
 pub fn sweep_waypoints(
     grid: &CellGrid,
     kind: SensorKind,
@@ -250,22 +322,69 @@ pub fn sweep_waypoints(
     shape: &ConeShape,
     from_y: f32,
     spacing: f32,
-    legs: usize,
+    budget: f32,
 ) -> Vec<Vec2> {
     let step = (spacing * shape.radius).max(grid.shape.cell);
     let tan = shape.half_angle.tan();
     let x_axis = cone.x_axis();
-    (0..legs)
-        .map(|i| {
-            let y = from_y.max(0.0) + i as f32 * step;
-            let half = (shape.half_width + y * tan - shape.radius).max(0.0);
-            let x = if i % 2 == 0 { -half } else { half };
-            cone.origin + x_axis * x + cone.axis * y
-        })
-        .filter(|p| {
-            grid.shape
-                .cell_at(*p)
-                .is_some_and(|c| grid.is_free(kind, c))
-        })
-        .collect()
+    let at = |x: f32, y: f32| cone.origin + x_axis * x + cone.axis * y;
+    let free = |p: Vec2| grid.shape.cell_at(p).is_some_and(|c| grid.is_free(kind, c));
+    let grid_diagonal =
+        grid.shape.cell * ((grid.shape.nx.pow(2) + grid.shape.ny.pow(2)) as f32).sqrt();
+    let mut out: Vec<Vec2> = Vec::new();
+    let mut travelled = 0.0f32;
+    let mut rightwards = true;
+    for i in 0..MAX_SWEEP_LEGS {
+        let y = from_y.max(0.0) + i as f32 * step;
+        let reach = shape.half_width + y * tan - shape.radius;
+        let leg: Vec<Vec2> = if reach <= 0.0 {
+            Some(at(0.0, y)).filter(|p| free(*p)).into_iter().collect()
+        } else {
+            let (x0, x1) = if rightwards {
+                (-reach, reach)
+            } else {
+                (reach, -reach)
+            };
+            // Sample at half a cell: the first and last free samples. A cone
+            // wider than the grid (β near 90°) is cut to the grid's diagonal.
+            let reach = reach.min(grid_diagonal);
+            let samples = ((2.0 * reach) / (0.5 * grid.shape.cell)).ceil().max(1.0) as usize;
+            let points = (0..=samples).map(|s| at(x0 + (x1 - x0) * s as f32 / samples as f32, y));
+            let mut inside = points.filter(|p| free(*p));
+            match inside.next() {
+                Some(first) => {
+                    let last = inside.next_back().unwrap_or(first);
+                    if first == last {
+                        vec![first]
+                    } else {
+                        vec![first, last]
+                    }
+                }
+                None => Vec::new(),
+            }
+        };
+        if leg.is_empty() {
+            continue;
+        }
+        let mut length = 0.0;
+        let mut from = out.last().copied();
+        for p in &leg {
+            if let Some(f) = from {
+                length += f.distance(*p);
+            }
+            from = Some(*p);
+        }
+        if !out.is_empty() && travelled + length > budget {
+            break;
+        }
+        travelled += length;
+        out.extend(leg);
+        if reach > 0.0 {
+            rightwards = !rightwards;
+        }
+    }
+    out
 }
+
+/// The most legs a sweep plans (a sweep ends at its timeout anyway).
+pub const MAX_SWEEP_LEGS: usize = 64;

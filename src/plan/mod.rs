@@ -21,7 +21,7 @@ pub mod task;
 use crate::world::SensorKind;
 use glam::Vec2;
 
-pub use astar::{Goal, GridSearch, Path, SearchOutcome};
+pub use astar::{Closed, Explore, Goal, GridSearch, Path, SearchOutcome};
 
 /// Why a plan could not be made. "No path" is not an error: see [`SearchOutcome`].
 #[derive(Debug, thiserror::Error)]

@@ -83,14 +83,25 @@ impl RewardField {
         }
     }
 
+    /// The greatest cost per unit length any edge can have (P_R and Ĝ lie in
+    /// [0, 1]): a path of cost c is at least c / this long.
+    pub fn max_cost_per_length(&self) -> f32 {
+        self.w_d + self.weights.w_r + self.weights.w_s
+    }
+
     /// R(k_l, k_i) for one step of length `length`.
     pub fn step_reward(&self, from: usize, to: usize, length: f32) -> f32 {
         let w = &self.weights;
         w.w_r * self.p_r[to] + w.w_s * (self.gain[to] - self.gain[from]) - self.w_d * length
     }
 
-    /// Σ R along a path.
+    /// Σ R along a path, each step's R counting the cell it enters. A path
+    /// of one cell (a sensor that stays) earns R(k, k) = w_R·P_R(k): the
+    /// reward of where it stands.
     pub fn path_reward(&self, path: &Path) -> f32 {
+        if let [only] = path.cells[..] {
+            return self.step_reward(only, only, 0.0);
+        }
         path.cells
             .windows(2)
             .zip(path.points.windows(2))

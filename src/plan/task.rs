@@ -111,7 +111,7 @@ pub fn plan_task(
     if k < 3 || !track.is_partially_observed(k) {
         return Ok(None);
     }
-    let deployment = investigate(ctx, search, target, busy, now)?;
+    let deployment = investigate(ctx, target, busy, now)?;
     let waypoints = match deployment.chosen_path() {
         Some((j, path, _)) => {
             let goal = *path.points.last().expect("paths have a cell");
@@ -126,15 +126,13 @@ pub fn plan_task(
     }))
 }
 
-/// The sweep sensor `j` flies inside cone `t` after reaching `goal`: as many
-/// legs as `[investigation] sweep_timeout` allows at its speed, 2 to 24.
+/// The sweep sensor `j` flies inside cone `t` after reaching `goal`: as
+/// long a path as `[investigation] sweep_timeout` allows at its speed.
 fn investigation_sweep(ctx: &PlanContext<'_>, j: usize, goal: Vec2, t: usize) -> Vec<Vec2> {
     let sensor = &ctx.world.sensors[j];
     let cone = ctx.problem.tracks[t];
     let shape = ctx.problem.cone_shape(sensor.radius);
     let inv = ctx.params.investigation;
-    let legs = ((inv.sweep_timeout * sensor.speed) / (inv.sweep_spacing * shape.radius).max(1.0))
-        .clamp(2.0, 24.0) as usize;
     sweep_waypoints(
         ctx.grid,
         sensor.kind,
@@ -142,6 +140,6 @@ fn investigation_sweep(ctx: &PlanContext<'_>, j: usize, goal: Vec2, t: usize) ->
         &shape,
         cone.to_frame(goal).y,
         inv.sweep_spacing,
-        legs,
+        inv.sweep_timeout * sensor.speed,
     )
 }

@@ -5,9 +5,15 @@ use crate::fields::cancel::Cancel;
 use crate::fields::FieldProblem;
 use rayon::prelude::*;
 
-/// Largest band of cells one task accumulates: its f32 sums stay in L1 beside
-/// the current angle's window-table row (measured best of 2k–128k cells).
+/// Largest band of cells one task accumulates: its sums stay in L1/L2
+/// beside the current angle's window-table row (measured best of 2k–128k
+/// cells with f32 sums).
 const MAX_BAND_CELLS: usize = 4096;
+
+/// Angles whose window sums are added in f32 before the running total
+/// (f64) takes them: few enough that each block sum rounds once or twice,
+/// many enough that the f64 pass costs little.
+const ANGLE_BLOCK: usize = 8;
 
 /// Rows per task. Each task streams the sensor's whole window table (one row
 /// per angle) once, so bands are as tall as the cores and cache allow: just
@@ -76,19 +82,21 @@ fn excluded_tables(p: &FieldProblem, depth: &[u16], j: usize) -> ExcludedTables 
     for (a, row) in prefix.chunks_mut(n + 1).enumerate() {
         let (hf, he) = p.lines.disc_span(a, s.position, s.radius);
         let [mf, me] = p.lines.meets[a];
-        let mut sum = 0.0f32;
+        // Accumulated in f64 and rounded once per entry: exact for unit
+        // weights (integers below 2²⁴), one rounding otherwise.
+        let mut sum = 0.0f64;
         for b in 0..n {
             let bu = b as u32;
             let others = depth[a * n + b] as i32 - (bu >= hf && bu < he) as i32;
             if bu >= mf && bu < me {
                 let w = p.lines.weight(a, b);
                 if others == k - 1 {
-                    sum += w;
+                    sum += w as f64;
                 } else if others >= k {
                     base += w as f64;
                 }
             }
-            row[b + 1] = sum;
+            row[b + 1] = sum as f32;
         }
     }
     ExcludedTables { base, prefix }
@@ -134,9 +142,14 @@ pub(super) fn gain_fields(
                         return;
                     }
                     let iy0 = index * band;
-                    let mut acc = vec![0f32; out.len()];
-                    for a in 0..p.lines.n_theta as usize {
-                        for (r, acc_row) in acc.chunks_mut(nx).enumerate() {
+                    // Window sums of ANGLE_BLOCK angles at a time in f32 (the
+                    // fast lookups), carried into f64 between blocks: no
+                    // rounding drift over N_θ angles, exact for unit weights.
+                    let mut acc = vec![0f64; out.len()];
+                    let mut part = vec![0f32; out.len()];
+                    let n_theta = p.lines.n_theta as usize;
+                    for a in 0..n_theta {
+                        for (r, acc_row) in part.chunks_mut(nx).enumerate() {
                             let params = RowParams {
                                 angle: a,
                                 cos: p.lines.cos[a],
@@ -159,11 +172,17 @@ pub(super) fn gain_fields(
                                 }
                             }
                         }
+                        if (a + 1) % ANGLE_BLOCK == 0 || a + 1 == n_theta {
+                            for (sum, block) in acc.iter_mut().zip(part.iter_mut()) {
+                                *sum += *block as f64;
+                                *block = 0.0;
+                            }
+                        }
                     }
                     let total = p.lines.total_weight;
                     for (i, (g, sum)) in out.iter_mut().zip(&acc).enumerate() {
                         *g = if free[iy0 * nx + i] != 0 {
-                            ((tables.base + *sum as f64) / total - p_now) as f32
+                            ((tables.base + *sum) / total - p_now) as f32
                         } else {
                             f32::NAN
                         };

@@ -8,7 +8,8 @@
 //! per angle, the window sum for every (m, case): one lookup per cell. On
 //! x86-64 with AVX2 the lookups run eight cells at a time with gathers, chosen
 //! at run time; both paths evaluate the same f32 expressions (no fused
-//! multiply-add), so their results are bit-identical.
+//! multiply-add), so their results are bit-identical. Sums here are f32:
+//! the caller adds a few angles at a time and carries the total in f64.
 
 use crate::fields::linespace::{floor, middle_case, window};
 
