@@ -10,6 +10,7 @@
 //! - [`grid`]: the uniform cell decomposition, free masks and connectivity;
 //! - [`fields`]: track coverage P_S^k, gain, area coverage, C-target and P_R
 //!   fields, behind the [`fields::FieldBackend`] trait (CPU reference backend);
+//! - [`stats`]: means of per-run values with Student-t intervals, paired differences;
 //! - [`io`]: NumPy output.
 //!
 //! ```
@@ -49,5 +50,6 @@ pub mod io;
 pub mod plan;
 pub mod render;
 pub mod service;
+pub mod stats;
 pub mod view;
 pub mod world;

@@ -6,6 +6,7 @@ use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 use marcopolo::fields::FieldBackend;
 use marcopolo::game::{Game, Summary};
+use marcopolo::stats::Estimate;
 use marcopolo::world::Scenario;
 use rayon::prelude::*;
 use std::cell::RefCell;
@@ -53,7 +54,7 @@ pub struct ReportArgs {
     pub json: bool,
 }
 
-fn parse_seeds(text: &str) -> Result<(u64, u64), String> {
+pub(super) fn parse_seeds(text: &str) -> Result<(u64, u64), String> {
     let (a, b) = text
         .split_once("..")
         .ok_or_else(|| format!("expected A..B, got {text:?}"))?;
@@ -78,13 +79,20 @@ fn parse_shard(text: &str) -> Result<(u64, u64), String> {
 }
 
 thread_local! {
-    static BACKEND: RefCell<Option<Box<dyn FieldBackend + Send>>> = const { RefCell::new(None) };
+    /// Each pool thread's backend, opened on its first run and kept for the
+    /// next ones (with the flag value it was opened for).
+    static BACKEND: RefCell<Option<(BackendArg, Box<dyn FieldBackend + Send>)>> =
+        const { RefCell::new(None) };
 }
 
-pub fn run_batch(args: BatchArgs) -> anyhow::Result<ExitCode> {
-    let scenario = Scenario::load(&args.scenario)
-        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
-    let (a, b) = match (args.runs, args.seeds) {
+/// The seeds `A..B` of `--runs N` (the scenario's `[game] seed` upwards) or
+/// `--seeds A..B`.
+pub(super) fn seed_range(
+    scenario: &Scenario,
+    runs: Option<u64>,
+    seeds: Option<(u64, u64)>,
+) -> anyhow::Result<(u64, u64)> {
+    Ok(match (runs, seeds) {
         (Some(0), _) => bail!("--runs: must be at least 1"),
         (Some(n), None) => (
             scenario.game.game.seed,
@@ -92,37 +100,43 @@ pub fn run_batch(args: BatchArgs) -> anyhow::Result<ExitCode> {
         ),
         (None, Some(range)) => range,
         (None, None) => bail!("give --runs N or --seeds A..B"),
-        (Some(_), Some(_)) => unreachable!("clap rejects both"),
-    };
-    let seeds: Vec<u64> = (a..b)
-        .enumerate()
-        .filter(|(i, _)| args.shard.is_none_or(|(k, n)| *i as u64 % n == k))
-        .map(|(_, s)| s)
-        .collect();
-    if let Some(0) = args.jobs {
+        (Some(_), Some(_)) => bail!("give --runs N or --seeds A..B, not both"),
+    })
+}
+
+/// Runs one game per `(scenario, seed)` job over `jobs` threads (all cores
+/// when `None`) with a progress bar, and returns the summaries in job order.
+///
+/// Each run depends only on its scenario and seed, so the results are the same
+/// for any number of threads. The backend choice is checked before the pool
+/// starts; a run's error names its seed.
+pub(super) fn run_games(
+    work: &[(&Scenario, u64)],
+    jobs: Option<usize>,
+    backend: BackendArg,
+) -> anyhow::Result<Vec<anyhow::Result<Summary>>> {
+    if let Some(0) = jobs {
         bail!("--jobs: must be at least 1");
     }
     // Fail on a bad backend choice before starting the pool.
-    args.backend.open()?;
+    backend.open()?;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.jobs.unwrap_or(0))
+        .num_threads(jobs.unwrap_or(0))
         .build()?;
-    let bar = ProgressBar::new(seeds.len() as u64);
+    let bar = ProgressBar::new(work.len() as u64);
     bar.set_style(ProgressStyle::with_template(
         "{bar:40} {pos}/{len} runs, {elapsed} elapsed, eta {eta}",
     )?);
-    let started = std::time::Instant::now();
-    let results: Vec<anyhow::Result<Summary>> = pool.install(|| {
-        seeds
-            .par_iter()
-            .map(|&seed| {
+    let results = pool.install(|| {
+        work.par_iter()
+            .map(|&(scenario, seed)| {
                 let summary = BACKEND.with(|cell| -> anyhow::Result<Summary> {
                     let mut slot = cell.borrow_mut();
-                    if slot.is_none() {
-                        *slot = Some(args.backend.open()?);
+                    if slot.as_ref().is_none_or(|(arg, _)| *arg != backend) {
+                        *slot = Some((backend, backend.open()?));
                     }
-                    let backend = slot.as_mut().expect("just opened");
-                    let game = Game::new(&scenario, backend.as_mut(), seed, None)?;
+                    let (_, opened) = slot.as_mut().expect("just opened");
+                    let game = Game::new(scenario, opened.as_mut(), seed, None)?;
                     Ok(game.run()?.0)
                 });
                 bar.inc(1);
@@ -131,6 +145,21 @@ pub fn run_batch(args: BatchArgs) -> anyhow::Result<ExitCode> {
             .collect()
     });
     bar.finish_and_clear();
+    Ok(results)
+}
+
+pub fn run_batch(args: BatchArgs) -> anyhow::Result<ExitCode> {
+    let scenario = Scenario::load(&args.scenario)
+        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    let (a, b) = seed_range(&scenario, args.runs, args.seeds)?;
+    let seeds: Vec<u64> = (a..b)
+        .enumerate()
+        .filter(|(i, _)| args.shard.is_none_or(|(k, n)| *i as u64 % n == k))
+        .map(|(_, s)| s)
+        .collect();
+    let started = std::time::Instant::now();
+    let work: Vec<(&Scenario, u64)> = seeds.iter().map(|&s| (&scenario, s)).collect();
+    let results = run_games(&work, args.jobs, args.backend)?;
     let mut out = std::io::BufWriter::new(
         std::fs::File::create(&args.out)
             .with_context(|| format!("cannot create {}", args.out.display()))?,
@@ -154,36 +183,158 @@ pub fn run_batch(args: BatchArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Mean, standard deviation and 95% interval of the mean.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
-struct Stats {
-    n: usize,
-    mean: f64,
-    std: f64,
-    ci_low: f64,
-    ci_high: f64,
+/// One number per run, from its summary; `None` where the run has no value
+/// (a share of zero targets, a mean of no captures).
+pub(super) struct Metric {
+    /// Identifier in `compare --json`.
+    pub key: &'static str,
+    /// Name in tables, and the key in `report --json`.
+    pub name: &'static str,
+    /// Whether the value is a share in [0, 1].
+    pub share: bool,
+    /// Decimals in tables.
+    pub decimals: usize,
+    /// The run's value.
+    pub value: fn(&Summary) -> Option<f64>,
 }
 
-fn stats(values: &[f64]) -> Option<Stats> {
-    let n = values.len();
-    if n == 0 {
-        return None;
-    }
-    let mean = values.iter().sum::<f64>() / n as f64;
-    let std = if n > 1 {
-        (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
-    } else {
-        0.0
-    };
-    let half = 1.96 * std / (n as f64).sqrt();
-    Some(Stats {
-        n,
-        mean,
-        std,
-        ci_low: mean - half,
-        ci_high: mean + half,
-    })
+/// `a / b`, or `None` when `b` is 0.
+fn share(a: u32, b: u32) -> Option<f64> {
+    (b > 0).then(|| a as f64 / b as f64)
 }
+
+/// The mean of a run's values (its captures' times, its sensors' distances).
+fn mean_of(values: &[f64]) -> Option<f64> {
+    (!values.is_empty()).then(|| values.iter().sum::<f64>() / values.len() as f64)
+}
+
+/// Every per-run metric, in table order (SPEC §8).
+pub(super) const METRICS: &[Metric] = &[
+    Metric {
+        key: "targets_entered",
+        name: "targets entered",
+        share: false,
+        decimals: 2,
+        value: |s| Some(s.targets_entered as f64),
+    },
+    Metric {
+        key: "capture_rate",
+        name: "capture rate",
+        share: true,
+        decimals: 3,
+        value: |s| share(s.targets_captured, s.targets_entered),
+    },
+    Metric {
+        key: "captures_by_pursuer",
+        name: "captures by pursuer",
+        share: true,
+        decimals: 3,
+        value: |s| share(s.captures_by_pursuer, s.targets_entered),
+    },
+    Metric {
+        key: "escape_rate",
+        name: "escape rate",
+        share: true,
+        decimals: 3,
+        value: |s| share(s.targets_escaped, s.targets_entered),
+    },
+    Metric {
+        key: "detected_1",
+        name: "detected (>= 1)",
+        share: true,
+        decimals: 3,
+        value: |s| share(s.targets_detected, s.targets_entered),
+    },
+    Metric {
+        key: "detected_k_minus_1",
+        name: "detected (>= k-1)",
+        share: true,
+        decimals: 3,
+        value: |s| share(s.targets_partially_observed, s.targets_entered),
+    },
+    Metric {
+        key: "detected_k",
+        name: "detected (>= k)",
+        share: true,
+        decimals: 3,
+        value: |s| share(s.targets_fully_observed, s.targets_entered),
+    },
+    Metric {
+        key: "time_to_capture",
+        name: "time to capture (s)",
+        share: false,
+        decimals: 1,
+        value: |s| mean_of(&s.capture_times),
+    },
+    Metric {
+        key: "detections",
+        name: "detections",
+        share: false,
+        decimals: 2,
+        value: |s| Some(s.detections as f64),
+    },
+    Metric {
+        key: "investigations",
+        name: "investigations",
+        share: false,
+        decimals: 2,
+        value: |s| Some(s.investigations as f64),
+    },
+    Metric {
+        key: "investigations_succeeded",
+        name: "investigations succeeded",
+        share: false,
+        decimals: 2,
+        value: |s| Some(s.investigations_succeeded as f64),
+    },
+    Metric {
+        key: "investigation_success",
+        name: "investigation success",
+        share: true,
+        decimals: 3,
+        value: |s| share(s.investigations_succeeded, s.investigations),
+    },
+    Metric {
+        key: "pursuits",
+        name: "pursuits",
+        share: false,
+        decimals: 2,
+        value: |s| Some(s.pursuits as f64),
+    },
+    Metric {
+        key: "distance_per_sensor",
+        name: "distance per sensor (m)",
+        share: false,
+        decimals: 1,
+        value: |s| mean_of(&s.distance_per_sensor),
+    },
+    Metric {
+        key: "mean_p_track_k",
+        name: "mean P_S^k",
+        share: false,
+        decimals: 4,
+        value: |s| Some(s.mean_p_track_k),
+    },
+    Metric {
+        key: "mean_area_coverage",
+        name: "mean area coverage",
+        share: false,
+        decimals: 4,
+        value: |s| Some(s.mean_area_coverage),
+    },
+];
+
+/// The estimate of a metric's present values, `None` when no run has one.
+pub(super) fn estimate(values: &[Option<f64>], what: &str) -> anyhow::Result<Option<Estimate>> {
+    Estimate::of_present(values).with_context(|| what.to_string())
+}
+
+/// What the tables of `report` and `compare` say about how they count.
+pub(super) const NOTE_INTERVALS: &str = "Intervals: 95% of the mean, Student's t with n - 1 degrees of freedom over per-run values; n = 1 has none.";
+/// See [`NOTE_INTERVALS`].
+pub(super) const NOTE_SHARES: &str = "Shares are of the targets that entered (investigation success: of the investigations launched); a run with none gives no value.";
+/// See [`NOTE_INTERVALS`].
+pub(super) const NOTE_MEANS: &str = "Time to capture and distance per sensor: the mean over runs of each run's mean (its captures, its sensors), not pooled; a run without captures gives no time.";
 
 fn read_summaries(files: &[PathBuf]) -> anyhow::Result<Vec<Summary>> {
     let mut all = Vec::new();
@@ -213,97 +364,72 @@ fn read_summaries(files: &[PathBuf]) -> anyhow::Result<Vec<Summary>> {
     Ok(all)
 }
 
+/// A report row as JSON: the estimate's keys, and `std`, `ci_low` and
+/// `ci_high` as before (`null` where n = 1).
+fn report_json(e: Option<Estimate>) -> serde_json::Value {
+    let Some(e) = e else {
+        return serde_json::Value::Null;
+    };
+    let mut v = serde_json::to_value(e).unwrap_or_default();
+    if let Some(map) = v.as_object_mut() {
+        map.insert("std".into(), serde_json::json!(e.sd));
+        map.insert("ci_low".into(), serde_json::json!(e.lo));
+        map.insert("ci_high".into(), serde_json::json!(e.hi));
+    }
+    v
+}
+
 pub fn run_report(args: ReportArgs) -> anyhow::Result<ExitCode> {
+    if let Some(path) = &args.png {
+        marcopolo::render::check_extension(path)?;
+    }
     let runs = read_summaries(&args.files)?;
-    let per_run =
-        |f: &dyn Fn(&Summary) -> Option<f64>| runs.iter().filter_map(f).collect::<Vec<f64>>();
-    let rate = |a: u32, b: u32| (b > 0).then(|| a as f64 / b as f64);
-    let rows: Vec<(&str, Vec<f64>)> = vec![
-        (
-            "targets entered",
-            per_run(&|s| Some(s.targets_entered as f64)),
-        ),
-        (
-            "capture rate",
-            per_run(&|s| rate(s.targets_captured, s.targets_entered)),
-        ),
-        (
-            "escape rate",
-            per_run(&|s| rate(s.targets_escaped, s.targets_entered)),
-        ),
-        (
-            "detected (>= 1)",
-            per_run(&|s| rate(s.targets_detected, s.targets_entered)),
-        ),
-        (
-            "detected (>= k-1)",
-            per_run(&|s| rate(s.targets_partially_observed, s.targets_entered)),
-        ),
-        (
-            "detected (>= k)",
-            per_run(&|s| rate(s.targets_fully_observed, s.targets_entered)),
-        ),
-        (
-            "time to capture (s)",
-            runs.iter()
-                .flat_map(|s| s.capture_times.iter().copied())
-                .collect(),
-        ),
-        ("detections", per_run(&|s| Some(s.detections as f64))),
-        (
-            "investigations",
-            per_run(&|s| Some(s.investigations as f64)),
-        ),
-        (
-            "investigations succeeded",
-            per_run(&|s| Some(s.investigations_succeeded as f64)),
-        ),
-        ("pursuits", per_run(&|s| Some(s.pursuits as f64))),
-        (
-            "distance per sensor (m)",
-            runs.iter()
-                .flat_map(|s| s.distance_per_sensor.iter().map(|&d| d as f64))
-                .collect(),
-        ),
-        ("mean P_S^k", per_run(&|s| Some(s.mean_p_track_k))),
-        (
-            "mean area coverage",
-            per_run(&|s| Some(s.mean_area_coverage)),
-        ),
-    ];
+    let rows: Vec<(&Metric, Option<Estimate>)> = METRICS
+        .iter()
+        .map(|m| {
+            let values: Vec<Option<f64>> = runs.iter().map(m.value).collect();
+            Ok((m, estimate(&values, m.name)?))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let notes = [NOTE_INTERVALS, NOTE_SHARES, NOTE_MEANS];
     if args.json {
         let table: serde_json::Map<String, serde_json::Value> = rows
             .iter()
-            .map(|(name, v)| {
-                (
-                    name.to_string(),
-                    serde_json::to_value(stats(v)).unwrap_or_default(),
-                )
-            })
+            .map(|(m, e)| (m.name.to_string(), report_json(*e)))
             .collect();
         println!(
             "{}",
-            serde_json::json!({ "runs": runs.len(), "metrics": table })
+            serde_json::json!({ "runs": runs.len(), "metrics": table, "notes": notes })
         );
     } else {
         println!("{} runs", runs.len());
         println!("| metric | n | mean | std | 95% interval of the mean |");
         println!("|---|---|---|---|---|");
-        for (name, values) in &rows {
-            match stats(values) {
-                Some(s) => println!(
-                    "| {name} | {} | {:.4} | {:.4} | [{:.4}, {:.4}] |",
-                    s.n, s.mean, s.std, s.ci_low, s.ci_high
-                ),
-                None => println!("| {name} | 0 | – | – | – |"),
+        for (m, e) in &rows {
+            let d = m.decimals.max(4);
+            match e {
+                Some(e) => match (e.sd, e.lo, e.hi) {
+                    (Some(sd), Some(lo), Some(hi)) => println!(
+                        "| {} | {} | {:.d$} | {sd:.d$} | [{lo:.d$}, {hi:.d$}] |",
+                        m.name, e.n, e.mean
+                    ),
+                    _ => println!(
+                        "| {} | {} | {:.d$} | – | none (n = 1) |",
+                        m.name, e.n, e.mean
+                    ),
+                },
+                None => println!("| {} | 0 | – | – | – |", m.name),
             }
+        }
+        println!();
+        for note in notes {
+            println!("{note}");
         }
     }
     if let Some(path) = &args.png {
-        marcopolo::render::check_extension(path)?;
         let rates: Vec<f64> = runs
             .iter()
-            .filter_map(|s| rate(s.targets_captured, s.targets_entered))
+            .filter_map(|s| share(s.targets_captured, s.targets_entered))
             .collect();
         let times: Vec<f64> = runs
             .iter()

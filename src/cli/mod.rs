@@ -5,6 +5,7 @@
 
 mod batch;
 mod bench;
+mod compare;
 mod coverage;
 mod plan;
 mod serve;
@@ -41,6 +42,8 @@ pub enum Command {
     Batch(batch::BatchArgs),
     /// Statistics (mean, spread, 95% intervals) and a figure over batch outputs.
     Report(batch::ReportArgs),
+    /// Compare settings of a scenario on the same seeds, with paired differences.
+    Compare(compare::CompareArgs),
     /// Plan one sensor's A* path to a point over the reward costs.
     Plan(plan::PlanArgs),
     /// Place the sensors to maximise P_S^k subject to area coverage ≥ A_min.
@@ -87,6 +90,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::View(args) => view::run(args),
         Command::Batch(args) => batch::run_batch(args),
         Command::Report(args) => batch::run_report(args),
+        Command::Compare(args) => compare::run(args),
         Command::Plan(args) => plan::run_plan(args),
         Command::Place(args) => plan::run_place(args),
         Command::Bench(cmd) => bench::run(cmd),
