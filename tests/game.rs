@@ -229,16 +229,37 @@ fn the_planner_captures_more_than_sensors_standing_still() {
     );
 }
 
+/// Against the paper: on the bundled scenario a random walk captures more
+/// targets than the paper's strategy (README, "Results on the bundled
+/// scenario"). The paper's idle sensors stand still until deployed, while
+/// random walkers, several times faster than the targets, sweep the area and
+/// bump into targets (every one of their captures is by chance, without
+/// pursuit). This pins the finding; if the planner ever overtakes the walk,
+/// update the README with it.
 #[test]
-fn the_planner_beats_a_random_walk_on_capture_rate() {
+fn a_random_walk_captures_more_but_only_by_chance() {
     let s = figure2();
-    let (planned, entered) = total_captures(&s, SensorStrategy::Reward, 100..120);
-    let (walk, entered_walk) = total_captures(&s, SensorStrategy::RandomWalk, 100..120);
-    assert_eq!(entered, entered_walk);
-    assert!(
-        planned > walk,
-        "reward {planned} vs random walk {walk} captures of {entered}"
+    let seeds = 100..120;
+    let mut walk_scenario = s.clone();
+    walk_scenario.game.game.strategy = SensorStrategy::RandomWalk;
+    let planned: Vec<Summary> = seeds.clone().map(|seed| run(&s, seed).0).collect();
+    let walked: Vec<Summary> = seeds.map(|seed| run(&walk_scenario, seed).0).collect();
+    let total = |runs: &[Summary], f: fn(&Summary) -> u32| runs.iter().map(f).sum::<u32>();
+    let entered = total(&planned, |r| r.targets_entered);
+    assert_eq!(entered, total(&walked, |r| r.targets_entered));
+    let (planned_captures, walk_captures) = (
+        total(&planned, |r| r.targets_captured),
+        total(&walked, |r| r.targets_captured),
     );
+    assert!(
+        walk_captures > planned_captures,
+        "reward {planned_captures} vs random walk {walk_captures} captures of {entered}"
+    );
+    assert_eq!(total(&walked, |r| r.captures_by_pursuer), 0);
+    assert!(total(&planned, |r| r.captures_by_pursuer) > 0);
+    let distance =
+        |runs: &[Summary]| -> f64 { runs.iter().flat_map(|r| r.distance_per_sensor.iter()).sum() };
+    assert!(distance(&walked) > 10.0 * distance(&planned));
 }
 
 #[test]
