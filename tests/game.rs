@@ -383,3 +383,18 @@ fn deployed_sensors_move_even_from_a_cell_centre() {
     }
     assert!(deployed > 0, "no deployment in three runs");
 }
+
+#[test]
+fn a_random_walker_without_a_free_cell_stays_put() {
+    // A strip thinner than half a cell: no cell centre lies in S, so the
+    // UGV has no free cell to walk to (this used to panic on an empty range).
+    let text = "[area]\npolygon = [[0.0, 0.0], [10.0, 0.0], [10.0, 0.5], [0.0, 0.5]]\n\
+                [grid]\ncell = 2.0\n[coverage]\nk = 2\nn_theta = 16\nn_rho = 32\n\
+                [[sensors]]\nkind = \"ugv\"\nposition = [5.0, 0.25]\nradius = 1.0\nspeed = 2.0\n\
+                [targets]\ncount = 2\nmean_interarrival = 5.0\n\
+                [game]\nstrategy = \"random_walk\"\nduration = 30.0\n";
+    let s = Scenario::from_toml_str(text, "strip").unwrap();
+    let (summary, _) = run(&s, 1);
+    assert_eq!(summary.distance_per_sensor, vec![0.0]);
+    assert!(summary.mean_p_track_k.is_sign_positive());
+}

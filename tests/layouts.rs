@@ -307,3 +307,33 @@ fn a_90_degree_spread_is_the_isotropic_measure() {
         p(2, None, &layout).to_bits()
     );
 }
+
+/// Placement's local optimum from the even grid (2 m cells, 120 × 256 lines
+/// to keep it quick), scored at the ranking resolution.
+fn placed_from_grid(k: u32, spread: Option<f64>) -> f64 {
+    let s = scenario(&text(2.0, k, (120, 256), spread, &grid_4x3()));
+    let mut backend = marcopolo::fields::cpu::CpuBackend::new();
+    let report = marcopolo::plan::placement::place(&s, &mut backend, 40).unwrap();
+    let layout: Layout = report
+        .positions
+        .iter()
+        .map(|p| (p.x as f64, p.y as f64))
+        .collect();
+    p(k, spread, &layout)
+}
+
+#[test]
+fn placement_beats_the_fixed_spread_layouts_at_k3() {
+    let grid = p(3, None, &grid_4x3());
+    let (ring, _) = best_ring(3, None);
+    let placed = placed_from_grid(3, None);
+    // Isotropic: 0.386 against 0.171 (grid) and 0.356 (best ring) at 360 × 1024.
+    assert_above(("place from grid", placed), ("grid", grid), 0.15);
+    assert_above(("place from grid", placed), ("best ring", ring), 0.0);
+    // North-south tracks (±10°): placement builds columns along them.
+    let placed = placed_from_grid(3, Some(10.0));
+    let (ring, _) = best_ring(3, Some(10.0));
+    let huddled = p(3, Some(10.0), &huddles(8.0, 1.0));
+    assert_above(("place from grid, ±10°", placed), ("best ring, ±10°", ring), 0.08);
+    assert_above(("place from grid, ±10°", placed), ("corner huddles, ±10°", huddled), 0.1);
+}

@@ -346,9 +346,13 @@ impl<'a> Game<'a> {
         self.summary.mean_capture_time =
             (!times.is_empty()).then(|| times.iter().sum::<f64>() / times.len() as f64);
         let n = self.coverage_samples.len().max(1) as f64;
-        self.summary.mean_p_track_k = self.coverage_samples.iter().map(|c| c.0).sum::<f64>() / n;
-        self.summary.mean_area_coverage =
-            self.coverage_samples.iter().map(|c| c.1).sum::<f64>() / n;
+        // Folded from +0.0: `sum()` starts at −0.0, which a run without map
+        // refreshes would report.
+        let mean = |f: fn(&(f64, f64)) -> f64| {
+            self.coverage_samples.iter().map(f).fold(0.0, |a, b| a + b) / n
+        };
+        self.summary.mean_p_track_k = mean(|c| c.0);
+        self.summary.mean_area_coverage = mean(|c| c.1);
         let k = self.scenario.coverage.k as usize;
         let mut per_target: BTreeMap<u64, usize> = BTreeMap::new();
         for &(_, target) in &self.detected {
