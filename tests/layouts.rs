@@ -334,6 +334,14 @@ fn placement_beats_the_fixed_spread_layouts_at_k3() {
     let placed = placed_from_grid(3, Some(10.0));
     let (ring, _) = best_ring(3, Some(10.0));
     let huddled = p(3, Some(10.0), &huddles(8.0, 1.0));
-    assert_above(("place from grid, ±10°", placed), ("best ring, ±10°", ring), 0.08);
-    assert_above(("place from grid, ±10°", placed), ("corner huddles, ±10°", huddled), 0.1);
+    assert_above(
+        ("place from grid, ±10°", placed),
+        ("best ring, ±10°", ring),
+        0.08,
+    );
+    assert_above(
+        ("place from grid, ±10°", placed),
+        ("corner huddles, ±10°", huddled),
+        0.1,
+    );
 }
