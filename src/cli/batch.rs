@@ -1,5 +1,11 @@
-//! `marcopolo batch` (Monte Carlo runs over seeds, sharded) and
-//! `marcopolo report` (statistics and a figure over batch outputs).
+//! `marcopolo batch` (Monte Carlo runs over seeds, sharded, resumable) and
+//! `marcopolo report` (statistics and a figure over batch outputs, in
+//! `report.rs`); the output file itself is `output.rs`.
+
+mod output;
+mod report;
+
+pub use report::run_report;
 
 use super::BackendArg;
 use anyhow::{bail, Context};
@@ -8,12 +14,14 @@ use marcopolo::fields::FieldBackend;
 use marcopolo::game::{Game, Summary};
 use marcopolo::stats::Estimate;
 use marcopolo::world::Scenario;
+use output::{Appender, Stamp};
 use rayon::prelude::*;
 use std::cell::RefCell;
-use std::fmt::Write as _;
-use std::io::{BufRead, Write};
+use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
 
 /// Arguments of `marcopolo batch`.
 #[derive(Debug, clap::Args)]
@@ -35,9 +43,14 @@ pub struct BatchArgs {
     /// Field backend of every run.
     #[arg(long, value_enum, default_value = "cpu")]
     pub backend: BackendArg,
-    /// Output: one JSON summary line per run, in seed order.
+    /// Output: one JSON summary line per run, written as each run finishes
+    /// and sorted into seed order when the batch completes.
     #[arg(long, value_name = "FILE.jsonl")]
     pub out: PathBuf,
+    /// Keep the runs `--out` already holds (same scenario and version, or an
+    /// error) and run only the missing seeds; a torn last line is cut away.
+    #[arg(long)]
+    pub resume: bool,
 }
 
 /// Arguments of `marcopolo report`.
@@ -52,6 +65,9 @@ pub struct ReportArgs {
     /// Print the table as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Accept inputs that mix scenarios (or versions) or repeat a seed.
+    #[arg(long)]
+    pub allow_mixed: bool,
 }
 
 pub(super) fn parse_seeds(text: &str) -> Result<(u64, u64), String> {
@@ -115,6 +131,29 @@ pub(super) fn run_games(
     jobs: Option<usize>,
     backend: BackendArg,
 ) -> anyhow::Result<Vec<anyhow::Result<Summary>>> {
+    let slots: Mutex<Vec<Option<anyhow::Result<Summary>>>> =
+        Mutex::new((0..work.len()).map(|_| None).collect());
+    run_games_each(work, jobs, backend, &|| false, &|i, r| {
+        slots.lock().expect("no panics while held")[i] = Some(r);
+    })?;
+    Ok(slots
+        .into_inner()
+        .expect("no panics while held")
+        .into_iter()
+        .map(|r| r.expect("every job ran"))
+        .collect())
+}
+
+/// [`run_games`], handing each result to `done(job index, result)` as it
+/// finishes (in completion order, from the pool's threads). A job whose turn
+/// comes once `stop()` is true is not started; runs in flight finish.
+fn run_games_each(
+    work: &[(&Scenario, u64)],
+    jobs: Option<usize>,
+    backend: BackendArg,
+    stop: &(dyn Fn() -> bool + Sync),
+    done: &(dyn Fn(usize, anyhow::Result<Summary>) + Sync),
+) -> anyhow::Result<()> {
     if let Some(0) = jobs {
         bail!("--jobs: must be at least 1");
     }
@@ -127,9 +166,13 @@ pub(super) fn run_games(
     bar.set_style(ProgressStyle::with_template(
         "{bar:40} {pos}/{len} runs, {elapsed} elapsed, eta {eta}",
     )?);
-    let results = pool.install(|| {
+    pool.install(|| {
         work.par_iter()
-            .map(|&(scenario, seed)| {
+            .enumerate()
+            .for_each(|(i, &(scenario, seed))| {
+                if stop() {
+                    return;
+                }
                 let summary = BACKEND.with(|cell| -> anyhow::Result<Summary> {
                     let mut slot = cell.borrow_mut();
                     if slot.as_ref().is_none_or(|(arg, _)| *arg != backend) {
@@ -140,12 +183,75 @@ pub(super) fn run_games(
                     Ok(game.run()?.0)
                 });
                 bar.inc(1);
-                summary.with_context(|| format!("seed {seed}"))
+                done(i, summary.with_context(|| format!("seed {seed}")));
             })
-            .collect()
     });
     bar.finish_and_clear();
-    Ok(results)
+    Ok(())
+}
+
+/// What the runs of a batch have given so far.
+struct Progress {
+    out: Appender,
+    /// Seeds of the batch written to the file (before and during this run).
+    done: usize,
+    sim_time: f64,
+    ran: usize,
+    /// The first failures (a run's or a write's), with their seeds.
+    errors: Vec<(u64, anyhow::Error)>,
+}
+
+/// The seeds the file already holds, after checking that every line is this
+/// scenario's; cuts a torn last line away.
+fn resume_from(args: &BatchArgs, stamp: &Stamp) -> anyhow::Result<(Appender, BTreeSet<u64>)> {
+    let path = &args.out;
+    if !path.exists() {
+        eprintln!("{}: nothing to resume, starting the batch", path.display());
+        return Ok((Appender::create(path)?, BTreeSet::new()));
+    }
+    let contents = output::read(path, true)?;
+    let mut held = BTreeSet::new();
+    for r in &contents.records {
+        let at = format!("{}:{}", path.display(), r.line);
+        match &r.stamp {
+            None => bail!(
+                "--resume: {at} has no scenario_hash (written before batches were stamped), \
+                 so it cannot be checked against {}; run without --resume to replace the file, \
+                 or choose another --out",
+                args.scenario.display()
+            ),
+            Some(s) if s.scenario_hash != stamp.scenario_hash => bail!(
+                "--resume: {at} belongs to another scenario: its scenario_hash is {}, \
+                 {} has {}; run without --resume to replace the file, or choose another --out",
+                s.scenario_hash,
+                args.scenario.display(),
+                stamp.scenario_hash
+            ),
+            Some(s) if s.version != stamp.version => bail!(
+                "--resume: {at} was written by marcopolo {}, this is marcopolo {}; \
+                 run without --resume to replace the file, or choose another --out",
+                s.version,
+                stamp.version
+            ),
+            Some(_) => {}
+        }
+        if !held.insert(r.summary.seed) {
+            bail!(
+                "--resume: {} holds seed {} twice (line {} again); remove one",
+                path.display(),
+                r.summary.seed,
+                r.line
+            );
+        }
+    }
+    if let Some(line) = contents.torn {
+        eprintln!(
+            "{}:{line}: torn last line (an interrupted write) cut away; its seed runs again",
+            path.display()
+        );
+    }
+    let out = Appender::resume(path, contents.good_len, contents.missing_newline)?;
+    Ok((out, held))
 }
 
 pub fn run_batch(args: BatchArgs) -> anyhow::Result<ExitCode> {
@@ -157,27 +263,99 @@ pub fn run_batch(args: BatchArgs) -> anyhow::Result<ExitCode> {
         .filter(|(i, _)| args.shard.is_none_or(|(k, n)| *i as u64 % n == k))
         .map(|(_, s)| s)
         .collect();
-    let started = std::time::Instant::now();
-    let work: Vec<(&Scenario, u64)> = seeds.iter().map(|&s| (&scenario, s)).collect();
-    let results = run_games(&work, args.jobs, args.backend)?;
-    let mut out = std::io::BufWriter::new(
-        std::fs::File::create(&args.out)
-            .with_context(|| format!("cannot create {}", args.out.display()))?,
-    );
-    let mut sim_time = 0.0;
-    for r in results {
-        let summary = r?;
-        sim_time += summary.sim_time;
-        serde_json::to_writer(&mut out, &summary)?;
-        out.write_all(b"\n")?;
+    if let Some(0) = args.jobs {
+        bail!("--jobs: must be at least 1");
     }
-    out.flush()?;
+    // A bad backend choice fails before the file is touched.
+    args.backend.open()?;
+    let stamp = Stamp::of(&scenario);
+    let (out, held) = if args.resume {
+        resume_from(&args, &stamp)?
+    } else {
+        (Appender::create(&args.out)?, BTreeSet::new())
+    };
+    let todo: Vec<u64> = seeds
+        .iter()
+        .copied()
+        .filter(|s| !held.contains(s))
+        .collect();
+    if args.resume && !held.is_empty() {
+        let wanted: BTreeSet<u64> = seeds.iter().copied().collect();
+        let outside = held.iter().filter(|s| !wanted.contains(s)).count();
+        eprintln!(
+            "resuming {}: {} of {} seeds done, {} to run{}",
+            args.out.display(),
+            seeds.len() - todo.len(),
+            seeds.len(),
+            todo.len(),
+            if outside > 0 {
+                format!(" ({outside} lines with seeds outside this batch kept)")
+            } else {
+                String::new()
+            }
+        );
+    }
+    output::stop::install();
+    let failed = AtomicBool::new(false);
+    let progress = Mutex::new(Progress {
+        out,
+        done: seeds.len() - todo.len(),
+        sim_time: 0.0,
+        ran: 0,
+        errors: Vec::new(),
+    });
+    let started = std::time::Instant::now();
+    let work: Vec<(&Scenario, u64)> = todo.iter().map(|&s| (&scenario, s)).collect();
+    let stop = || failed.load(Ordering::SeqCst) || output::stop::requested().is_some();
+    let done = |i: usize, r: anyhow::Result<Summary>| {
+        let mut p = progress.lock().expect("no panics while held");
+        let seed = work[i].1;
+        let written = r.and_then(|summary| {
+            let text = output::line(&summary, &stamp)?;
+            p.out
+                .append(&text)
+                .with_context(|| format!("cannot write {}", args.out.display()))?;
+            Ok(summary.sim_time)
+        });
+        match written {
+            Ok(t) => {
+                p.done += 1;
+                p.ran += 1;
+                p.sim_time += t;
+            }
+            Err(e) => {
+                failed.store(true, Ordering::SeqCst);
+                p.errors.push((seed, e));
+            }
+        }
+    };
+    run_games_each(&work, args.jobs, args.backend, &stop, &done)?;
+    let p = progress.into_inner().expect("no panics while held");
+    let tally = format!(
+        "{} of {} seeds done in {}",
+        p.done,
+        seeds.len(),
+        args.out.display()
+    );
+    if let Some((_, e)) = p.errors.into_iter().min_by_key(|(seed, _)| *seed) {
+        return Err(e.context(format!("{tally}; `--resume` runs the rest")));
+    }
+    if let Some(sig) = output::stop::requested() {
+        if p.done < seeds.len() {
+            eprintln!(
+                "stopped by {}: {tally}; `--resume` runs the rest",
+                output::stop::name(sig)
+            );
+            return Ok(ExitCode::from((128 + sig).clamp(1, 255) as u8));
+        }
+    }
+    output::sort_by_seed(&args.out)?;
     let wall = started.elapsed().as_secs_f64();
     eprintln!(
         "{} runs in {wall:.2} s: {:.1} runs per minute, {:.0}× real time overall; wrote {}",
-        seeds.len(),
-        seeds.len() as f64 / wall * 60.0,
-        sim_time / wall,
+        p.ran,
+        p.ran as f64 / wall * 60.0,
+        p.sim_time / wall,
         args.out.display()
     );
     Ok(ExitCode::SUCCESS)
@@ -335,161 +513,3 @@ pub(super) const NOTE_INTERVALS: &str = "Intervals: 95% of the mean, Student's t
 pub(super) const NOTE_SHARES: &str = "Shares are of the targets that entered (investigation success: of the investigations launched); a run with none gives no value.";
 /// See [`NOTE_INTERVALS`].
 pub(super) const NOTE_MEANS: &str = "Time to capture and distance per sensor: the mean over runs of each run's mean (its captures, its sensors), not pooled; a run without captures gives no time.";
-
-fn read_summaries(files: &[PathBuf]) -> anyhow::Result<Vec<Summary>> {
-    let mut all = Vec::new();
-    for path in files {
-        let file =
-            std::fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
-        for (i, line) in std::io::BufReader::new(file).lines().enumerate() {
-            let line = line?;
-            if line.trim().is_empty() {
-                continue;
-            }
-            let s: Summary = serde_json::from_str(&line)
-                .with_context(|| format!("{}:{}: not a run summary", path.display(), i + 1))?;
-            all.push(s);
-        }
-    }
-    if all.is_empty() {
-        bail!(
-            "no run summaries in {}",
-            files
-                .iter()
-                .map(|f| f.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-    }
-    Ok(all)
-}
-
-/// A report row as JSON: the estimate's keys, and `std`, `ci_low` and
-/// `ci_high` as before (`null` where n = 1).
-fn report_json(e: Option<Estimate>) -> serde_json::Value {
-    let Some(e) = e else {
-        return serde_json::Value::Null;
-    };
-    let mut v = serde_json::to_value(e).unwrap_or_default();
-    if let Some(map) = v.as_object_mut() {
-        map.insert("std".into(), serde_json::json!(e.sd));
-        map.insert("ci_low".into(), serde_json::json!(e.lo));
-        map.insert("ci_high".into(), serde_json::json!(e.hi));
-    }
-    v
-}
-
-pub fn run_report(args: ReportArgs) -> anyhow::Result<ExitCode> {
-    if let Some(path) = &args.png {
-        marcopolo::render::check_extension(path)?;
-    }
-    let runs = read_summaries(&args.files)?;
-    let rows: Vec<(&Metric, Option<Estimate>)> = METRICS
-        .iter()
-        .map(|m| {
-            let values: Vec<Option<f64>> = runs.iter().map(m.value).collect();
-            Ok((m, estimate(&values, m.name)?))
-        })
-        .collect::<anyhow::Result<_>>()?;
-    let notes = [NOTE_INTERVALS, NOTE_SHARES, NOTE_MEANS];
-    if args.json {
-        let table: serde_json::Map<String, serde_json::Value> = rows
-            .iter()
-            .map(|(m, e)| (m.name.to_string(), report_json(*e)))
-            .collect();
-        println!(
-            "{}",
-            serde_json::json!({ "runs": runs.len(), "metrics": table, "notes": notes })
-        );
-    } else {
-        println!("{} runs", runs.len());
-        println!("| metric | n | mean | std | 95% interval of the mean |");
-        println!("|---|---|---|---|---|");
-        for (m, e) in &rows {
-            let d = m.decimals.max(4);
-            match e {
-                Some(e) => match (e.sd, e.lo, e.hi) {
-                    (Some(sd), Some(lo), Some(hi)) => println!(
-                        "| {} | {} | {:.d$} | {sd:.d$} | [{lo:.d$}, {hi:.d$}] |",
-                        m.name, e.n, e.mean
-                    ),
-                    _ => println!(
-                        "| {} | {} | {:.d$} | – | none (n = 1) |",
-                        m.name, e.n, e.mean
-                    ),
-                },
-                None => println!("| {} | 0 | – | – | – |", m.name),
-            }
-        }
-        println!();
-        for note in notes {
-            println!("{note}");
-        }
-    }
-    if let Some(path) = &args.png {
-        let rates: Vec<f64> = runs
-            .iter()
-            .filter_map(|s| share(s.targets_captured, s.targets_entered))
-            .collect();
-        let times: Vec<f64> = runs
-            .iter()
-            .flat_map(|s| s.capture_times.iter().copied())
-            .collect();
-        let svg = figure(&rates, &times);
-        if path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("png"))
-        {
-            std::fs::write(path, marcopolo::render::png(&svg, 1000)?)?;
-        } else {
-            std::fs::write(path, svg)?;
-        }
-    }
-    Ok(ExitCode::SUCCESS)
-}
-
-/// Two histograms side by side: capture rate per run, and time to capture.
-fn figure(rates: &[f64], times: &[f64]) -> String {
-    let mut out = String::from(
-        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 200 80" width="1000" height="400"><rect width="200" height="80" fill="white"/>"#,
-    );
-    let mut panel = |x0: f64, values: &[f64], lo: f64, hi: f64, colour: &str| {
-        let bins = 10;
-        let mut counts = vec![0usize; bins];
-        for &v in values {
-            let b = (((v - lo) / (hi - lo).max(1e-9)) * bins as f64)
-                .floor()
-                .clamp(0.0, (bins - 1) as f64) as usize;
-            counts[b] += 1;
-        }
-        let top = *counts.iter().max().unwrap_or(&1).max(&1) as f64;
-        let _ = write!(
-            out,
-            r#"<line x1="{x0}" y1="70" x2="{}" y2="70" stroke="black" stroke-width="0.4"/>"#,
-            x0 + 80.0
-        );
-        let _ = write!(
-            out,
-            r#"<line x1="{x0}" y1="10" x2="{x0}" y2="70" stroke="black" stroke-width="0.4"/>"#
-        );
-        for (i, &c) in counts.iter().enumerate() {
-            let h = 60.0 * c as f64 / top;
-            let _ = write!(
-                out,
-                r#"<rect x="{:.2}" y="{:.2}" width="7.6" height="{h:.2}" fill="{colour}"/>"#,
-                x0 + 0.2 + i as f64 * 8.0,
-                70.0 - h
-            );
-        }
-    };
-    panel(10.0, rates, 0.0, 1.0, "seagreen");
-    let t_max = times.iter().copied().fold(1.0f64, f64::max);
-    panel(110.0, times, 0.0, t_max, "steelblue");
-    out.push_str(r#"<text x="10" y="78" font-size="4">capture rate per run (0 to 1)</text>"#);
-    let _ = write!(
-        out,
-        r#"<text x="110" y="78" font-size="4">time to capture (0 to {t_max:.0} s)</text>"#
-    );
-    out.push_str("</svg>\n");
-    out
-}
