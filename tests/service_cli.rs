@@ -170,6 +170,34 @@ fn sim_through_the_server_is_the_in_process_run_with_every_plan_served() {
 }
 
 #[test]
+fn batch_through_the_server_writes_the_in_process_lines() {
+    let server = Server::spawn(&[]);
+    let dir = tempfile::tempdir().unwrap();
+    let batch = |out: &std::path::Path, extra: &[&str]| {
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_marcopolo"))
+            .args(["batch", FIGURE2, "--seeds", "3..6", "--jobs", "2", "--out"])
+            .arg(out)
+            .args(extra)
+            .status()
+            .unwrap();
+        assert!(status.success(), "batch {extra:?}");
+        std::fs::read_to_string(out).unwrap()
+    };
+    let served = batch(&dir.path().join("served.jsonl"), &["--server", &server.url]);
+    let local = batch(&dir.path().join("local.jsonl"), &[]);
+    assert_eq!(served.lines().count(), 3);
+    assert!(
+        served == local,
+        "the served batch differs:\n{served}\n{local}"
+    );
+    let log = server.stop();
+    assert!(
+        !requests(&log, "Deploy").is_empty(),
+        "no Deploy reached the server"
+    );
+}
+
+#[test]
 fn a_request_in_flight_when_sigterm_arrives_completes() {
     let server = Server::spawn(&[]);
     let runtime = tokio::runtime::Builder::new_multi_thread()

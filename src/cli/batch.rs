@@ -43,6 +43,10 @@ pub struct BatchArgs {
     /// Field backend of every run.
     #[arg(long, value_enum, default_value = "cpu")]
     pub backend: BackendArg,
+    /// Compute every run's fields, routes and deployments on a marcopolo
+    /// server instead (e.g. http://127.0.0.1:50051), as `sim --server` does.
+    #[arg(long, value_name = "URL", conflicts_with = "backend")]
+    pub server: Option<String>,
     /// Output: one JSON summary line per run, written as each run finishes
     /// and sorted into seed order when the batch completes.
     #[arg(long, value_name = "FILE.jsonl")]
@@ -133,7 +137,7 @@ pub(super) fn run_games(
 ) -> anyhow::Result<Vec<anyhow::Result<Summary>>> {
     let slots: Mutex<Vec<Option<anyhow::Result<Summary>>>> =
         Mutex::new((0..work.len()).map(|_| None).collect());
-    run_games_each(work, jobs, backend, &|| false, &|i, r| {
+    run_games_each(work, jobs, backend, None, &|| false, &|i, r| {
         slots.lock().expect("no panics while held")[i] = Some(r);
     })?;
     Ok(slots
@@ -147,10 +151,13 @@ pub(super) fn run_games(
 /// [`run_games`], handing each result to `done(job index, result)` as it
 /// finishes (in completion order, from the pool's threads). A job whose turn
 /// comes once `stop()` is true is not started; runs in flight finish.
+/// With `server`, every run plans on that marcopolo server (one connection
+/// per run) and `backend` is not used.
 fn run_games_each(
     work: &[(&Scenario, u64)],
     jobs: Option<usize>,
     backend: BackendArg,
+    server: Option<&str>,
     stop: &(dyn Fn() -> bool + Sync),
     done: &(dyn Fn(usize, anyhow::Result<Summary>) + Sync),
 ) -> anyhow::Result<()> {
@@ -158,7 +165,9 @@ fn run_games_each(
         bail!("--jobs: must be at least 1");
     }
     // Fail on a bad backend choice before starting the pool.
-    backend.open()?;
+    if server.is_none() {
+        backend.open()?;
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.unwrap_or(0))
         .build()?;
@@ -173,15 +182,25 @@ fn run_games_each(
                 if stop() {
                     return;
                 }
-                let summary = BACKEND.with(|cell| -> anyhow::Result<Summary> {
-                    let mut slot = cell.borrow_mut();
-                    if slot.as_ref().is_none_or(|(arg, _)| *arg != backend) {
-                        *slot = Some((backend, backend.open()?));
-                    }
-                    let (_, opened) = slot.as_mut().expect("just opened");
-                    let game = Game::new(scenario, opened.as_mut(), seed, None)?;
-                    Ok(game.run()?.0)
-                });
+                let served = |url: &str| -> anyhow::Result<Summary> {
+                    let planner = marcopolo::service::RemoteBackend::connect(url, scenario)?;
+                    Ok(Game::with_planner(scenario, Box::new(planner), seed, None)?
+                        .run()?
+                        .0)
+                };
+                let summary = if let Some(url) = server {
+                    served(url)
+                } else {
+                    BACKEND.with(|cell| -> anyhow::Result<Summary> {
+                        let mut slot = cell.borrow_mut();
+                        if slot.as_ref().is_none_or(|(arg, _)| *arg != backend) {
+                            *slot = Some((backend, backend.open()?));
+                        }
+                        let (_, opened) = slot.as_mut().expect("just opened");
+                        let game = Game::new(scenario, opened.as_mut(), seed, None)?;
+                        Ok(game.run()?.0)
+                    })
+                };
                 bar.inc(1);
                 done(i, summary.with_context(|| format!("seed {seed}")));
             })
@@ -267,7 +286,9 @@ pub fn run_batch(args: BatchArgs) -> anyhow::Result<ExitCode> {
         bail!("--jobs: must be at least 1");
     }
     // A bad backend choice fails before the file is touched.
-    args.backend.open()?;
+    if args.server.is_none() {
+        args.backend.open()?;
+    }
     let stamp = Stamp::of(&scenario);
     let (out, held) = if args.resume {
         resume_from(&args, &stamp)?
@@ -329,7 +350,14 @@ pub fn run_batch(args: BatchArgs) -> anyhow::Result<ExitCode> {
             }
         }
     };
-    run_games_each(&work, args.jobs, args.backend, &stop, &done)?;
+    run_games_each(
+        &work,
+        args.jobs,
+        args.backend,
+        args.server.as_deref(),
+        &stop,
+        &done,
+    )?;
     let p = progress.into_inner().expect("no panics while held");
     let tally = format!(
         "{} of {} seeds done in {}",
