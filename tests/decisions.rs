@@ -291,3 +291,20 @@ fn area_coverage_of_one_disc_is_its_share_of_the_square() {
         "{got} vs {expected}"
     );
 }
+
+#[test]
+fn a_cone_near_90_degrees_is_swept_within_the_grid() {
+    let s = scenario(&deployment_world(""));
+    let (grid, problem, _) = cpu_fields(&s);
+    let cone = problem.tracks[0];
+    let shape = ConeShape {
+        half_angle: 89.99f32.to_radians(),
+        ..problem.cone_shape(5.0)
+    };
+    let points = sweep_waypoints(&grid, SensorKind::Ugv, &cone, &shape, 2.0, 1.0, 1.0e4);
+    assert!(points.len() >= 4, "{points:?}");
+    for p in &points {
+        let cell = grid.shape.cell_at(*p).expect("inside the grid");
+        assert!(grid.is_free(SensorKind::Ugv, cell), "{p}");
+    }
+}

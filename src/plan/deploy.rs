@@ -252,7 +252,8 @@ fn investigation_bid(
         (!v.is_nan() && v > epsilon && ctx.grid.is_free(sensor.kind, cell))
             .then(|| target_time_to(&cone, shape.centre_of(cell), now))
     };
-    let latest = (0..cells_of(ctx))
+    let cells = ctx.grid.shape.len();
+    let latest = (0..cells)
         .filter_map(deadline)
         .fold(f32::NEG_INFINITY, f32::max);
     if latest <= 0.0 {
@@ -262,7 +263,7 @@ fn investigation_bid(
     // A path of cost c is at least c / max_cost_per_length long, so past this
     // cost no cell is reached in time (with a margin for f32 rounding).
     let cost_bound = rewards.max_cost_per_length() * sensor.speed * latest * 1.001;
-    let mut path_reward = vec![0f32; cells_of(ctx)];
+    let mut path_reward = vec![0f32; cells];
     let mut best: Option<(f32, usize)> = None;
     search.explore(ctx.grid, sensor.kind, start, &rewards, |closed| {
         if closed.cost > cost_bound {
@@ -298,10 +299,6 @@ fn investigation_bid(
         .path_to_closed(ctx.grid, goal)
         .expect("the best goal was closed by this search");
     Ok(Bid::Path { path, reward })
-}
-
-fn cells_of(ctx: &PlanContext<'_>) -> usize {
-    ctx.grid.shape.len()
 }
 
 /// The sweep inside a C-target (SPEC §6): legs orthogonal to the bisector,
@@ -340,14 +337,15 @@ pub fn sweep_waypoints(
         let leg: Vec<Vec2> = if reach <= 0.0 {
             Some(at(0.0, y)).filter(|p| free(*p)).into_iter().collect()
         } else {
+            // A cone wider than the grid (β near 90°) is cut to the grid's
+            // diagonal; then sample at half a cell: the first and last free
+            // samples.
+            let reach = reach.min(grid_diagonal);
             let (x0, x1) = if rightwards {
                 (-reach, reach)
             } else {
                 (reach, -reach)
             };
-            // Sample at half a cell: the first and last free samples. A cone
-            // wider than the grid (β near 90°) is cut to the grid's diagonal.
-            let reach = reach.min(grid_diagonal);
             let samples = ((2.0 * reach) / (0.5 * grid.shape.cell)).ceil().max(1.0) as usize;
             let points = (0..=samples).map(|s| at(x0 + (x1 - x0) * s as f32 / samples as f32, y));
             let mut inside = points.filter(|p| free(*p));
