@@ -135,6 +135,11 @@ pub(super) fn run_games(
     jobs: Option<usize>,
     backend: BackendArg,
 ) -> anyhow::Result<Vec<anyhow::Result<Summary>>> {
+    if let Some(0) = jobs {
+        bail!("--jobs: must be at least 1");
+    }
+    // Fail on a bad backend choice before starting the pool.
+    backend.open()?;
     let slots: Mutex<Vec<Option<anyhow::Result<Summary>>>> =
         Mutex::new((0..work.len()).map(|_| None).collect());
     run_games_each(work, jobs, backend, None, &|| false, &|i, r| {
@@ -152,7 +157,8 @@ pub(super) fn run_games(
 /// finishes (in completion order, from the pool's threads). A job whose turn
 /// comes once `stop()` is true is not started; runs in flight finish.
 /// With `server`, every run plans on that marcopolo server (one connection
-/// per run) and `backend` is not used.
+/// per run) and `backend` is not used. The callers check `jobs` and the
+/// backend choice first.
 fn run_games_each(
     work: &[(&Scenario, u64)],
     jobs: Option<usize>,
@@ -161,13 +167,6 @@ fn run_games_each(
     stop: &(dyn Fn() -> bool + Sync),
     done: &(dyn Fn(usize, anyhow::Result<Summary>) + Sync),
 ) -> anyhow::Result<()> {
-    if let Some(0) = jobs {
-        bail!("--jobs: must be at least 1");
-    }
-    // Fail on a bad backend choice before starting the pool.
-    if server.is_none() {
-        backend.open()?;
-    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.unwrap_or(0))
         .build()?;

@@ -153,6 +153,9 @@ fn free_heading(world: &World, state: &TargetState, velocity: Vec2, dt: f64) -> 
 /// drawn.
 pub(super) fn draw_targets(scenario: &Scenario, rng: &mut ChaCha8Rng) -> Vec<TargetAgent> {
     let params = &scenario.game.targets;
+    if params.count == 0 {
+        return Vec::new();
+    }
     let computed;
     let entry = if params.entry.is_empty() {
         let world = &scenario.world;
@@ -162,9 +165,7 @@ pub(super) fn draw_targets(scenario: &Scenario, rng: &mut ChaCha8Rng) -> Vec<Tar
         &params.entry
     };
     if entry.is_empty() {
-        if params.count > 0 {
-            tracing::warn!("no point of the area's boundary lets a target enter: no targets");
-        }
+        tracing::warn!("no point of the area's boundary lets a target enter: no targets");
         return Vec::new();
     }
     let total = entry.total_length();

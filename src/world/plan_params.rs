@@ -141,37 +141,17 @@ pub(super) struct InvestigationFile {
 /// in f32, and beyond this a long path's cost could overflow to infinity.
 pub const MAX_WEIGHT: f64 = 1e6;
 
-fn weight(
-    field: &str,
-    value: Option<f64>,
-    default: f32,
-    zero_ok: bool,
-) -> Result<f32, ScenarioError> {
+fn non_negative(field: &str, value: Option<f64>, default: f32) -> Result<f32, ScenarioError> {
     let Some(v) = value else { return Ok(default) };
     let v = finite(field, v)?;
-    let ok = if zero_ok { v >= 0.0 } else { v > 0.0 };
-    if !ok || v > MAX_WEIGHT {
+    if !(0.0..=MAX_WEIGHT).contains(&v) {
         return Err(ScenarioError::OutOfRange {
             field: field.into(),
             value: v,
-            expected: if zero_ok {
-                "a weight in [0, 1e6]"
-            } else {
-                "a weight in (0, 1e6]"
-            },
+            expected: "a weight in [0, 1e6]",
         });
     }
     Ok(v as f32)
-}
-
-fn non_negative(field: &str, value: Option<f64>, default: f32) -> Result<f32, ScenarioError> {
-    weight(field, value, default, true)
-}
-
-/// A per-metre weight: a positive normal f32, at most [`MAX_WEIGHT`].
-fn distance_weight(field: &str, value: Option<f64>, default: f32) -> Result<f32, ScenarioError> {
-    let Some(v) = value else { return Ok(default) };
-    weight(field, Some(positive(field, v)? as f64), default, false)
 }
 
 pub(super) fn validate(
@@ -180,20 +160,21 @@ pub(super) fn validate(
     investigation: &InvestigationFile,
 ) -> Result<PlanParams, ScenarioError> {
     let d = PlanParams::default();
+    let optional_positive = |field: &str, v: Option<f64>, default: f32| match v {
+        Some(v) => positive(field, v),
+        None => Ok(default),
+    };
     let weights = RewardWeights {
         w_r: non_negative("reward.w_r", reward.w_r, d.reward.w_r)?,
         w_s: non_negative("reward.w_s", reward.w_s, d.reward.w_s)?,
-        // Positive: w_d·distance is the A* heuristic, and a normal f32.
-        w_d: distance_weight("reward.w_d", reward.w_d, d.reward.w_d)?,
-        w_d_pursuit: distance_weight(
+        // Positive, at most 1e6 and a normal f32: w_d·distance is the A*
+        // heuristic.
+        w_d: optional_positive("reward.w_d", reward.w_d, d.reward.w_d)?,
+        w_d_pursuit: optional_positive(
             "reward.w_d_pursuit",
             reward.w_d_pursuit,
             d.reward.w_d_pursuit,
         )?,
-    };
-    let optional_positive = |field: &str, v: Option<f64>, default: f32| match v {
-        Some(v) => positive(field, v),
-        None => Ok(default),
     };
     Ok(PlanParams {
         reward: weights,

@@ -344,14 +344,14 @@ impl ScenarioFile {
         // scenario without targets (every gRPC snapshot) needs none.
         if game.targets.count > 0 {
             game.targets.entry = EntryStretches::compute(&area, &obstacles);
-        }
-        if game.targets.count > 0 && game.targets.entry.is_empty() {
-            let offset = game.targets.entry.offset();
-            return Err(ScenarioError::NoEntry {
-                count: game.targets.count,
-                // Three significant digits are enough to say how far inward.
-                offset: format!("{offset:.2e}").parse().unwrap_or(offset),
-            });
+            if game.targets.entry.is_empty() {
+                let offset = game.targets.entry.offset();
+                return Err(ScenarioError::NoEntry {
+                    count: game.targets.count,
+                    // Three significant digits are enough to say how far inward.
+                    offset: format!("{offset:.2e}").parse().unwrap_or(offset),
+                });
+            }
         }
         let world = World {
             area,
