@@ -125,7 +125,7 @@ fn physical_rules_hold_over_many_runs() {
         let mut backend = CpuBackend::new();
         let mut trace = Vec::new();
         let mut game = Game::new(&s, &mut backend, seed, Some(&mut trace)).unwrap();
-        while game.time() < s.game.game.duration {
+        while game.time() < s.game.duration {
             game.step().unwrap();
             for t in game.targets() {
                 if matches!(t.mode, TargetMode::Active | TargetMode::AvoidingObstacles) {
@@ -207,7 +207,7 @@ fn total_captures(
     seeds: std::ops::Range<u64>,
 ) -> (u32, u32) {
     let mut s = s.clone();
-    s.game.game.strategy = strategy;
+    s.game.strategy = strategy;
     seeds.map(|seed| run(&s, seed).0).fold((0, 0), |(c, e), r| {
         (c + r.targets_captured, e + r.targets_entered)
     })
@@ -241,7 +241,7 @@ fn a_random_walk_captures_more_but_only_by_chance() {
     let s = figure2();
     let seeds = 100..120;
     let mut walk_scenario = s.clone();
-    walk_scenario.game.game.strategy = SensorStrategy::RandomWalk;
+    walk_scenario.game.strategy = SensorStrategy::RandomWalk;
     let planned: Vec<Summary> = seeds.clone().map(|seed| run(&s, seed).0).collect();
     let walked: Vec<Summary> = seeds.map(|seed| run(&walk_scenario, seed).0).collect();
     let total = |runs: &[Summary], f: fn(&Summary) -> u32| runs.iter().map(f).sum::<u32>();
@@ -352,7 +352,7 @@ fn the_observed_capture_rule_spares_targets_seen_fewer_than_k_times() {
     // Standing still, "any" captures whatever walks into a UGV; "observed" nothing
     // that nobody saw k times.
     let mut still = figure2();
-    still.game.game.strategy = SensorStrategy::Static;
+    still.game.strategy = SensorStrategy::Static;
     let (any, _) = total_captures(&still, SensorStrategy::Static, 0..20);
     still.plan.pursuit.capture = marcopolo::world::CaptureRule::Observed;
     let (observed, _) = total_captures(&still, SensorStrategy::Static, 0..20);
@@ -365,7 +365,7 @@ fn deployed_sensors_move_even_from_a_cell_centre() {
     // Placement leaves every sensor exactly on a cell centre, the first
     // point of any route it is given: that point must not hold it forever.
     let mut s = figure2();
-    s.game.game.initial_placement = true;
+    s.game.initial_placement = true;
     let mut deployed = 0;
     for seed in 1..4 {
         let (summary, trace) = run(&s, seed);

@@ -669,7 +669,7 @@ fn targets_enter_only_where_the_boundary_is_free() {
          [[obstacles]]\npolygon = [[0.0, 20.0], [10.0, 20.0], [10.0, 40.0], [0.0, 40.0]]\n"
     );
     let s = Scenario::from_toml_str(&text, "one door").unwrap();
-    let entry = &s.game.targets.entry;
+    let entry = &s.targets.entry;
     assert_eq!(entry.stretches().len(), 1);
     assert!((entry.total_length() - 20.0).abs() < 1e-3, "{entry:?}");
     let mut backend = CpuBackend::new();

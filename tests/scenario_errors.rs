@@ -334,7 +334,7 @@ fn an_obstacle_equal_to_the_area_leaves_targets_nowhere_to_enter() {
     assert_mentions(&msg, &["targets", "boundary", "enter", "targets.count = 0"]);
     // Without targets the same world is fine.
     let s = Scenario::from_toml_str(&format!("{text}\n[targets]\ncount = 0\n"), "ok").unwrap();
-    assert!(s.game.targets.entry.is_empty());
+    assert!(s.targets.entry.is_empty());
 }
 
 #[test]
@@ -368,21 +368,14 @@ count = 3
         "[[0.0, 0.0], [100.0, 0.0], [100.0, 0.01], [0.0, 0.01]]",
     );
     let s = Scenario::from_toml_str(&strip, "strip").unwrap();
-    let ends: Vec<usize> = s
-        .game
-        .targets
-        .entry
-        .stretches()
-        .iter()
-        .map(|x| x.edge)
-        .collect();
+    let ends: Vec<usize> = s.targets.entry.stretches().iter().map(|x| x.edge).collect();
     assert_eq!(ends, [1, 3]);
 }
 
 #[test]
 fn the_validated_scenario_carries_its_entry_stretches() {
     let s = Scenario::from_toml_str(GOOD, "good").unwrap();
-    let entry = &s.game.targets.entry;
+    let entry = &s.targets.entry;
     assert_eq!(entry.stretches().len(), 4);
     assert!((entry.total_length() - 400.0).abs() < 1e-6);
     // δ = diagonal / 4000.

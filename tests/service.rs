@@ -390,8 +390,8 @@ fn a_snapshot_whose_boundary_no_target_could_enter_is_still_valid() {
     snap.area = Some(hull.clone());
     snap.obstacles = vec![hull];
     let s = marcopolo::service::scenario_from_snapshot(&snap, &Limits::default()).unwrap();
-    assert_eq!(s.game.targets.count, 0);
-    assert!(s.game.targets.entry.is_empty());
+    assert_eq!(s.targets.count, 0);
+    assert!(s.targets.entry.is_empty());
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

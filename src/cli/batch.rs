@@ -114,10 +114,7 @@ pub(super) fn seed_range(
 ) -> anyhow::Result<(u64, u64)> {
     Ok(match (runs, seeds) {
         (Some(0), _) => bail!("--runs: must be at least 1"),
-        (Some(n), None) => (
-            scenario.game.game.seed,
-            scenario.game.game.seed.saturating_add(n),
-        ),
+        (Some(n), None) => (scenario.game.seed, scenario.game.seed.saturating_add(n)),
         (None, Some(range)) => range,
         (None, None) => bail!("give --runs N or --seeds A..B"),
         (Some(_), Some(_)) => bail!("give --runs N or --seeds A..B, not both"),

@@ -48,7 +48,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
     if let Some(path) = &args.render {
         marcopolo::render::check_extension(path)?;
     }
-    let seed = args.seed.unwrap_or(scenario.game.game.seed);
+    let seed = args.seed.unwrap_or(scenario.game.seed);
     // Everything the game computes comes from its planner: here, or the server.
     let planner: Box<dyn Planner> = match &args.server {
         Some(url) => Box::new(marcopolo::service::RemoteBackend::connect(url, &scenario)?),

@@ -146,7 +146,7 @@ impl Game<'_> {
                 self.investigator.retain(|_, s| *s != j);
                 let s = &mut self.sensors[j];
                 s.task = Task::Pursue { target };
-                s.task_until = now + self.scenario.game.game.pursuit_timeout;
+                s.task_until = now + self.scenario.game.pursuit_timeout;
                 s.route = a.path.iter().copied().collect();
                 // The path leads to the first waypoint.
                 s.goals = a.waypoints.iter().skip(1).copied().collect();

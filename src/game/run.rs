@@ -141,7 +141,7 @@ impl<'a> Game<'a> {
     ) -> Result<Game<'a>, GameError> {
         let grid = CellGrid::new(scenario);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let setup = &scenario.game;
+        let setup = scenario;
         let mut positions: Vec<Vec2> = scenario.world.sensors.iter().map(|s| s.position).collect();
         if setup.game.initial_placement {
             let report = crate::plan::placement::place(scenario, planner.backend(), 20)?;
@@ -245,8 +245,8 @@ impl<'a> Game<'a> {
         let header = Record::Header {
             version: TRACE_VERSION,
             seed,
-            dt: self.scenario.game.game.dt,
-            duration: self.scenario.game.game.duration,
+            dt: self.scenario.game.dt,
+            duration: self.scenario.game.duration,
             k: self.scenario.coverage.k,
             strategy: self.summary.strategy.clone(),
             area: poly(&world.area),
@@ -330,7 +330,7 @@ impl<'a> Game<'a> {
 
     /// Runs to the scenario's duration and returns the summary.
     pub fn run(mut self) -> Result<(Summary, FinalState), GameError> {
-        while self.t + 1e-9 < self.scenario.game.game.duration {
+        while self.t + 1e-9 < self.scenario.game.duration {
             self.step()?;
         }
         self.finish()
@@ -390,13 +390,13 @@ impl<'a> Game<'a> {
 
     /// One step of Figure 3.
     pub fn step(&mut self) -> Result<(), GameError> {
-        let dt = self.scenario.game.game.dt;
+        let dt = self.scenario.game.dt;
         self.step_targets(dt)?;
         self.step_sensors(dt)?;
         self.t += dt;
         self.steps += 1;
         if self.t + 1e-9 >= self.next_state {
-            self.next_state += self.scenario.game.game.state_interval;
+            self.next_state += self.scenario.game.state_interval;
             self.record_state()?;
         }
         Ok(())
@@ -455,7 +455,7 @@ impl<'a> Game<'a> {
     // ---- sensors ------------------------------------------------------------
 
     fn step_sensors(&mut self, dt: f64) -> Result<(), GameError> {
-        let setup = self.scenario.game.game;
+        let setup = self.scenario.game;
         if self.t + 1e-9 >= self.next_refresh {
             self.next_refresh += setup.map_refresh;
             let (p, a) = {
@@ -531,7 +531,7 @@ impl<'a> Game<'a> {
     /// The control u of sensor j: along its route at full speed, never into
     /// a cell its kind may not enter.
     fn control(&mut self, j: usize, dt: f64) -> Result<Vec2, GameError> {
-        let strategy = self.scenario.game.game.strategy;
+        let strategy = self.scenario.game.strategy;
         if strategy == SensorStrategy::Static {
             return Ok(Vec2::ZERO);
         }
@@ -657,7 +657,7 @@ impl<'a> Game<'a> {
             .map(|(i, t)| (i, t.run.state.position))
             .collect();
         let network = self.network(&active.iter().map(|a| a.1).collect::<Vec<_>>());
-        let noise = Normal::new(0.0, self.scenario.game.noise.detection.max(0.0)).expect("σ ≥ 0");
+        let noise = Normal::new(0.0, self.scenario.noise.detection.max(0.0)).expect("σ ≥ 0");
         for j in 0..self.sensors.len() {
             for &t in &network.sensing.out[j] {
                 let (index, truth) = active[t];
@@ -707,13 +707,9 @@ impl<'a> Game<'a> {
             .map(|s| s.automaton.kind.name())
             .collect();
         let zones = &self.scenario.world.zones;
-        Network::build(
-            &discs,
-            kinds,
-            targets,
-            self.scenario.game.game.comm_range,
-            |p| zones.iter().any(|z| z.contains(p)),
-        )
+        Network::build(&discs, kinds, targets, self.scenario.game.comm_range, |p| {
+            zones.iter().any(|z| z.contains(p))
+        })
     }
 
     /// Event-triggered communication over G_c: a sensor with a neighbour (or

@@ -27,7 +27,7 @@ impl Game<'_> {
     /// Heading changes, motion with obstacle avoidance and noise, then the
     /// mode records (entries, escapes) of every target.
     pub(super) fn step_targets(&mut self, dt: f64) -> Result<(), GameError> {
-        let setup = &self.scenario.game;
+        let setup = self.scenario;
         let world = &self.scenario.world;
         let speed_range = setup.targets.speed;
         let pos_noise = Normal::new(0.0, setup.noise.position.max(0.0)).expect("σ ≥ 0");
@@ -152,7 +152,7 @@ fn free_heading(world: &World, state: &TargetState, velocity: Vec2, dt: f64) -> 
 /// still none (validation refuses that when targets are due), no target is
 /// drawn.
 pub(super) fn draw_targets(scenario: &Scenario, rng: &mut ChaCha8Rng) -> Vec<TargetAgent> {
-    let params = &scenario.game.targets;
+    let params = &scenario.targets;
     if params.count == 0 {
         return Vec::new();
     }

@@ -31,7 +31,7 @@ pub struct TargetParams {
     /// Heading-change period range [T_min, T_max], s.
     pub heading_interval: [f32; 2],
     /// Where targets may enter: computed from the area and the obstacles
-    /// when the scenario is validated (empty in [`GameSetup::default`]; the
+    /// when the scenario is validated (empty in [`TargetParams::default`]; the
     /// game then computes it from the world itself).
     pub entry: EntryStretches,
 }
@@ -72,44 +72,41 @@ pub struct GameParams {
     pub pursuit_timeout: f64,
 }
 
-/// All game parameters.
-#[derive(Debug, Clone, PartialEq)]
-pub struct GameSetup {
-    /// Targets.
-    pub targets: TargetParams,
-    /// Loop.
-    pub game: GameParams,
-    /// Noise.
-    pub noise: NoiseParams,
+impl Default for TargetParams {
+    fn default() -> Self {
+        TargetParams {
+            count: 10,
+            mean_interarrival: 60.0,
+            speed: [0.5, 1.0],
+            heading_interval: [10.0, 40.0],
+            entry: EntryStretches::default(),
+        }
+    }
 }
 
-impl Default for GameSetup {
+impl Default for GameParams {
     fn default() -> Self {
-        GameSetup {
-            targets: TargetParams {
-                count: 10,
-                mean_interarrival: 60.0,
-                speed: [0.5, 1.0],
-                heading_interval: [10.0, 40.0],
-                entry: EntryStretches::default(),
-            },
-            game: GameParams {
-                seed: 1,
-                dt: 0.5,
-                duration: 1200.0,
-                map_refresh: 10.0,
-                comm_range: f32::INFINITY,
-                state_interval: 5.0,
-                initial_placement: false,
-                strategy: SensorStrategy::Reward,
-                min_separation: 1.0,
-                pursuit_timeout: 300.0,
-            },
-            noise: NoiseParams {
-                position: 0.02,
-                velocity: 0.01,
-                detection: 0.3,
-            },
+        GameParams {
+            seed: 1,
+            dt: 0.5,
+            duration: 1200.0,
+            map_refresh: 10.0,
+            comm_range: f32::INFINITY,
+            state_interval: 5.0,
+            initial_placement: false,
+            strategy: SensorStrategy::Reward,
+            min_separation: 1.0,
+            pursuit_timeout: 300.0,
+        }
+    }
+}
+
+impl Default for NoiseParams {
+    fn default() -> Self {
+        NoiseParams {
+            position: 0.02,
+            velocity: 0.01,
+            detection: 0.3,
         }
     }
 }
@@ -183,8 +180,12 @@ pub(super) fn validate(
     t: &TargetsFile,
     g: &GameFile,
     n: &NoiseFile,
-) -> Result<GameSetup, ScenarioError> {
-    let d = GameSetup::default();
+) -> Result<(TargetParams, GameParams, NoiseParams), ScenarioError> {
+    let d = (
+        TargetParams::default(),
+        GameParams::default(),
+        NoiseParams::default(),
+    );
     let count = match t.count {
         Some(c) if !(0..=100_000).contains(&c) => {
             return Err(ScenarioError::OutOfRange {
@@ -194,10 +195,10 @@ pub(super) fn validate(
             })
         }
         Some(c) => c as u32,
-        None => d.targets.count,
+        None => d.0.count,
     };
-    let dt = pos("game.dt", g.dt, d.game.dt)?;
-    let duration = pos("game.duration", g.duration, d.game.duration)?;
+    let dt = pos("game.dt", g.dt, d.1.dt)?;
+    let duration = pos("game.duration", g.duration, d.1.duration)?;
     if duration / dt > 1e8 {
         return Err(ScenarioError::OutOfRange {
             field: "game.duration".into(),
@@ -209,51 +210,43 @@ pub(super) fn validate(
         Some(v) => positive("game.comm_range", v)?,
         None => f32::INFINITY,
     };
-    Ok(GameSetup {
-        targets: TargetParams {
+    Ok((
+        TargetParams {
             count,
             mean_interarrival: pos(
                 "targets.mean_interarrival",
                 t.mean_interarrival,
-                d.targets.mean_interarrival,
+                d.0.mean_interarrival,
             )?,
-            speed: range("targets.speed", t.speed, d.targets.speed)?,
+            speed: range("targets.speed", t.speed, d.0.speed)?,
             heading_interval: range(
                 "targets.heading_interval",
                 t.heading_interval,
-                d.targets.heading_interval,
+                d.0.heading_interval,
             )?,
             // Filled in by the scenario, which has the geometry.
             entry: EntryStretches::default(),
         },
-        game: GameParams {
-            seed: g.seed.unwrap_or(d.game.seed),
+        GameParams {
+            seed: g.seed.unwrap_or(d.1.seed),
             dt,
             duration,
-            map_refresh: pos("game.map_refresh", g.map_refresh, d.game.map_refresh)?,
+            map_refresh: pos("game.map_refresh", g.map_refresh, d.1.map_refresh)?,
             comm_range,
-            state_interval: pos(
-                "game.state_interval",
-                g.state_interval,
-                d.game.state_interval,
-            )?,
-            initial_placement: g.initial_placement.unwrap_or(d.game.initial_placement),
+            state_interval: pos("game.state_interval", g.state_interval, d.1.state_interval)?,
+            initial_placement: g.initial_placement.unwrap_or(d.1.initial_placement),
             strategy: g.strategy.unwrap_or_default(),
-            min_separation: sigma(
-                "game.min_separation",
-                g.min_separation,
-                d.game.min_separation,
-            )?,
+            min_separation: sigma("game.min_separation", g.min_separation, d.1.min_separation)?,
             pursuit_timeout: pos(
                 "game.pursuit_timeout",
                 g.pursuit_timeout,
-                d.game.pursuit_timeout,
+                d.1.pursuit_timeout,
             )?,
         },
-        noise: NoiseParams {
-            position: sigma("noise.position", n.position, d.noise.position)?,
-            velocity: sigma("noise.velocity", n.velocity, d.noise.velocity)?,
-            detection: sigma("noise.detection", n.detection, d.noise.detection)?,
+        NoiseParams {
+            position: sigma("noise.position", n.position, d.2.position)?,
+            velocity: sigma("noise.velocity", n.velocity, d.2.velocity)?,
+            detection: sigma("noise.detection", n.detection, d.2.detection)?,
         },
-    })
+    ))
 }

@@ -20,7 +20,7 @@ mod validate;
 
 pub use entry::{entry_offset, EntryStretch, EntryStretches, ENTRY_OFFSET_SHARE};
 pub use error::ScenarioError;
-pub use game_params::{GameParams, GameSetup, NoiseParams, SensorStrategy, TargetParams};
+pub use game_params::{GameParams, NoiseParams, SensorStrategy, TargetParams};
 pub use plan_params::{
     CaptureRule, InvestigationParams, PlanParams, PursuitParams, PursuitStrategy, RewardWeights,
 };

@@ -10,13 +10,14 @@
 
 use super::entry::EntryStretches;
 use super::error::ScenarioError;
-use super::game_params::{self, GameFile, GameSetup, NoiseFile, TargetsFile};
+use super::game_params::{self, GameFile, NoiseFile, TargetsFile};
 use super::plan_params::{self, InvestigationFile, PlanParams, PursuitFile, RewardFile};
 use super::polygon::Polygon;
 use super::sensor::{Sensor, SensorKind};
 use super::track::{Detection, Track};
 use super::validate::{angle_deg, finite, finite_f32, int_range, open_unit, point, positive};
 use super::World;
+use super::{GameParams, NoiseParams, TargetParams};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -91,8 +92,12 @@ pub struct Scenario {
     pub coverage: CoverageParams,
     /// Reward, pursuit and investigation parameters.
     pub plan: PlanParams,
-    /// Targets, game loop and noise.
-    pub game: GameSetup,
+    /// Target arrivals and motion (`[targets]`).
+    pub targets: TargetParams,
+    /// The game loop (`[game]`).
+    pub game: GameParams,
+    /// Noise levels (`[noise]`).
+    pub noise: NoiseParams,
 }
 
 // ---- the file format -------------------------------------------------------
@@ -339,15 +344,16 @@ impl ScenarioFile {
         }
 
         let plan = plan_params::validate(&self.reward, &self.pursuit, &self.investigation)?;
-        let mut game = game_params::validate(&self.targets, &self.game, &self.noise)?;
+        let (mut targets, game, noise) =
+            game_params::validate(&self.targets, &self.game, &self.noise)?;
         // Where targets may enter, once, from the geometry (entry.rs); a
         // scenario without targets (every gRPC snapshot) needs none.
-        if game.targets.count > 0 {
-            game.targets.entry = EntryStretches::compute(&area, &obstacles);
-            if game.targets.entry.is_empty() {
-                let offset = game.targets.entry.offset();
+        if targets.count > 0 {
+            targets.entry = EntryStretches::compute(&area, &obstacles);
+            if targets.entry.is_empty() {
+                let offset = targets.entry.offset();
                 return Err(ScenarioError::NoEntry {
-                    count: game.targets.count,
+                    count: targets.count,
                     // Three significant digits are enough to say how far inward.
                     offset: format!("{offset:.2e}").parse().unwrap_or(offset),
                 });
@@ -367,7 +373,9 @@ impl ScenarioFile {
             grid,
             coverage,
             plan,
+            targets,
             game,
+            noise,
         })
     }
 }

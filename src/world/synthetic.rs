@@ -5,8 +5,8 @@
 //! sensor count and the seed vary.
 
 use super::{
-    ConeParams, CoverageParams, GameSetup, GridParams, PlanParams, Polygon, Scenario, Sensor,
-    SensorKind, World, DEFAULT_MAX_MEMORY_MIB,
+    ConeParams, CoverageParams, GameParams, GridParams, NoiseParams, PlanParams, Polygon, Scenario,
+    Sensor, SensorKind, TargetParams, World, DEFAULT_MAX_MEMORY_MIB,
 };
 use glam::Vec2;
 use rand::{Rng, SeedableRng};
@@ -81,6 +81,8 @@ pub fn square_world(cells: usize, sensors: usize, n_theta: u32, n_rho: u32, seed
             heading_prior: None,
         },
         plan: PlanParams::default(),
-        game: GameSetup::default(),
+        targets: TargetParams::default(),
+        game: GameParams::default(),
+        noise: NoiseParams::default(),
     }
 }

@@ -68,7 +68,7 @@ fn fnv1a64(bytes: &[u8]) -> u64 {
 /// seed of `--runs` does not change what a seed's run gives).
 pub fn scenario_hash(scenario: &Scenario) -> String {
     let mut s = scenario.clone();
-    s.game.game.seed = 0;
+    s.game.seed = 0;
     format!("fnv1a64:{:016x}", fnv1a64(format!("{s:?}").as_bytes()))
 }
 
