@@ -40,6 +40,7 @@
 use marcopolo::fields::{cpu::CpuBackend, FieldBackend, FieldProblem};
 use marcopolo::grid::CellGrid;
 use marcopolo::plan::placement::place;
+use marcopolo::plan::LocalPlanner;
 use marcopolo::world::Scenario;
 use std::fmt::Write;
 use std::time::Instant;
@@ -239,7 +240,8 @@ fn placed(name: &'static str, k: u32, start: &[(f64, f64)]) -> Row {
         .into_iter()
         .map(|m| {
             let s = scenario(PLACE_CELL, k, m, start);
-            let report = place(&s, &mut CpuBackend::new(), PLACE_ROUNDS).expect("placement");
+            let report = place(&s, &mut LocalPlanner::new(CpuBackend::new()), PLACE_ROUNDS)
+                .expect("placement");
             if report.rounds == PLACE_ROUNDS {
                 eprintln!(
                     "warning: {name}, k = {k}, {m:?}: placement used all {PLACE_ROUNDS} rounds"

@@ -313,7 +313,12 @@ fn a_90_degree_spread_is_the_isotropic_measure() {
 fn placed_from_grid(k: u32, spread: Option<f64>) -> f64 {
     let s = scenario(&text(2.0, k, (120, 256), spread, &grid_4x3()));
     let mut backend = marcopolo::fields::cpu::CpuBackend::new();
-    let report = marcopolo::plan::placement::place(&s, &mut backend, 40).unwrap();
+    let report = marcopolo::plan::placement::place(
+        &s,
+        &mut marcopolo::plan::LocalPlanner::new(&mut backend),
+        40,
+    )
+    .unwrap();
     let layout: Layout = report
         .positions
         .iter()

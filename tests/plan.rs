@@ -12,7 +12,7 @@ use marcopolo::plan::deploy::{investigate, Bid, PlanContext};
 use marcopolo::plan::placement::place;
 use marcopolo::plan::pursuit::pursue;
 use marcopolo::plan::reward::RewardField;
-use marcopolo::plan::{Goal, GridSearch, PlanError, SearchOutcome};
+use marcopolo::plan::{Goal, GridSearch, LocalPlanner, PlanError, SearchOutcome};
 use marcopolo::world::{RewardWeights, SensorKind};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -393,7 +393,7 @@ fn small_placement_world(seed: u64) -> String {
 fn placement_keeps_the_constraint_and_never_loses_coverage_of_tracks() {
     for seed in 0..4 {
         let s = scenario(&small_placement_world(seed));
-        let report = place(&s, &mut CpuBackend::new(), 20).unwrap();
+        let report = place(&s, &mut LocalPlanner::new(CpuBackend::new()), 20).unwrap();
         assert!(report.feasible, "seed {seed}: {report:?}");
         assert!(report.after.area_coverage >= 0.15);
         if report.before.area_coverage >= 0.15 {
@@ -418,7 +418,7 @@ fn placement_keeps_the_constraint_and_never_loses_coverage_of_tracks() {
 fn placement_beats_200_random_feasible_placements_or_comes_within_two_percent() {
     for seed in 0..3 {
         let s = scenario(&small_placement_world(seed));
-        let report = place(&s, &mut CpuBackend::new(), 30).unwrap();
+        let report = place(&s, &mut LocalPlanner::new(CpuBackend::new()), 30).unwrap();
         let grid = CellGrid::new(&s);
         let mut rng = ChaCha8Rng::seed_from_u64(100 + seed);
         let mut best_random: f64 = 0.0;

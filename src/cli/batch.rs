@@ -179,7 +179,7 @@ fn run_games_each(
                     return;
                 }
                 let served = |url: &str| -> anyhow::Result<Summary> {
-                    let planner = marcopolo::service::RemoteBackend::connect(url, scenario)?;
+                    let planner = marcopolo::service::RemotePlanner::connect(url, scenario)?;
                     Ok(Game::with_planner(scenario, Box::new(planner), seed, None)?
                         .run()?
                         .0)

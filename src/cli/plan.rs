@@ -6,6 +6,7 @@ use marcopolo::fields::FieldProblem;
 use marcopolo::grid::CellGrid;
 use marcopolo::plan::deploy::PlanContext;
 use marcopolo::plan::placement::place;
+use marcopolo::plan::LocalPlanner;
 use marcopolo::plan::{GridSearch, SearchOutcome};
 use marcopolo::world::Scenario;
 use serde_json::json;
@@ -139,8 +140,8 @@ pub fn run_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
 
 pub fn run_place(args: PlaceArgs) -> anyhow::Result<ExitCode> {
     let scenario = load(&args.scenario)?;
-    let mut backend = args.backend.open()?;
-    let report = place(&scenario, backend.as_mut(), args.rounds as usize)?;
+    let mut planner = LocalPlanner::new(args.backend.open()?);
+    let report = place(&scenario, &mut planner, args.rounds as usize)?;
     if let Some(out) = &args.out {
         let text = std::fs::read_to_string(&args.scenario)?;
         let placed = with_positions(&text, &report.positions)

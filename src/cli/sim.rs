@@ -2,7 +2,8 @@
 
 use super::BackendArg;
 use anyhow::Context;
-use marcopolo::game::{Game, LocalPlanner, Planner};
+use marcopolo::game::Game;
+use marcopolo::plan::{LocalPlanner, Planner};
 use marcopolo::render::{render_file, FieldOverlay};
 use marcopolo::world::Scenario;
 use std::io::BufWriter;
@@ -51,7 +52,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
     let seed = args.seed.unwrap_or(scenario.game.seed);
     // Everything the game computes comes from its planner: here, or the server.
     let planner: Box<dyn Planner> = match &args.server {
-        Some(url) => Box::new(marcopolo::service::RemoteBackend::connect(url, &scenario)?),
+        Some(url) => Box::new(marcopolo::service::RemotePlanner::connect(url, &scenario)?),
         None => Box::new(LocalPlanner::new(args.backend.open()?)),
     };
     let backend_name = planner.name().to_string();

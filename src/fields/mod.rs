@@ -15,8 +15,8 @@ pub mod gpu;
 pub mod linespace;
 pub mod select;
 
-use crate::grid::{CellGrid, GridShape};
-use crate::world::{ConeParams, Scenario, SensorKind, World};
+use crate::grid::GridShape;
+use crate::world::{ConeParams, SensorKind};
 use ctarget::{ConeShape, TrackCone};
 use glam::Vec2;
 use linespace::LineSpace;
@@ -58,50 +58,6 @@ pub struct FieldProblem {
 }
 
 impl FieldProblem {
-    /// The problem for a scenario's world on its grid.
-    pub fn new(scenario: &Scenario, grid: &CellGrid) -> FieldProblem {
-        Self::for_world(&scenario.world, grid, &scenario.coverage)
-    }
-
-    /// The problem for `world` on `grid` with the given coverage parameters.
-    pub fn for_world(
-        world: &World,
-        grid: &CellGrid,
-        coverage: &crate::world::CoverageParams,
-    ) -> FieldProblem {
-        let hull = world.area.convex_hull();
-        let lines = LineSpace::new(
-            &hull,
-            coverage.n_theta,
-            coverage.n_rho,
-            coverage.heading_prior,
-        );
-        FieldProblem {
-            shape: grid.shape,
-            lines,
-            k: coverage.k,
-            epsilon: coverage.epsilon,
-            sensors: world
-                .sensors
-                .iter()
-                .map(|s| SensorDisc {
-                    position: s.position,
-                    radius: s.radius,
-                    kind: s.kind,
-                })
-                .collect(),
-            free: grid.free.clone(),
-            inside: grid.inside.clone(),
-            target_free: grid.target_free.clone(),
-            tracks: world
-                .tracks
-                .iter()
-                .filter_map(|t| TrackCone::from_track(t, coverage.k))
-                .collect(),
-            cone: coverage.cone,
-        }
-    }
-
     /// The cone shape a sensor of radius `radius` uses.
     pub fn cone_shape(&self, radius: f32) -> ConeShape {
         ConeShape::new(&self.cone, self.epsilon, radius)
@@ -282,18 +238,6 @@ pub trait FieldBackend {
     fn compute(&mut self, problem: &FieldProblem) -> Result<FieldSet, FieldError> {
         self.compute_cancellable(problem, &cancel::Cancel::new())
     }
-
-    /// Evaluates every field of `problem`, built from `world`. Backends that
-    /// work from plain data (all local ones) ignore the world; a remote one
-    /// sends it instead.
-    fn compute_world(
-        &mut self,
-        world: &World,
-        problem: &FieldProblem,
-    ) -> Result<FieldSet, FieldError> {
-        let _ = world;
-        self.compute(problem)
-    }
 }
 
 /// Boxed and borrowed backends are backends.
@@ -309,13 +253,6 @@ macro_rules! forward_backend {
                 cancel: &cancel::Cancel,
             ) -> Result<FieldSet, FieldError> {
                 (**self).compute_cancellable(problem, cancel)
-            }
-            fn compute_world(
-                &mut self,
-                world: &World,
-                problem: &FieldProblem,
-            ) -> Result<FieldSet, FieldError> {
-                (**self).compute_world(world, problem)
             }
         }
     )*};

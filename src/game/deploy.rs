@@ -1,11 +1,10 @@
 //! The game's side of planning: the world as the team knows it, map
 //! refreshes, routes and deployments, each asked of the game's
-//! [`Planner`](super::planner::Planner) and then booked onto the sensors
+//! [`Planner`](crate::plan::Planner) and then booked onto the sensors
 //! (tasks, routes, timeouts, trace records).
 //!
 //! Nothing here searches or evaluates a field: that is the planner's job.
 
-use super::planner::{Planner, Situation, Stamp};
 use super::run::{Game, GameError};
 use super::sensor::Task;
 use super::target::TargetMode;
@@ -13,6 +12,7 @@ use super::trace::Record;
 use crate::fields::ctarget::TrackCone;
 use crate::fields::FieldSet;
 use crate::plan::task::TaskKind;
+use crate::plan::{PlanError, Planner, Situation, Stamp};
 use crate::world::World;
 use glam::Vec2;
 
@@ -51,34 +51,26 @@ impl Game<'_> {
         )
     }
 
-    /// The fields for the current positions and knowledge (cached).
+    /// The fields for the current positions and knowledge (cached by the planner).
     pub(super) fn fresh_fields(&mut self) -> Result<&FieldSet, GameError> {
-        let (world, stamp) = (self.snapshot(), self.stamp());
-        let (_, fields) = self.fields.get(
-            self.scenario,
-            &self.grid,
-            &world,
-            &stamp,
-            self.planner.backend(),
-        )?;
-        Ok(fields)
+        self.ask(|planner, s| planner.fields(s).map(|_| ()))?;
+        Ok(self.planner.latest_fields().expect("just computed"))
     }
 
     /// Puts `question` to the planner, about the situation now.
     fn ask<T>(
         &mut self,
-        question: impl FnOnce(&mut dyn Planner, &mut Situation<'_>) -> Result<T, GameError>,
+        question: impl FnOnce(&mut dyn Planner, &Situation<'_>) -> Result<T, PlanError>,
     ) -> Result<T, GameError> {
         let (world, stamp) = (self.snapshot(), self.stamp());
-        let mut situation = Situation {
+        let situation = Situation {
             scenario: self.scenario,
             grid: &self.grid,
             world: &world,
             time: self.t,
-            fields: &mut self.fields,
-            stamp: &stamp,
+            stamp: Some(&stamp),
         };
-        question(self.planner.as_mut(), &mut situation)
+        Ok(question(self.planner.as_mut(), &situation)?)
     }
 
     /// Routes sensor j to the free cell nearest `goal` (shortest path).

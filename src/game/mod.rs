@@ -12,10 +12,10 @@
 //! and seed give the same run, trace and summary.
 //!
 //! The game keeps the books; every field, route and deployment decision comes
-//! from a [`Planner`]: [`LocalPlanner`] in this process, or the service's
-//! `RemoteBackend` over gRPC, with the same results (`run.rs` is the loop,
-//! `deploy.rs` the glue to the planner, `planner.rs` the trait, `targets.rs`
-//! the targets).
+//! from a [`Planner`](crate::plan::Planner):
+//! [`LocalPlanner`](crate::plan::LocalPlanner) in this process, or the
+//! service's `RemotePlanner` over gRPC, with the same results (`run.rs` is the
+//! loop, `deploy.rs` the glue to the planner, `targets.rs` the targets).
 //!
 //! Modelling choices where SPEC is silent (documented in the README too):
 //! detections travel over G_c and are held by a sensor with no neighbour
@@ -30,13 +30,11 @@
 //! of [v_min, v_max] is reflected back into it.
 
 mod deploy;
-pub mod planner;
 mod run;
 pub mod sensor;
 pub mod target;
 mod targets;
 pub mod trace;
 
-pub use planner::{LocalPlanner, Planner, Situation};
 pub use run::{FinalState, Game, GameError, SensorView, TargetView};
 pub use trace::{Record, Summary};

@@ -2,17 +2,16 @@
 //! Planning glue (routes, deployments, maps) is in `deploy.rs`, target drawing
 //! and motion in `targets.rs`.
 
-use super::planner::{FieldCache, LocalPlanner, Planner};
 use super::sensor::{SensorAutomaton, SensorInput, SensorMode, SensorState, Task};
 use super::target::{TargetAutomaton, TargetMode, TargetState};
 use super::targets::{draw_targets, TargetAgent};
 use super::trace::{AgentState, GridInfo, Record, SensorInfo, Summary, TRACE_VERSION};
 use crate::fields::ctarget::TrackCone;
-use crate::fields::{FieldBackend, FieldError, FieldSet};
+use crate::fields::{FieldBackend, FieldSet};
 use crate::grid::CellGrid;
 use crate::hybrid::network::Network;
 use crate::hybrid::{Execution, HybridAutomaton};
-use crate::plan::PlanError;
+use crate::plan::{LocalPlanner, PlanError, Planner};
 use crate::world::{CaptureRule, Detection, Scenario, SensorKind, SensorStrategy, Track};
 use glam::Vec2;
 use rand::{Rng, SeedableRng};
@@ -25,10 +24,8 @@ use std::io::Write;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum GameError {
-    /// Field evaluation failed.
-    #[error(transparent)]
-    Fields(#[from] FieldError),
-    /// Planning failed.
+    /// Planning failed (fields, routes and deployments all come from the
+    /// planner).
     #[error(transparent)]
     Plan(#[from] PlanError),
     /// Writing the trace failed.
@@ -110,7 +107,6 @@ pub struct Game<'a> {
     pub(super) detected: BTreeSet<(usize, u64)>,
     pub(super) investigator: BTreeMap<u64, usize>,
     pub(super) pursuer: BTreeMap<u64, usize>,
-    pub(super) fields: FieldCache,
     pub(super) next_refresh: f64,
     pub(super) next_state: f64,
     pub(super) coverage_samples: Vec<(f64, f64)>,
@@ -144,7 +140,7 @@ impl<'a> Game<'a> {
         let setup = scenario;
         let mut positions: Vec<Vec2> = scenario.world.sensors.iter().map(|s| s.position).collect();
         if setup.game.initial_placement {
-            let report = crate::plan::placement::place(scenario, planner.backend(), 20)?;
+            let report = crate::plan::placement::place(scenario, planner.as_mut(), 20)?;
             positions = report.positions;
         }
         let v_max_target = setup.targets.speed[1];
@@ -219,7 +215,6 @@ impl<'a> Game<'a> {
             detected: BTreeSet::new(),
             investigator: BTreeMap::new(),
             pursuer: BTreeMap::new(),
-            fields: FieldCache::default(),
             next_refresh: 0.0,
             next_state: 0.0,
             coverage_samples: Vec::new(),
@@ -383,7 +378,7 @@ impl<'a> Game<'a> {
                 .filter(|t| t.mode != TargetMode::Entering)
                 .collect(),
             cones,
-            fields: self.fields.latest().cloned(),
+            fields: self.planner.latest_fields().cloned(),
         };
         Ok((summary, final_state))
     }

@@ -14,6 +14,8 @@
 pub mod astar;
 pub mod deploy;
 pub mod placement;
+pub mod planner;
+mod problem;
 pub mod pursuit;
 pub mod reward;
 pub mod task;
@@ -22,6 +24,7 @@ use crate::world::SensorKind;
 use glam::Vec2;
 
 pub use astar::{Closed, Explore, Goal, GridSearch, Path, SearchOutcome};
+pub use planner::{FieldCache, LocalPlanner, Planner, Situation, Stamp};
 
 /// Why a plan could not be made. "No path" is not an error: see [`SearchOutcome`].
 #[derive(Debug, thiserror::Error)]
@@ -72,9 +75,20 @@ pub enum PlanError {
     /// An unknown track.
     #[error("no track of target {0}")]
     UnknownTrack(u64),
-    /// Field evaluation failed (placement).
+    /// Field evaluation failed.
     #[error(transparent)]
     Fields(#[from] crate::fields::FieldError),
+    /// A marcopolo server could not be reached, or refused or failed a call
+    /// (a [`Planner`] that plans remotely, `sim --server`).
+    #[error("server {server}: {code}: {message}")]
+    Remote {
+        /// The server's address.
+        server: String,
+        /// The gRPC status code, in words.
+        code: String,
+        /// The server's message, or why the connection failed.
+        message: String,
+    },
 }
 
 /// The cell of `p`, required to be free for `kind`.

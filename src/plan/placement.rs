@@ -10,8 +10,7 @@
 //! Two sensors never share a cell: robots have bodies, and without this rule
 //! the optimum of P_S^k for k ≥ 2 stacks k sensors on one spot.
 
-use super::PlanError;
-use crate::fields::{FieldBackend, FieldProblem};
+use super::{PlanError, Planner, Situation};
 use crate::grid::CellGrid;
 use crate::world::Scenario;
 use glam::Vec2;
@@ -62,17 +61,23 @@ pub struct PlacementReport {
 /// rounds over all sensors.
 pub fn place(
     scenario: &Scenario,
-    backend: &mut dyn FieldBackend,
+    planner: &mut dyn Planner,
     max_rounds: usize,
 ) -> Result<PlacementReport, PlanError> {
     let grid = CellGrid::new(scenario);
     let mut world = scenario.world.clone();
     let a_min = scenario.coverage.min_area_coverage as f64;
-    let evaluate = |world: &crate::world::World, backend: &mut dyn FieldBackend| {
-        let problem = FieldProblem::for_world(world, &grid, &scenario.coverage);
-        backend.compute_world(world, &problem).map(|f| (problem, f))
+    let evaluate = |world: &crate::world::World, planner: &mut dyn Planner| {
+        let trial = Situation {
+            scenario,
+            grid: &grid,
+            world,
+            time: 0.0,
+            stamp: None,
+        };
+        planner.fields(&trial).cloned()
     };
-    let (_, first) = evaluate(&world, backend)?;
+    let first = evaluate(&world, planner)?;
     let before = PlacementScore {
         p_track_k: first.p_track_k,
         area_coverage: first.area_coverage,
@@ -118,7 +123,7 @@ pub fn place(
                     gain: gain[cell],
                 });
                 world.sensors[j].position = to;
-                current = evaluate(&world, backend)?.1;
+                current = evaluate(&world, planner)?;
                 moved = true;
             }
         }

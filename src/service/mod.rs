@@ -1,6 +1,6 @@
 //! The gRPC boundary (package `marcopolo.v1`, `proto/marcopolo/v1/`): world
 //! snapshots in, fields, A* paths and deployments out, for clients in any
-//! language; and [`RemoteBackend`], a field backend and game planner that
+//! language; and [`RemotePlanner`], a field backend and game planner that
 //! asks such a server (what `sim --server` runs on).
 //!
 //! `convert` turns snapshots into validated scenarios (and back); `server`
@@ -13,7 +13,7 @@ mod remote;
 mod server;
 
 pub use convert::{scenario_from_snapshot, snapshot_of, Limits, SnapshotError};
-pub use remote::RemoteBackend;
+pub use remote::RemotePlanner;
 pub use server::{FieldServer, ServiceConfig};
 
 /// The generated messages and service stubs.

@@ -1,80 +1,93 @@
-//! A [`FieldBackend`] and game [`Planner`] that asks a marcopolo server: what
-//! `sim --server` uses. Fields come from `ComputeFields`, routes from
+//! A [`Planner`] that asks a marcopolo server: what `sim --server` and
+//! `batch --server` use. Fields come from `ComputeFields`, routes from
 //! `PlanPath` (by length) and deployments from `Deploy`, so the client
 //! computes nothing itself.
 //!
-//! It needs the world, not only the plain-data problem (the service takes
-//! snapshots), so it implements [`FieldBackend::compute_world`]; the server
-//! runs the very same code as a local game, so fields come back bit for bit
-//! and the decisions are the same.
+//! The server runs the very same code as a local game, so fields come back
+//! bit for bit and the decisions are the same. This is not a field backend:
+//! the service takes world snapshots, not plain-data problems.
 
 use super::convert::snapshot_of;
 use super::proto::{self, field_service_client::FieldServiceClient};
-use crate::fields::{FieldBackend, FieldError, FieldProblem, FieldSet};
-use crate::game::planner::{Planner, Situation};
-use crate::game::GameError;
+use crate::fields::FieldSet;
 use crate::plan::task::{Assignment, TaskKind};
-use crate::world::{Scenario, World};
+use crate::plan::{FieldCache, PlanError, Planner, Situation};
+use crate::world::Scenario;
 use glam::Vec2;
 use tonic::transport::Channel;
 
-/// Field evaluation over gRPC.
-pub struct RemoteBackend {
+/// Planning over gRPC.
+pub struct RemotePlanner {
     runtime: tokio::runtime::Runtime,
     client: FieldServiceClient<Channel>,
     scenario: Scenario,
     address: String,
+    cache: FieldCache,
 }
 
-impl RemoteBackend {
+impl RemotePlanner {
     /// Connects to `address` (e.g. `http://127.0.0.1:50051`); `scenario`
     /// supplies the grid, coverage and reward settings of every snapshot.
-    pub fn connect(address: &str, scenario: &Scenario) -> Result<RemoteBackend, FieldError> {
+    pub fn connect(address: &str, scenario: &Scenario) -> Result<RemotePlanner, PlanError> {
+        let failed = |code: &str, message: String| PlanError::Remote {
+            server: address.to_string(),
+            code: code.to_string(),
+            message,
+        };
         let runtime = tokio::runtime::Builder::new_current_thread()
             .enable_all()
             .build()
-            .map_err(|e| FieldError::Device(format!("tokio runtime: {e}")))?;
+            .map_err(|e| failed("client error", format!("tokio runtime: {e}")))?;
         let endpoint = Channel::from_shared(address.to_string())
-            .map_err(|e| FieldError::Invalid(format!("server address {address:?}: {e}")))?
+            .map_err(|e| failed("invalid address", e.to_string()))?
             .tcp_nodelay(true)
             .initial_stream_window_size(Some(8 << 20))
             .initial_connection_window_size(Some(16 << 20));
-        let channel = runtime.block_on(endpoint.connect()).map_err(|e| {
-            FieldError::Device(format!("cannot reach the server at {address}: {e}"))
-        })?;
+        let channel = runtime
+            .block_on(endpoint.connect())
+            .map_err(|e| failed("unreachable", format!("cannot connect: {e}")))?;
         let client = FieldServiceClient::new(channel)
             .max_decoding_message_size(usize::MAX)
             .max_encoding_message_size(usize::MAX);
-        Ok(RemoteBackend {
+        Ok(RemotePlanner {
             runtime,
             client,
             scenario: scenario.clone(),
             address: address.to_string(),
+            cache: FieldCache::default(),
         })
     }
-}
 
-impl RemoteBackend {
     /// Runs one call to completion; a failed call names the server and the status.
     fn call<T>(
         &mut self,
         call: impl AsyncFnOnce(
             &mut FieldServiceClient<Channel>,
         ) -> Result<tonic::Response<T>, tonic::Status>,
-    ) -> Result<T, FieldError> {
-        let client = &mut self.client;
-        self.runtime
-            .block_on(call(client))
-            .map(tonic::Response::into_inner)
-            .map_err(|s| {
-                FieldError::Device(format!(
-                    "server {}: {}: {}",
-                    self.address,
-                    s.code(),
-                    s.message()
-                ))
-            })
+    ) -> Result<T, PlanError> {
+        call_server(&self.runtime, &mut self.client, &self.address, call)
     }
+}
+
+/// Runs one call to completion on `runtime`; a failed call names the server
+/// and the status. (A free function so that the field cache can be borrowed
+/// beside the client.)
+fn call_server<T>(
+    runtime: &tokio::runtime::Runtime,
+    client: &mut FieldServiceClient<Channel>,
+    address: &str,
+    call: impl AsyncFnOnce(
+        &mut FieldServiceClient<Channel>,
+    ) -> Result<tonic::Response<T>, tonic::Status>,
+) -> Result<T, PlanError> {
+    runtime
+        .block_on(call(client))
+        .map(tonic::Response::into_inner)
+        .map_err(|s| PlanError::Remote {
+            server: address.to_string(),
+            code: s.code().to_string(),
+            message: s.message().to_string(),
+        })
 }
 
 fn point(p: &proto::Point) -> Vec2 {
@@ -85,72 +98,64 @@ fn bytes(values: &[f32]) -> Vec<u8> {
     values.iter().map(|&v| (v != 0.0) as u8).collect()
 }
 
-impl FieldBackend for RemoteBackend {
-    fn name(&self) -> &str {
-        "remote"
-    }
-
-    fn compute_cancellable(
-        &mut self,
-        _problem: &FieldProblem,
-        _cancel: &crate::fields::cancel::Cancel,
-    ) -> Result<FieldSet, FieldError> {
-        Err(FieldError::Invalid(
-            "the remote backend sends world snapshots: call compute_world".into(),
-        ))
-    }
-
-    fn compute_world(
-        &mut self,
-        world: &World,
-        _problem: &FieldProblem,
-    ) -> Result<FieldSet, FieldError> {
-        // Fields do not depend on the time; `snapshot_of` raises 0 to the
-        // last detection, which the server requires.
-        let request = proto::ComputeFieldsRequest {
-            snapshot: Some(snapshot_of(&self.scenario, world, 0.0)),
-            gain: true,
-            p_r: true,
-            observation: true,
-            ctarget: true,
-        };
-        let reply = self.call(async |c| c.compute_fields(request).await)?;
-        let (nx, ny) = (reply.nx as usize, reply.ny as usize);
-        let take = |f: Option<proto::Field>| f.map(|f| f.values).unwrap_or_default();
-        let cells = (nx * ny).max(1);
-        let gain = take(reply.gain);
-        let p_r = take(reply.p_r);
-        let n_sensors = gain.len() / cells;
-        Ok(FieldSet {
-            nx,
-            ny,
-            n_sensors,
-            n_tracks: (p_r.len() / cells).checked_div(n_sensors).unwrap_or(0),
-            p_track_k: reply.p_track_k,
-            area_coverage: reply.area_coverage,
-            gain,
-            p_r,
-            ctarget: bytes(&take(reply.ctarget)),
-            observation: bytes(&take(reply.observation)),
-        })
+/// The fields of `world` from `ComputeFields`.
+fn fields_from_reply(reply: proto::ComputeFieldsResponse) -> FieldSet {
+    let (nx, ny) = (reply.nx as usize, reply.ny as usize);
+    let take = |f: Option<proto::Field>| f.map(|f| f.values).unwrap_or_default();
+    let cells = (nx * ny).max(1);
+    let gain = take(reply.gain);
+    let p_r = take(reply.p_r);
+    let n_sensors = gain.len() / cells;
+    FieldSet {
+        nx,
+        ny,
+        n_sensors,
+        n_tracks: (p_r.len() / cells).checked_div(n_sensors).unwrap_or(0),
+        p_track_k: reply.p_track_k,
+        area_coverage: reply.area_coverage,
+        gain,
+        p_r,
+        ctarget: bytes(&take(reply.ctarget)),
+        observation: bytes(&take(reply.observation)),
     }
 }
 
-impl Planner for RemoteBackend {
+impl Planner for RemotePlanner {
     fn name(&self) -> &str {
         "remote"
     }
 
-    fn backend(&mut self) -> &mut dyn FieldBackend {
-        self
+    fn fields(&mut self, s: &Situation<'_>) -> Result<&FieldSet, PlanError> {
+        let (runtime, client, address) = (&self.runtime, &mut self.client, &self.address);
+        let scenario = &self.scenario;
+        let (_, fields) = self.cache.get(s, |_| {
+            // Fields do not depend on the time; `snapshot_of` raises 0 to the
+            // last detection, which the server requires.
+            let request = proto::ComputeFieldsRequest {
+                snapshot: Some(snapshot_of(scenario, s.world, 0.0)),
+                gain: true,
+                p_r: true,
+                observation: true,
+                ctarget: true,
+            };
+            let reply = call_server(runtime, client, address, async |c| {
+                c.compute_fields(request).await
+            })?;
+            Ok(fields_from_reply(reply))
+        })?;
+        Ok(fields)
+    }
+
+    fn latest_fields(&self) -> Option<&FieldSet> {
+        self.cache.latest()
     }
 
     fn route(
         &mut self,
-        s: &mut Situation<'_>,
+        s: &Situation<'_>,
         sensor: usize,
         goal: Vec2,
-    ) -> Result<Option<Vec<Vec2>>, GameError> {
+    ) -> Result<Option<Vec<Vec2>>, PlanError> {
         let request = proto::PlanPathRequest {
             snapshot: Some(snapshot_of(s.scenario, s.world, s.time)),
             sensor: sensor as u32,
@@ -167,10 +172,10 @@ impl Planner for RemoteBackend {
 
     fn deploy(
         &mut self,
-        s: &mut Situation<'_>,
+        s: &Situation<'_>,
         target: u64,
         busy: &[bool],
-    ) -> Result<Option<Assignment>, GameError> {
+    ) -> Result<Option<Assignment>, PlanError> {
         let request = proto::DeployRequest {
             snapshot: Some(snapshot_of(s.scenario, s.world, s.time)),
             target,
@@ -196,5 +201,29 @@ impl Planner for RemoteBackend {
             candidates: reply.candidates.iter().filter(|c| c.has_path).count(),
             waypoints: reply.waypoints.iter().map(point).collect(),
         }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_unreachable_server_is_a_remote_error_naming_it() {
+        // A port nobody listens on: bound, then released.
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .and_then(|l| l.local_addr())
+            .expect("a loopback port")
+            .port();
+        let address = format!("http://127.0.0.1:{port}");
+        let scenario = crate::world::synthetic::square_world(16, 2, 8, 8, 1);
+        match RemotePlanner::connect(&address, &scenario) {
+            Err(PlanError::Remote { server, code, .. }) => {
+                assert_eq!(server, address);
+                assert_eq!(code, "unreachable");
+            }
+            Err(other) => panic!("expected a remote error, got {other}"),
+            Ok(_) => panic!("connected to a closed port"),
+        }
     }
 }
