@@ -314,7 +314,7 @@ fn only_ugvs_pursue() {
     for j in [3, 4] {
         assert!(matches!(
             plan.deployment.bids[j],
-            Bid::Ineligible("only UGVs pursue")
+            Bid::Ineligible("its kind does not capture")
         ));
     }
     // The paper's policy: the last detection first, then the exit of the line.

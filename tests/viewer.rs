@@ -74,7 +74,51 @@ fn expectations(recs: &[serde_json::Value]) -> serde_json::Value {
             })
         })
         .collect();
-    serde_json::json!({ "sensors": recs[0]["sensors"].as_array().unwrap().len(), "times": times })
+    // C-targets: the targets whose latest detection left them partially
+    // observed, with two detections for a line, not captured yet; checked at
+    // the picks and when the first such cone appears.
+    let cones_at = |t: f64| -> Vec<u64> {
+        let mut latest: std::collections::BTreeMap<u64, (usize, bool)> = Default::default();
+        let mut caught = std::collections::BTreeSet::new();
+        for r in recs
+            .iter()
+            .filter(|r| r["t"].as_f64().is_some_and(|x| x <= t))
+        {
+            let target = r["target"].as_u64().unwrap_or(u64::MAX);
+            match r["type"].as_str() {
+                Some("detection") => {
+                    let e = latest.entry(target).or_default();
+                    *e = (e.0 + 1, r["observation"] == "partial");
+                }
+                Some("capture") => {
+                    caught.insert(target);
+                }
+                _ => {}
+            }
+        }
+        latest
+            .into_iter()
+            .filter(|(id, (n, partial))| *n >= 2 && *partial && !caught.contains(id))
+            .map(|(id, _)| id)
+            .collect()
+    };
+    let mut cone_times: Vec<f64> = picks.iter().map(|s| s["t"].as_f64().unwrap()).collect();
+    let first = recs
+        .iter()
+        .filter(|r| r["type"] == "detection")
+        .map(|r| r["t"].as_f64().unwrap())
+        .find(|&t| !cones_at(t).is_empty())
+        .expect("the seeded game has a C-target");
+    cone_times.push(first);
+    let cones: Vec<serde_json::Value> = cone_times
+        .into_iter()
+        .map(|t| serde_json::json!({ "t": t, "targets": cones_at(t) }))
+        .collect();
+    serde_json::json!({
+        "sensors": recs[0]["sensors"].as_array().unwrap().len(),
+        "times": times,
+        "cones": cones,
+    })
 }
 
 #[test]

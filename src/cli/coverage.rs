@@ -155,10 +155,10 @@ impl Summary<'_> {
             "grid": {
                 "nx": s.nx, "ny": s.ny, "cell": s.cell,
                 "origin": [s.origin.x, s.origin.y],
-                "free_cells": {
-                    "ugv": Self::count(self.grid.free_mask(SensorKind::Ugv)),
-                    "uav": Self::count(self.grid.free_mask(SensorKind::Uav)),
-                },
+                "free_cells": SensorKind::ALL
+                    .map(|k| (k.name().to_string(), Self::count(self.grid.free_mask(k)).into()))
+                    .into_iter()
+                    .collect::<serde_json::Map<_, _>>(),
             },
             "line_space": { "n_theta": cov.n_theta, "n_rho": cov.n_rho },
             "sensors": sensors,

@@ -6,7 +6,7 @@
 //! hypothesis rays whose share within r_j of a point is P_R. The per-point
 //! formulas here are the reference the backends evaluate over the grid.
 
-use crate::world::{ConeParams, Track};
+use crate::world::{ConeParams, Observation, Track};
 use glam::Vec2;
 
 /// The C-target geometry of one track, independent of the sensor.
@@ -34,7 +34,7 @@ impl TrackCone {
             target: track.target,
             origin: line.origin.as_vec2(),
             axis: line.direction.as_vec2(),
-            partial: track.is_partially_observed(k),
+            partial: track.observation(k) == Observation::Partial,
             speed: line.speed as f32,
             last_time: line.last_time,
         })

@@ -46,7 +46,7 @@ pub struct FieldProblem {
     /// The sensors' discs; the sensor id is the index.
     pub sensors: Vec<SensorDisc>,
     /// Free masks per kind ([`SensorKind::ALL`] order), one byte per cell.
-    pub free: [Vec<u8>; 2],
+    pub free: [Vec<u8>; SensorKind::COUNT],
     /// Cells whose centre lies in S.
     pub inside: Vec<u8>,
     /// Cells a target may occupy (area coverage is measured over them).
@@ -66,19 +66,21 @@ impl FieldProblem {
     /// Checks that the arrays agree with the shape, so backends may index freely.
     pub fn check(&self) -> Result<(), FieldError> {
         let cells = self.shape.len();
-        let expect = |what: &'static str, got: usize, expected: usize| {
+        let expect = |what: &str, got: usize, expected: usize| {
             if got == expected {
                 Ok(())
             } else {
                 Err(FieldError::ShapeMismatch {
-                    what,
+                    what: what.to_string(),
                     expected,
                     got,
                 })
             }
         };
-        expect("free[ugv]", self.free[0].len(), cells)?;
-        expect("free[uav]", self.free[1].len(), cells)?;
+        for kind in SensorKind::ALL {
+            let mask = &self.free[kind.index()];
+            expect(&format!("free[{}]", kind.name()), mask.len(), cells)?;
+        }
         expect("inside", self.inside.len(), cells)?;
         expect("target_free", self.target_free.len(), cells)?;
         let lines = self.lines.n_theta as usize;
@@ -181,7 +183,7 @@ pub enum FieldError {
     #[error("field input {what} has {got} entries, expected {expected}")]
     ShapeMismatch {
         /// Which input.
-        what: &'static str,
+        what: String,
         /// Expected length.
         expected: usize,
         /// Actual length.

@@ -84,7 +84,6 @@ impl Game<'_> {
     /// Deploys a sensor for `target` if its track now needs investigation
     /// or pursuit and nobody is on it yet.
     pub(super) fn deploy(&mut self, target: u64) -> Result<(), GameError> {
-        let k = self.scenario.coverage.k as usize;
         let active = self.targets.iter().any(|t| {
             t.id == target
                 && matches!(
@@ -99,12 +98,13 @@ impl Game<'_> {
         if !active || track.line().is_none() {
             return Ok(());
         }
-        let distinct = track.distinct_sensors();
-        let wants_pursuit = distinct >= k && !self.pursuer.contains_key(&target);
-        let wants_investigation = k >= 3
-            && distinct == k - 1
+        let k = self.scenario.coverage.k;
+        let needed = TaskKind::needed(track.observation(k), k);
+        let pursued = self.pursuer.contains_key(&target);
+        let wants_pursuit = needed == Some(TaskKind::Pursue) && !pursued;
+        let wants_investigation = needed == Some(TaskKind::Investigate)
             && !self.investigator.contains_key(&target)
-            && !self.pursuer.contains_key(&target);
+            && !pursued;
         if !wants_pursuit && !wants_investigation {
             return Ok(());
         }

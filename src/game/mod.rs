@@ -34,6 +34,8 @@ mod run;
 pub mod sensor;
 pub mod target;
 mod targets;
+#[cfg(test)]
+mod third_kind;
 pub mod trace;
 
 pub use run::{FinalState, Game, GameError, SensorView, TargetView};

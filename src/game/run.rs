@@ -12,7 +12,9 @@ use crate::grid::CellGrid;
 use crate::hybrid::network::Network;
 use crate::hybrid::{Execution, HybridAutomaton};
 use crate::plan::{LocalPlanner, PlanError, Planner};
-use crate::world::{CaptureRule, Detection, Scenario, SensorKind, SensorStrategy, Track};
+use crate::world::{
+    CaptureRule, Detection, Observation, Scenario, SensorKind, SensorStrategy, Track,
+};
 use glam::Vec2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -226,6 +228,13 @@ impl<'a> Game<'a> {
     }
 
     pub(super) fn emit(&mut self, record: &Record) -> Result<(), GameError> {
+        // Test builds check that serde's `type` is the listed name (both are
+        // derived, configured separately).
+        #[cfg(test)]
+        assert_eq!(
+            serde_json::to_value(record).unwrap()["type"],
+            <&str>::from(record)
+        );
         if let Some(out) = self.trace.as_deref_mut() {
             serde_json::to_writer(&mut *out, record).map_err(std::io::Error::from)?;
             out.write_all(b"\n")?;
@@ -348,18 +357,21 @@ impl<'a> Game<'a> {
         };
         self.summary.mean_p_track_k = mean(|c| c.0);
         self.summary.mean_area_coverage = mean(|c| c.1);
-        let k = self.scenario.coverage.k as usize;
+        let k = self.scenario.coverage.k;
         let mut per_target: BTreeMap<u64, usize> = BTreeMap::new();
         for &(_, target) in &self.detected {
             *per_target.entry(target).or_default() += 1;
         }
         self.summary.targets_detected = per_target.len() as u32;
-        self.summary.targets_partially_observed = per_target
-            .values()
-            .filter(|&&c| c >= k.saturating_sub(1).max(1))
-            .count() as u32;
-        self.summary.targets_fully_observed =
-            per_target.values().filter(|&&c| c >= k).count() as u32;
+        // Counts only grow, so a target at or past Partial once was partial.
+        let reached = |level: Observation| {
+            per_target
+                .values()
+                .filter(|&&c| Observation::of(c, k) >= level)
+                .count() as u32
+        };
+        self.summary.targets_partially_observed = reached(Observation::Partial);
+        self.summary.targets_fully_observed = reached(Observation::Full);
         let summary = self.summary.clone();
         self.emit(&Record::Summary(summary.clone()))?;
         if let Some(out) = self.trace.as_deref_mut() {
@@ -684,6 +696,7 @@ impl<'a> Game<'a> {
                     target: id,
                     position: measured.to_array(),
                     distinct,
+                    observation: Observation::of(distinct, self.scenario.coverage.k),
                 })?;
             }
         }

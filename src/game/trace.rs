@@ -8,6 +8,7 @@
 
 use super::sensor::SensorMode;
 use super::target::TargetMode;
+use crate::world::Observation;
 use serde::{Deserialize, Serialize};
 
 /// Trace format version (the header's `version`).
@@ -39,9 +40,12 @@ pub struct AgentState<M> {
     pub mode: M,
 }
 
-/// One trace record.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// One trace record. Its `type` is the variant's name in snake case;
+/// [`Record::VARIANTS`](strum::VariantNames) lists them all (derived, so the
+/// list cannot fall behind the enum).
+#[derive(Debug, Clone, PartialEq, Serialize, strum::VariantNames, strum::IntoStaticStr)]
 #[serde(tag = "type", rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
 pub enum Record {
     /// The world, first line of every trace.
     Header {
@@ -97,6 +101,9 @@ pub enum Record {
         position: [f32; 2],
         /// Distinct sensors that have now detected this target.
         distinct: usize,
+        /// What that count makes of the target ([`Observation::of`]): the
+        /// replay draws the C-targets of `partial` ones.
+        observation: Observation,
     },
     /// A mode switch of a sensor or target.
     Mode {

@@ -75,7 +75,7 @@ pub struct CellGrid {
     /// Geometry.
     pub shape: GridShape,
     /// Per kind (in [`SensorKind::ALL`] order), 1 where a sensor of that kind may be.
-    pub free: [Vec<u8>; 2],
+    pub free: [Vec<u8>; SensorKind::COUNT],
     /// 1 where the cell centre lies in S.
     pub inside: Vec<u8>,
     /// 1 where a target may be: centre in S and outside every obstacle. Area

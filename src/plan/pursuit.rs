@@ -10,7 +10,7 @@ use super::astar::{Goal, GridSearch, SearchOutcome};
 use super::deploy::{Bid, Deployment, PlanContext};
 use super::PlanError;
 use crate::fields::ctarget::TrackCone;
-use crate::world::{Polygon, PursuitStrategy, SensorKind};
+use crate::world::{Polygon, PursuitStrategy};
 use glam::Vec2;
 use parry2d::utils::segments_intersection2d;
 
@@ -109,8 +109,8 @@ pub fn pursue(
     let mut plans = Vec::new();
     for (j, sensor) in ctx.world.sensors.iter().enumerate() {
         plans.push(Vec::new());
-        if sensor.kind != SensorKind::Ugv {
-            bids.push(Bid::Ineligible("only UGVs pursue"));
+        if !sensor.kind.can_capture() {
+            bids.push(Bid::Ineligible("its kind does not capture"));
             continue;
         }
         if pursuing.get(j).copied().unwrap_or(false) {

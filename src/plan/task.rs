@@ -11,6 +11,7 @@
 use super::deploy::{investigate, sweep_waypoints, Bid, Deployment, PlanContext};
 use super::pursuit::pursue;
 use super::{GridSearch, PlanError};
+use crate::world::Observation;
 use glam::Vec2;
 
 /// The two deployment tasks of SPEC §5–§6.
@@ -23,6 +24,19 @@ pub enum TaskKind {
 }
 
 impl TaskKind {
+    /// The task a target observed this well needs, k detections needed: the
+    /// one rule. Pursuit once fully observed; investigation when partially
+    /// observed with k ≥ 3 (with k = 2 the one detection defines no line to
+    /// investigate); none otherwise. The game adds its bookkeeping (nobody on
+    /// it yet); [`plan_task`] plans what this says.
+    pub fn needed(observation: Observation, k: u32) -> Option<TaskKind> {
+        match observation {
+            Observation::Full => Some(TaskKind::Pursue),
+            Observation::Partial if k >= 3 => Some(TaskKind::Investigate),
+            _ => None,
+        }
+    }
+
     /// `"investigate"` or `"pursue"`, as in traces and the `Deploy` RPC.
     pub fn name(self) -> &'static str {
         match self {
@@ -87,10 +101,9 @@ impl TaskPlan {
     }
 }
 
-/// Plans the task the track of `target` needs: pursuit once k distinct
-/// sensors saw it, investigation at exactly k−1 (k ≥ 3; with k = 2 one
-/// detection defines no line), `None` otherwise. `busy[j]` marks sensors that
-/// may not take the task (for pursuit: those already pursuing).
+/// Plans the task the track of `target` needs ([`TaskKind::needed`]), `None`
+/// when it needs none. `busy[j]` marks sensors that may not take the task
+/// (for pursuit: those already pursuing).
 pub fn plan_task(
     ctx: &PlanContext<'_>,
     search: &mut GridSearch,
@@ -98,19 +111,29 @@ pub fn plan_task(
     busy: &[bool],
     now: f64,
 ) -> Result<Option<TaskPlan>, PlanError> {
-    let track = ctx.track(target)?;
     let k = ctx.problem.k;
-    if track.is_fully_observed(k) {
-        let plan = pursue(ctx, search, target, busy, now)?;
-        return Ok(Some(TaskPlan {
-            kind: TaskKind::Pursue,
-            deployment: plan.deployment,
-            waypoints: plan.waypoints,
-        }));
+    match TaskKind::needed(ctx.track(target)?.observation(k), k) {
+        None => Ok(None),
+        Some(TaskKind::Pursue) => {
+            let plan = pursue(ctx, search, target, busy, now)?;
+            Ok(Some(TaskPlan {
+                kind: TaskKind::Pursue,
+                deployment: plan.deployment,
+                waypoints: plan.waypoints,
+            }))
+        }
+        Some(TaskKind::Investigate) => plan_investigation(ctx, target, busy, now).map(Some),
     }
-    if k < 3 || !track.is_partially_observed(k) {
-        return Ok(None);
-    }
+}
+
+/// The investigation of a partially-observed track: the best bid's path and
+/// the sweep after it.
+fn plan_investigation(
+    ctx: &PlanContext<'_>,
+    target: u64,
+    busy: &[bool],
+    now: f64,
+) -> Result<TaskPlan, PlanError> {
     let deployment = investigate(ctx, target, busy, now)?;
     let waypoints = match deployment.chosen_path() {
         Some((j, path, _)) => {
@@ -119,11 +142,11 @@ pub fn plan_task(
         }
         None => Vec::new(),
     };
-    Ok(Some(TaskPlan {
+    Ok(TaskPlan {
         kind: TaskKind::Investigate,
         deployment,
         waypoints,
-    }))
+    })
 }
 
 /// The sweep sensor `j` flies inside cone `t` after reaching `goal`: as

@@ -9,10 +9,13 @@
 use crate::game::sensor::{SensorMode, Task};
 use crate::game::target::TargetMode;
 use crate::game::FinalState;
-use crate::world::{Scenario, SensorKind};
+use crate::world::Scenario;
 use glam::Vec2;
 use std::fmt::Write as _;
 use std::path::Path;
+
+/// Sensor colours by kind index: UGV red, UAV purple (Figure 2), then others.
+const KIND_COLOURS: [&str; 4] = ["red", "purple", "darkorange", "teal"];
 
 /// Heat maps `--render-field` can draw.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -237,10 +240,10 @@ pub fn svg(scenario: &Scenario, state: &FinalState, overlay: Option<FieldOverlay
     for s in &state.sensors {
         let (cx, cy) = map(s.position);
         let pursuing = s.mode == SensorMode::Pursuing || matches!(s.task, Task::Pursue { .. });
-        let colour = match (s.kind, pursuing) {
-            (_, true) => "green",
-            (SensorKind::Ugv, _) => "red",
-            (SensorKind::Uav, _) => "purple",
+        let colour = if pursuing {
+            "green"
+        } else {
+            KIND_COLOURS[s.kind.index() % KIND_COLOURS.len()]
         };
         let _ = writeln!(
             out,

@@ -13,7 +13,7 @@
 //! enter is no reason to refuse it).
 
 use super::proto;
-use crate::world::{CaptureRule, PursuitStrategy, Scenario, ScenarioError, SensorKind, World};
+use crate::world::{CaptureRule, PursuitStrategy, Scenario, ScenarioError, World};
 use std::fmt::Write as _;
 
 /// Caps on what one request may ask for.
@@ -394,10 +394,7 @@ pub fn snapshot_of(scenario: &Scenario, world: &World, time: f64) -> proto::Worl
             .sensors
             .iter()
             .map(|s| proto::Sensor {
-                kind: match s.kind {
-                    SensorKind::Ugv => proto::SensorKind::Ugv as i32,
-                    SensorKind::Uav => proto::SensorKind::Uav as i32,
-                },
+                kind: s.kind.spec().proto,
                 position: Some(to_point(s.position)),
                 radius: s.radius,
                 speed: s.speed,

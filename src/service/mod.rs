@@ -84,3 +84,15 @@ pub async fn serve(
         .await?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::proto;
+    use crate::world::SensorKind;
+
+    #[test]
+    fn the_kind_table_names_the_proto_values() {
+        assert_eq!(SensorKind::Ugv.spec().proto, proto::SensorKind::Ugv as i32);
+        assert_eq!(SensorKind::Uav.spec().proto, proto::SensorKind::Uav as i32);
+    }
+}

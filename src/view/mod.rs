@@ -7,23 +7,14 @@
 //! once and indexes the periodic `state` records by time, so 100k-record
 //! traces stay smooth.
 
+use crate::game::Record;
 use std::path::Path;
+use strum::VariantNames;
 
 const TEMPLATE: &str = include_str!("replay.html");
 
-/// Record types a trace may hold (see `game::trace`).
-pub const RECORD_TYPES: [&str; 10] = [
-    "header",
-    "enter",
-    "detection",
-    "mode",
-    "deploy",
-    "capture",
-    "escape",
-    "state",
-    "coverage",
-    "summary",
-];
+/// Record types a trace may hold: the `type` values of [`Record`].
+pub const RECORD_TYPES: &[&str] = Record::VARIANTS;
 
 /// Why a trace cannot be viewed.
 #[derive(Debug, thiserror::Error)]

@@ -29,8 +29,8 @@ pub use scenario::{
     default_half_angle, ConeParams, CoverageParams, GridParams, HeadingPrior, Scenario,
     DEFAULT_MAX_MEMORY_MIB, MAX_COORDINATE,
 };
-pub use sensor::{Sensor, SensorKind};
-pub use track::{Detection, Track, TrackLine};
+pub use sensor::{KindSpec, Sensor, SensorKind};
+pub use track::{Detection, Observation, Track, TrackLine};
 
 use glam::Vec2;
 

@@ -6,7 +6,11 @@
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
-/// The two platform kinds of the paper.
+/// The platform kinds: the paper's two, described once in [`SensorKind::spec`].
+///
+/// A new kind is an enum value here plus its [`KindSpec`] entry; everything
+/// else (free masks, the GPU's mask bits, pursuit, captures, file and proto
+/// names) reads the table. Tests add a third kind, `Mast`, to prove it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SensorKind {
@@ -14,36 +18,88 @@ pub enum SensorKind {
     Ugv,
     /// Aerial vehicle: large disc, fast, flies over obstacles, blocked by zones only.
     Uav,
+    /// Test builds only: a ground mast that watches but cannot capture.
+    #[cfg(test)]
+    Mast,
 }
 
+/// What a sensor kind is, as every layer needs it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct KindSpec {
+    /// Lower-case name, as in scenario files, traces and JSON (`"ugv"`).
+    pub name: &'static str,
+    /// Its value in the proto's `SensorKind` enum.
+    pub proto: i32,
+    /// Whether obstacles block it (comm-poor zones block every kind).
+    pub blocked_by_obstacles: bool,
+    /// Whether it may pursue and capture targets.
+    pub can_capture: bool,
+}
+
+/// The table, in enum order (a kind's index is its position here).
+const SPECS: &[KindSpec] = &[
+    KindSpec {
+        name: "ugv",
+        proto: 1,
+        blocked_by_obstacles: true,
+        can_capture: true,
+    },
+    KindSpec {
+        name: "uav",
+        proto: 2,
+        blocked_by_obstacles: false,
+        can_capture: false,
+    },
+    #[cfg(test)]
+    KindSpec {
+        name: "mast",
+        proto: 3,
+        blocked_by_obstacles: true,
+        can_capture: false,
+    },
+];
+
 impl SensorKind {
-    /// Every kind, in the order used for per-kind arrays (free masks, `free.npy`).
+    /// Every kind, in index order (free masks, `free.npy`, GPU mask bits).
+    #[cfg(not(test))]
     pub const ALL: [SensorKind; 2] = [SensorKind::Ugv, SensorKind::Uav];
+    /// Every kind, in index order (free masks, `free.npy`, GPU mask bits).
+    #[cfg(test)]
+    pub const ALL: [SensorKind; 3] = [SensorKind::Ugv, SensorKind::Uav, SensorKind::Mast];
+
+    /// How many kinds there are: the length of per-kind arrays.
+    pub const COUNT: usize = SensorKind::ALL.len();
+
+    /// This kind's description.
+    pub fn spec(self) -> &'static KindSpec {
+        &SPECS[self.index()]
+    }
 
     /// Index of this kind in per-kind arrays.
     pub fn index(self) -> usize {
-        match self {
-            SensorKind::Ugv => 0,
-            SensorKind::Uav => 1,
-        }
+        self as usize
     }
 
-    /// Whether obstacles block this kind (zones block both).
+    /// Whether obstacles block this kind (zones block every kind).
     pub fn blocked_by_obstacles(self) -> bool {
-        matches!(self, SensorKind::Ugv)
+        self.spec().blocked_by_obstacles
     }
 
-    /// Whether this kind may capture a target.
+    /// Whether this kind may pursue and capture a target.
     pub fn can_capture(self) -> bool {
-        matches!(self, SensorKind::Ugv)
+        self.spec().can_capture
     }
 
     /// Lower-case name as used in scenario files.
     pub fn name(self) -> &'static str {
-        match self {
-            SensorKind::Ugv => "ugv",
-            SensorKind::Uav => "uav",
-        }
+        self.spec().name
+    }
+
+    /// The kind with this proto `SensorKind` value, if any.
+    pub fn from_proto(value: i32) -> Option<SensorKind> {
+        SensorKind::ALL
+            .into_iter()
+            .find(|k| k.spec().proto == value)
     }
 }
 
@@ -64,4 +120,25 @@ pub struct Sensor {
     pub radius: f32,
     /// Maximum speed v_max (holonomic: |u| ≤ v_max).
     pub speed: f32,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_follows_the_enum() {
+        assert_eq!(SPECS.len(), SensorKind::COUNT);
+        for (i, kind) in SensorKind::ALL.into_iter().enumerate() {
+            assert_eq!(kind.index(), i);
+            let json = serde_json::to_string(&kind).unwrap();
+            assert_eq!(
+                json,
+                format!("\"{}\"", kind.name()),
+                "serde and the table agree"
+            );
+            assert_eq!(SensorKind::from_proto(kind.spec().proto), Some(kind));
+        }
+        assert_eq!(SensorKind::from_proto(0), None, "unspecified is no kind");
+    }
 }

@@ -47,9 +47,11 @@ pub fn square_world(cells: usize, sensors: usize, n_theta: u32, n_rho: u32, seed
         };
         let p = Vec2::new(rng.random_range(0.0..side), rng.random_range(0.0..side));
         if world.is_free(kind, p, 0.0) {
-            let radius = match kind {
-                SensorKind::Ugv => side / 20.0,
-                SensorKind::Uav => side / 10.0,
+            // Aerial discs twice the ground ones, as in the paper's Figure 2.
+            let radius = if kind == SensorKind::Uav {
+                side / 10.0
+            } else {
+                side / 20.0
             };
             world.sensors.push(Sensor {
                 kind,

@@ -5,6 +5,7 @@
 //! cone and the P_R field built on the line live in `fields::ctarget`.
 
 use glam::{DVec2, Vec2};
+use serde::Serialize;
 
 /// One detection: which sensor saw the target, where and when.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,6 +40,33 @@ pub struct TrackLine {
     pub last_time: f64,
 }
 
+/// How well a target is observed: the rule of SPEC §5 on the number of
+/// distinct sensors that detected it. Ordered: `Detected < Partial < Full`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Observation {
+    /// Fewer than k−1 distinct sensors.
+    Detected,
+    /// Partially observed: exactly k−1 distinct sensors (k ≥ 2); its
+    /// C-target is where the k-th detection may come from.
+    Partial,
+    /// Fully observed: at least k distinct sensors.
+    Full,
+}
+
+impl Observation {
+    /// The observation of a target detected by `distinct` sensors, k needed.
+    pub fn of(distinct: usize, k: u32) -> Observation {
+        if distinct >= k as usize {
+            Observation::Full
+        } else if k >= 2 && distinct == (k - 1) as usize {
+            Observation::Partial
+        } else {
+            Observation::Detected
+        }
+    }
+}
+
 impl Track {
     /// How many distinct sensors detected this target.
     pub fn distinct_sensors(&self) -> usize {
@@ -48,14 +76,9 @@ impl Track {
         ids.len()
     }
 
-    /// Partially observed: exactly k−1 detections from distinct sensors (SPEC §5).
-    pub fn is_partially_observed(&self, k: u32) -> bool {
-        k >= 2 && self.distinct_sensors() == (k - 1) as usize
-    }
-
-    /// Fully observed: at least k distinct sensors.
-    pub fn is_fully_observed(&self, k: u32) -> bool {
-        self.distinct_sensors() >= k as usize
+    /// How well the team observes this target with k detections needed.
+    pub fn observation(&self, k: u32) -> Observation {
+        Observation::of(self.distinct_sensors(), k)
     }
 
     /// Fits the orthogonal-distance least-squares line. `None` when fewer than
@@ -179,7 +202,8 @@ mod tests {
         };
         assert!(track.line().is_none());
         assert_eq!(track.distinct_sensors(), 1);
-        assert!(track.is_partially_observed(2));
-        assert!(!track.is_fully_observed(2));
+        assert_eq!(track.observation(2), Observation::Partial);
+        assert_eq!(track.observation(1), Observation::Full);
+        assert_eq!(track.observation(3), Observation::Detected);
     }
 }

@@ -43,6 +43,10 @@ try {
     }
     check(shown.detections === at.detections, `t=${at.t}: ${shown.detections} detections vs ${at.detections}`);
   }
+  for (const at of expected.cones) {
+    const shown = await page.evaluate(t => window.marcopolo.conesAt(t).map(c => c.target).sort((a, b) => a - b), at.t);
+    check(JSON.stringify(shown) === JSON.stringify(at.targets), `t=${at.t}: C-targets of ${JSON.stringify(shown)}, trace says ${JSON.stringify(at.targets)}`);
+  }
   const before = await page.evaluate(() => window.marcopolo.clock());
   await page.click("#play");
   await page.waitForTimeout(1500);

@@ -1,0 +1,56 @@
+//! A third sensor kind, present in test builds only (`SensorKind::Mast`: a
+//! ground mast that watches but cannot capture). The whole pipeline — the
+//! scenario file, free masks, fields, planning and the game — runs with it,
+//! with no code beyond its enum value and its table entry in `world::sensor`.
+
+use crate::fields::cpu::CpuBackend;
+use crate::game::Game;
+use crate::grid::CellGrid;
+use crate::world::{Scenario, SensorKind};
+
+#[test]
+fn a_mast_runs_through_the_file_the_masks_and_the_game() {
+    let text = include_str!("../../scenarios/figure2.toml").replacen(
+        "kind = \"ugv\"",
+        "kind = \"mast\"",
+        1,
+    );
+    let mut scenario = Scenario::from_toml_str(&text, "figure2 with a mast").unwrap();
+    let mast = scenario
+        .world
+        .sensors
+        .iter()
+        .position(|s| s.kind == SensorKind::Mast)
+        .expect("the file's first sensor is a mast");
+    let grid = CellGrid::new(&scenario);
+    assert_eq!(grid.free.len(), 3);
+    // Obstacles block a mast as they block a UGV.
+    assert_eq!(
+        grid.free_mask(SensorKind::Mast),
+        grid.free_mask(SensorKind::Ugv)
+    );
+    assert_ne!(
+        grid.free_mask(SensorKind::Mast),
+        grid.free_mask(SensorKind::Uav)
+    );
+
+    scenario.game.duration = 600.0;
+    let mut trace = Vec::new();
+    let mut backend = CpuBackend::new();
+    let game = Game::new(&scenario, &mut backend, 3, Some(&mut trace)).unwrap();
+    let (summary, _) = game.run().unwrap();
+    assert!(summary.detections > 0, "the team detected something");
+    let records: Vec<serde_json::Value> = String::from_utf8(trace)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(records[0]["sensors"][mast]["kind"], "mast");
+    for r in &records {
+        let by_mast = r["sensor"] == mast;
+        assert!(
+            !(by_mast && (r["type"] == "capture" || r["task"] == "pursue")),
+            "a mast cannot capture, so it never pursues or captures: {r}"
+        );
+    }
+}
