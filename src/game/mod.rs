@@ -29,11 +29,13 @@
 //! break v·v₀ > 0 is dropped for that step, and a speed that noise pushes out
 //! of [v_min, v_max] is reflected back into it.
 
+mod capture;
 mod deploy;
 mod run;
 pub mod sensor;
 pub mod target;
 mod targets;
+mod team;
 #[cfg(test)]
 mod third_kind;
 pub mod trace;

@@ -1,12 +1,11 @@
 //! Target agents in the game: how they are drawn (arrival times, entry
 //! points on ∂S, inward headings) and how they move each step of Figure 3
-//! (heading changes, obstacle avoidance, noise, entry and escape records).
+//! (heading changes, obstacle avoidance, noise), returning their mode
+//! switches for the loop to record.
 //!
 //! Their modes and guards are [`TargetAutomaton`]'s; nothing here senses them.
 
-use super::run::{Game, GameError};
 use super::target::{TargetAutomaton, TargetInput, TargetMode, TargetState};
-use super::trace::Record;
 use crate::hybrid::Execution;
 use crate::world::heading::draw_heading;
 use crate::world::{EntryStretches, Scenario, World};
@@ -23,96 +22,108 @@ pub(super) struct TargetAgent {
     pub(super) captured_by: Option<usize>,
 }
 
-impl Game<'_> {
-    /// Heading changes, motion with obstacle avoidance and noise, then the
-    /// mode records (entries, escapes) of every target.
-    pub(super) fn step_targets(&mut self, dt: f64) -> Result<(), GameError> {
-        let setup = self.scenario;
-        let world = &self.scenario.world;
-        let speed_range = setup.targets.speed;
-        let pos_noise = Normal::new(0.0, setup.noise.position.max(0.0)).expect("σ ≥ 0");
-        let vel_noise = Normal::new(0.0, setup.noise.velocity.max(0.0)).expect("σ ≥ 0");
-        let mut events = Vec::new();
-        for i in 0..self.targets.len() {
-            let (mode, state) = (self.targets[i].run.mode, self.targets[i].run.state.clone());
-            let mut input = TargetInput {
-                t: self.t,
-                speed_range: Some(speed_range),
-                ..TargetInput::default()
-            };
-            let moving = matches!(mode, TargetMode::Active | TargetMode::AvoidingObstacles);
-            let about_to_enter = mode == TargetMode::Entering && self.t >= state.entry_time;
-            if moving || about_to_enter {
-                let mut velocity = state.velocity;
-                if moving && self.t >= state.next_turn {
-                    let base = state.heading0.y.atan2(state.heading0.x) as f64;
-                    let theta = draw_heading(base, &mut self.rng) as f32;
-                    let speed = self.rng.random_range(speed_range[0]..=speed_range[1]);
-                    let next = self.t
-                        + self.rng.random_range(
-                            setup.targets.heading_interval[0]..=setup.targets.heading_interval[1],
-                        ) as f64;
-                    velocity = Vec2::new(theta.cos(), theta.sin()) * speed;
-                    input.turn = Some((velocity, next));
-                }
-                let ahead = state.position + velocity * dt as f32;
-                input.blocked_ahead = moving && world.obstacles.iter().any(|o| o.contains(ahead));
-                if input.blocked_ahead {
-                    input.steer = free_heading(world, &state, velocity, dt);
-                }
-                let noise = (
-                    Vec2::new(
-                        pos_noise.sample(&mut self.rng),
-                        pos_noise.sample(&mut self.rng),
-                    ),
-                    Vec2::new(
-                        vel_noise.sample(&mut self.rng),
-                        vel_noise.sample(&mut self.rng),
-                    ),
-                );
-                let moved = state.position + input.steer.unwrap_or(velocity) * dt as f32 + noise.0;
-                input.noise_blocked = world.obstacles.iter().any(|o| o.contains(moved));
-                input.noise = noise;
-                input.outside = moving && !world.area.contains(state.position);
-                input.captured_by = self.targets[i].captured_by;
-            }
-            let target = &mut self.targets[i];
-            let switched = target.run.step(&TargetAutomaton, &input, dt);
-            if let Some((from, to)) = switched {
-                events.push((target.id, from, to, target.run.state.position));
-            }
-            if matches!(
-                target.run.mode,
-                TargetMode::Active | TargetMode::AvoidingObstacles
-            ) && (self.steps.is_multiple_of(4) || switched.is_some())
-            {
-                target.trail.push(target.run.state.position);
-            }
-        }
-        for (id, from, to, position) in events {
-            self.mode_record("target", id, from, to)?;
-            match to {
-                TargetMode::Active if from == TargetMode::Entering => {
-                    self.summary.targets_entered += 1;
-                    self.emit(&Record::Enter {
-                        t: self.t,
-                        target: id,
-                        position: position.to_array(),
-                    })?;
-                }
-                TargetMode::Escaped => {
-                    self.summary.targets_escaped += 1;
-                    self.emit(&Record::Escape {
-                        t: self.t,
-                        target: id,
-                    })?;
-                    self.release_tasks(id);
-                }
-                _ => {}
-            }
-        }
-        Ok(())
+impl TargetAgent {
+    /// Whether it moves in S (and can be sensed and captured).
+    pub(super) fn is_moving(&self) -> bool {
+        matches!(
+            self.run.mode,
+            TargetMode::Active | TargetMode::AvoidingObstacles
+        )
     }
+
+    /// Whether it has left the game (captured or escaped).
+    pub(super) fn is_gone(&self) -> bool {
+        matches!(self.run.mode, TargetMode::Captured | TargetMode::Escaped)
+    }
+}
+
+/// A target's mode switch this step, where it happened.
+pub(super) struct TargetSwitch {
+    pub(super) id: u64,
+    pub(super) from: TargetMode,
+    pub(super) to: TargetMode,
+    pub(super) position: Vec2,
+}
+
+/// Heading changes, motion with obstacle avoidance and noise of every
+/// target at time `t` (step number `steps`); returns the mode switches
+/// (entries, avoidance, escapes, captures) for the loop to record.
+pub(super) fn step_targets(
+    targets: &mut [TargetAgent],
+    scenario: &Scenario,
+    (t, steps, dt): (f64, u64, f64),
+    rng: &mut ChaCha8Rng,
+) -> Vec<TargetSwitch> {
+    let mut switches = Vec::new();
+    for target in targets.iter_mut() {
+        let input = target_input(target, scenario, t, dt, rng);
+        let switched = target.run.step(&TargetAutomaton, &input, dt);
+        if let Some((from, to)) = switched {
+            switches.push(TargetSwitch {
+                id: target.id,
+                from,
+                to,
+                position: target.run.state.position,
+            });
+        }
+        // Trails are sampled every fourth step and at every switch.
+        if target.is_moving() && (steps.is_multiple_of(4) || switched.is_some()) {
+            target.trail.push(target.run.state.position);
+        }
+    }
+    switches
+}
+
+/// What the automaton of `target` sees this step: a heading change when
+/// one is due, the obstacle ahead and the way around it, the noise drawn,
+/// whether it left S or was captured.
+fn target_input(
+    target: &TargetAgent,
+    scenario: &Scenario,
+    t: f64,
+    dt: f64,
+    rng: &mut ChaCha8Rng,
+) -> TargetInput {
+    let world = &scenario.world;
+    let speed_range = scenario.targets.speed;
+    let (mode, state) = (target.run.mode, &target.run.state);
+    let mut input = TargetInput {
+        t,
+        speed_range: Some(speed_range),
+        ..TargetInput::default()
+    };
+    let moving = target.is_moving();
+    let about_to_enter = mode == TargetMode::Entering && t >= state.entry_time;
+    if !moving && !about_to_enter {
+        return input;
+    }
+    let mut velocity = state.velocity;
+    if moving && t >= state.next_turn {
+        let base = state.heading0.y.atan2(state.heading0.x) as f64;
+        let theta = draw_heading(base, rng) as f32;
+        let speed = rng.random_range(speed_range[0]..=speed_range[1]);
+        let interval = scenario.targets.heading_interval;
+        let next = t + rng.random_range(interval[0]..=interval[1]) as f64;
+        velocity = Vec2::new(theta.cos(), theta.sin()) * speed;
+        input.turn = Some((velocity, next));
+    }
+    let ahead = state.position + velocity * dt as f32;
+    input.blocked_ahead = moving && world.obstacles.iter().any(|o| o.contains(ahead));
+    if input.blocked_ahead {
+        input.steer = free_heading(world, state, velocity, dt);
+    }
+    let pos_noise = Normal::new(0.0, scenario.noise.position.max(0.0)).expect("σ ≥ 0");
+    let vel_noise = Normal::new(0.0, scenario.noise.velocity.max(0.0)).expect("σ ≥ 0");
+    let noise = (
+        Vec2::new(pos_noise.sample(rng), pos_noise.sample(rng)),
+        Vec2::new(vel_noise.sample(rng), vel_noise.sample(rng)),
+    );
+    let moved = state.position + input.steer.unwrap_or(velocity) * dt as f32 + noise.0;
+    input.noise_blocked = world.obstacles.iter().any(|o| o.contains(moved));
+    input.noise = noise;
+    input.outside = moving && !world.area.contains(state.position);
+    input.captured_by = target.captured_by;
+    input
 }
 
 /// The free heading closest to `velocity` within the open half-plane of the

@@ -193,7 +193,7 @@ pub struct GridInfo {
 }
 
 /// The numbers a user quotes about one run (SPEC §8).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// Seed.
     pub seed: u64,

@@ -1,0 +1,347 @@
+//! The sensor team in the game: each sensor's execution, route and task, and
+//! what the team knows (the shared track database). Its steps — choosing a
+//! goal, moving with one-step look-ahead, first-entry detections, delivery
+//! over G_c — change only this state and return what happened, for the loop
+//! in `run.rs` to record.
+//!
+//! Nothing here plans: routes and deployments come from the game's planner.
+
+use super::sensor::{SensorAutomaton, SensorInput, SensorMode, SensorState, Task};
+use super::targets::TargetAgent;
+use crate::grid::CellGrid;
+use crate::hybrid::network::Network;
+use crate::hybrid::Execution;
+use crate::plan::Stamp;
+use crate::world::{Detection, Scenario, SensorStrategy, Track, World};
+use glam::Vec2;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
+
+/// One sensor in the game.
+pub(super) struct SensorAgent {
+    pub(super) automaton: SensorAutomaton,
+    pub(super) run: Execution<SensorAutomaton>,
+    /// Sensing radius, m.
+    pub(super) radius: f32,
+    /// Maximum speed, m/s.
+    pub(super) speed: f32,
+    /// Cell centres still to visit on the current A* route.
+    pub(super) route: VecDeque<Vec2>,
+    /// Waypoints after the route (sweep legs, pursuit waypoints).
+    pub(super) goals: VecDeque<Vec2>,
+    pub(super) task: Task,
+    /// When the task times out, s (infinite when idle).
+    pub(super) task_until: f64,
+    /// Detections not yet delivered over G_c.
+    pub(super) outbox: Vec<(u64, Detection)>,
+}
+
+impl SensorAgent {
+    /// Drops the route points already reached (within 1 mm).
+    fn drop_reached(&mut self) {
+        let here = self.run.state.position;
+        while self.route.front().is_some_and(|w| w.distance(here) < 1e-3) {
+            self.route.pop_front();
+        }
+    }
+}
+
+/// A first-entry detection made this step.
+pub(super) struct Sighting {
+    pub(super) sensor: usize,
+    pub(super) target: u64,
+    /// The measured position (truth plus noise σ_z).
+    pub(super) position: Vec2,
+    /// Distinct sensors that have now detected the target.
+    pub(super) distinct: usize,
+}
+
+/// The sensors and the team's knowledge.
+pub(super) struct Team {
+    pub(super) agents: Vec<SensorAgent>,
+    /// The team's shared track database, by target id.
+    pub(super) known: BTreeMap<u64, Track>,
+    /// Bumped whenever `known` changes (part of the field cache's stamp).
+    knowledge_version: u64,
+    /// (sensor, target) pairs that have detected.
+    pub(super) detected: BTreeSet<(usize, u64)>,
+}
+
+impl Team {
+    /// The scenario's sensors at `positions`, idle, knowing nothing.
+    pub(super) fn new(scenario: &Scenario, positions: &[Vec2]) -> Team {
+        let agents = scenario
+            .world
+            .sensors
+            .iter()
+            .zip(positions)
+            .map(|(s, &p)| SensorAgent {
+                automaton: SensorAutomaton { kind: s.kind },
+                run: Execution::new(
+                    SensorMode::Sensing,
+                    SensorState {
+                        position: p,
+                        distance: 0.0,
+                    },
+                    0.0,
+                ),
+                radius: s.radius,
+                speed: s.speed,
+                route: VecDeque::new(),
+                goals: VecDeque::new(),
+                task: Task::Idle,
+                task_until: f64::INFINITY,
+                outbox: Vec::new(),
+            })
+            .collect();
+        Team {
+            agents,
+            known: BTreeMap::new(),
+            knowledge_version: 0,
+            detected: BTreeSet::new(),
+        }
+    }
+
+    /// The world as the team knows it now: sensors where they are, the
+    /// tracks with a line.
+    pub(super) fn snapshot(&self, scenario: &Scenario) -> World {
+        let mut world = scenario.world.clone();
+        for (s, agent) in world.sensors.iter_mut().zip(&self.agents) {
+            s.position = agent.run.state.position;
+        }
+        world.tracks = self
+            .known
+            .values()
+            .filter(|t| t.line().is_some())
+            .cloned()
+            .collect();
+        world
+    }
+
+    /// What the current knowledge is: sensor positions and knowledge version.
+    pub(super) fn stamp(&self) -> Stamp {
+        (
+            self.agents
+                .iter()
+                .map(|s| s.run.state.position.to_array().map(f32::to_bits))
+                .collect(),
+            self.knowledge_version,
+        )
+    }
+
+    /// Ends sensor j's task: idle, no route, no goals.
+    pub(super) fn set_idle(&mut self, j: usize) {
+        let s = &mut self.agents[j];
+        s.task = Task::Idle;
+        s.task_until = f64::INFINITY;
+        s.route.clear();
+        s.goals.clear();
+    }
+
+    /// Where sensor j heads next once its route is done: its next waypoint,
+    /// or, walking at random while idle, a random free cell of its kind.
+    pub(super) fn next_goal(
+        &mut self,
+        j: usize,
+        strategy: SensorStrategy,
+        grid: &CellGrid,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Vec2> {
+        let sensor = &mut self.agents[j];
+        if let Some(goal) = sensor.goals.pop_front() {
+            return Some(goal);
+        }
+        if strategy != SensorStrategy::RandomWalk || sensor.task != Task::Idle {
+            return None;
+        }
+        let kind = sensor.automaton.kind;
+        let free: Vec<usize> = (0..grid.shape.len())
+            .filter(|&c| grid.is_free(kind, c))
+            .collect();
+        // A kind without free cells has nowhere to walk: it stays.
+        (!free.is_empty()).then(|| grid.shape.centre_of(free[rng.random_range(0..free.len())]))
+    }
+
+    /// Terminal homing: a pursuer that senses its target heads straight for it.
+    pub(super) fn home_in(&mut self, j: usize, targets: &[TargetAgent]) {
+        let sensor = &mut self.agents[j];
+        let Task::Pursue { target } = sensor.task else {
+            return;
+        };
+        let here = sensor.run.state.position;
+        let seen = targets.iter().find(|t| {
+            t.id == target && t.is_moving() && t.run.state.position.distance(here) <= sensor.radius
+        });
+        if let Some(t) = seen {
+            sensor.route = VecDeque::from([t.run.state.position]);
+        }
+    }
+
+    /// The control u of sensor j: along its route at full speed, never into
+    /// a point its kind may not occupy (then it holds, and replans next step).
+    pub(super) fn velocity(&mut self, j: usize, dt: f64, world: &World) -> Vec2 {
+        // A route starts at the cell the sensor stands in; when it stands
+        // exactly on that cell's centre (after placement, say) the first
+        // point is already reached, and a zero step would never consume it.
+        self.agents[j].drop_reached();
+        let sensor = &mut self.agents[j];
+        let Some(&waypoint) = sensor.route.front() else {
+            return Vec2::ZERO;
+        };
+        let here = sensor.run.state.position;
+        let reach = sensor.speed * dt as f32;
+        let offset = waypoint - here;
+        let step = if offset.length() <= reach {
+            offset
+        } else {
+            offset.normalize() * reach
+        };
+        if !world.is_free(sensor.automaton.kind, here + step, 0.0) {
+            sensor.route.clear();
+            return Vec2::ZERO;
+        }
+        step / dt as f32
+    }
+
+    /// One-step collision look-ahead: of two sensors that would come closer
+    /// than `min_separation` with one of them moving, the lower id yields.
+    pub(super) fn conflicts(&self, controls: &[Vec2], dt: f64, min_separation: f32) -> Vec<bool> {
+        let next: Vec<Vec2> = self
+            .agents
+            .iter()
+            .zip(controls)
+            .map(|(s, u)| s.run.state.position + *u * dt as f32)
+            .collect();
+        let mut conflict = vec![false; self.agents.len()];
+        for i in 0..self.agents.len() {
+            for j in (i + 1)..self.agents.len() {
+                let moving = controls[i] != Vec2::ZERO || controls[j] != Vec2::ZERO;
+                if moving && next[i].distance(next[j]) < min_separation {
+                    conflict[i] = true;
+                }
+            }
+        }
+        conflict
+    }
+
+    /// Moves every sensor by its control (zero in conflict) and returns the
+    /// mode switches (sensor, from, to).
+    pub(super) fn advance(
+        &mut self,
+        controls: &[Vec2],
+        conflict: &[bool],
+        dt: f64,
+    ) -> Vec<(usize, SensorMode, SensorMode)> {
+        let mut switches = Vec::new();
+        for (j, sensor) in self.agents.iter_mut().enumerate() {
+            let u = if conflict[j] { Vec2::ZERO } else { controls[j] };
+            let input = SensorInput {
+                u,
+                conflict: conflict[j],
+                has_message: !sensor.outbox.is_empty(),
+                task: sensor.task,
+            };
+            if let Some((from, to)) = sensor.run.step(&sensor.automaton, &input, dt) {
+                switches.push((j, from, to));
+            }
+            if u != Vec2::ZERO {
+                // Consume the part of the route this step covered.
+                sensor.drop_reached();
+            }
+        }
+        switches
+    }
+
+    /// The proximity graphs among the sensors and toward `targets`.
+    fn network(&self, scenario: &Scenario, targets: &[Vec2]) -> Network {
+        let discs: Vec<(Vec2, f32)> = self
+            .agents
+            .iter()
+            .map(|s| (s.run.state.position, s.radius))
+            .collect();
+        let kinds = self
+            .agents
+            .iter()
+            .map(|s| s.automaton.kind.name())
+            .collect();
+        let zones = &scenario.world.zones;
+        Network::build(&discs, kinds, targets, scenario.game.comm_range, |p| {
+            zones.iter().any(|z| z.contains(p))
+        })
+    }
+
+    /// First-entry detections along the sensing graph G_s, with noise σ_z:
+    /// each lands in its sensor's outbox and is returned.
+    pub(super) fn detect(
+        &mut self,
+        scenario: &Scenario,
+        targets: &[TargetAgent],
+        t: f64,
+        rng: &mut ChaCha8Rng,
+    ) -> Vec<Sighting> {
+        let active: Vec<(u64, Vec2)> = targets
+            .iter()
+            .filter(|t| t.is_moving())
+            .map(|t| (t.id, t.run.state.position))
+            .collect();
+        let points: Vec<Vec2> = active.iter().map(|a| a.1).collect();
+        let network = self.network(scenario, &points);
+        let noise = Normal::new(0.0, scenario.noise.detection.max(0.0)).expect("σ ≥ 0");
+        let mut sightings = Vec::new();
+        for j in 0..self.agents.len() {
+            for &seen in &network.sensing.out[j] {
+                let (id, truth) = active[seen];
+                if !self.detected.insert((j, id)) {
+                    continue;
+                }
+                let measured = truth + Vec2::new(noise.sample(rng), noise.sample(rng));
+                let detection = Detection {
+                    t,
+                    position: measured,
+                    sensor: j,
+                };
+                self.agents[j].outbox.push((id, detection));
+                let distinct = self.detected.iter().filter(|(_, tid)| *tid == id).count();
+                sightings.push(Sighting {
+                    sensor: j,
+                    target: id,
+                    position: measured,
+                    distinct,
+                });
+            }
+        }
+        sightings
+    }
+
+    /// Event-triggered communication over G_c: a sensor with a neighbour (or
+    /// alone in the team) delivers its detections. Returns the targets whose
+    /// shared track changed.
+    pub(super) fn communicate(&mut self, scenario: &Scenario) -> BTreeSet<u64> {
+        let mut changed = BTreeSet::new();
+        if self.agents.iter().all(|s| s.outbox.is_empty()) {
+            return changed;
+        }
+        let network = self.network(scenario, &[]);
+        for j in 0..self.agents.len() {
+            let connected = self.agents.len() == 1 || !network.communication.out[j].is_empty();
+            if !connected || self.agents[j].outbox.is_empty() {
+                continue;
+            }
+            for (target, detection) in std::mem::take(&mut self.agents[j].outbox) {
+                let track = self.known.entry(target).or_insert_with(|| Track {
+                    target,
+                    detections: Vec::new(),
+                });
+                let at = track.detections.partition_point(|d| d.t <= detection.t);
+                track.detections.insert(at, detection);
+                changed.insert(target);
+            }
+        }
+        if !changed.is_empty() {
+            self.knowledge_version += 1;
+        }
+        changed
+    }
+}
