@@ -58,13 +58,14 @@ struct Track {
     _pad2: u32,
 }
 
-// Bits of the per-cell mask word.
-const MASK_FREE_UGV: u32 = 1u;
-const MASK_FREE_UAV: u32 = 2u;
-const MASK_INSIDE: u32 = 4u;
-const MASK_TARGET: u32 = 8u;
+// Bits of the per-cell mask word (layout::mask on the host): bit k is set when
+// the cell is free for the sensor kind of index k; the top two bits are flags.
+const MASK_INSIDE: u32 = 1u << 30u;
+const MASK_TARGET: u32 = 1u << 31u;
 
-const WORKGROUP: u32 = 256u;
+// Invocations per workgroup. No value here: the host sets it when it creates
+// each pipeline (kernels::WORKGROUP_SIZE), the one value dispatches also use.
+override WORKGROUP_SIZE: u32;
 
 fn quiet_nan() -> f32 {
     return bitcast<f32>(0x7fc00000u);
@@ -96,11 +97,12 @@ fn cell_centre(cell: u32, params: Params) -> vec2<f32> {
     return params.origin + vec2<f32>((f32(ix) + 0.5) * params.cell, (f32(iy) + 0.5) * params.cell);
 }
 
-fn free_bit(kind: u32) -> u32 {
-    return select(MASK_FREE_UAV, MASK_FREE_UGV, kind == 0u);
+// Whether a cell with this mask word is free for sensors of kind index `kind`.
+fn is_free(mask: u32, kind: u32) -> bool {
+    return ((mask >> kind) & 1u) != 0u;
 }
 
 // Flattened invocation index over a 2D grid of workgroups.
 fn flat_index(wid: vec3<u32>, nwg: vec3<u32>, lid: vec3<u32>) -> u32 {
-    return (wid.y * nwg.x + wid.x) * WORKGROUP + lid.x;
+    return (wid.y * nwg.x + wid.x) * WORKGROUP_SIZE + lid.x;
 }

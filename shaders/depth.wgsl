@@ -5,7 +5,7 @@
 @group(0) @binding(2) var<storage, read> sensors: array<Sensor>;
 @group(0) @binding(3) var<storage, read_write> depth: array<u32>;
 
-@compute @workgroup_size(256)
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_id) lid: vec3<u32>) {
     let idx = flat_index(wid, nwg, lid);

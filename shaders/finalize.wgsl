@@ -7,7 +7,7 @@
 @group(0) @binding(4) var<storage, read_write> base: array<f32>;
 @group(0) @binding(5) var<storage, read_write> scalars: array<f32>;
 
-@compute @workgroup_size(256)
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_id) lid: vec3<u32>) {
     let local_j = flat_index(wid, nwg, lid);

@@ -11,7 +11,7 @@
 @group(0) @binding(7) var<storage, read> scalars: array<f32>;
 @group(0) @binding(8) var<storage, read_write> gain: array<f32>;
 
-@compute @workgroup_size(256)
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_id) lid: vec3<u32>) {
     let cell = flat_index(wid, nwg, lid);
@@ -21,7 +21,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     }
     let s = sensors[tile.offset + local_j];
     let out = local_j * params.cells + cell;
-    if ((masks[cell] & free_bit(s.kind)) == 0u) {
+    if (!is_free(masks[cell], s.kind)) {
         gain[out] = quiet_nan();
         return;
     }

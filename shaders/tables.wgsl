@@ -19,7 +19,7 @@ fn weight(idx: u32) -> f32 {
     return 1.0;
 }
 
-@compute @workgroup_size(256)
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_id) lid: vec3<u32>) {
     let idx = flat_index(wid, nwg, lid);

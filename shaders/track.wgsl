@@ -12,7 +12,7 @@
 @group(0) @binding(7) var<storage, read_write> ctarget: array<atomic<u32>>;
 @group(0) @binding(8) var<storage, read_write> observation: array<atomic<u32>>;
 
-@compute @workgroup_size(256)
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_id) lid: vec3<u32>) {
     let cell = flat_index(wid, nwg, lid);
@@ -39,7 +39,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         atomicOr(&ctarget[local_pair * params.words + word], bit);
     }
     let out = local_pair * params.cells + cell;
-    let free = (mask & free_bit(s.kind)) != 0u;
+    let free = is_free(mask, s.kind);
     if (!free) {
         p_r[out] = quiet_nan();
         return;

@@ -1,8 +1,25 @@
 //! The device buffers and bind groups of one problem size, built once and
 //! reused while the size stays the same; uploads skip data that did not change.
+//!
+//! Not the packing of inputs (`inputs.rs`) nor when each buffer is written or
+//! read during a call (`call.rs`).
 
+use super::inputs::Inputs;
 use super::kernels::Kernels;
-use super::layout::{LineRaw, ParamsRaw, SensorRaw, TrackRaw};
+use super::layout::{LineRaw, ParamsRaw, SensorRaw, TileRaw, TrackRaw};
+use crate::fields::FieldError;
+use std::mem::size_of;
+
+/// f32s in the `scalars` buffer: `[0]` is P_S^k of the current placement; the
+/// rest keep the binding at 16 bytes.
+pub(super) const SCALARS: u64 = 4;
+/// u32s in the `counters` buffer: target-free cells, and those some sensor covers.
+pub(super) const COUNTERS: u64 = 2;
+
+/// Bytes of `n` values of `T`.
+pub(super) fn bytes<T>(n: u64) -> u64 {
+    n * size_of::<T>() as u64
+}
 
 /// What fixes the buffer sizes. A call with the same key reuses everything.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -14,11 +31,14 @@ pub(super) struct SizeKey {
     pub n_tracks: u32,
     pub n_angles: u32,
     pub has_weights: bool,
+    /// Sensors per submission.
     pub sensor_tile: u32,
+    /// (track, sensor) pairs per submission.
     pub pair_tile: u32,
 }
 
 impl SizeKey {
+    /// u32 words per bit-packed row of `cells` bits.
     pub fn words(&self) -> u32 {
         self.cells.div_ceil(32)
     }
@@ -39,15 +59,15 @@ struct Uploaded {
 /// Which inputs the last call actually uploaded.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct UploadReport {
-    /// Per-call constants.
+    /// Per-call constants (`ParamsRaw`).
     pub params: bool,
-    /// Line space (angles, meets ranges).
+    /// Line space: angles and the offsets meeting S.
     pub lines: bool,
-    /// Line weights.
+    /// Line weights w(a, b).
     pub weights: bool,
     /// Sensor discs.
     pub sensors: bool,
-    /// Cell masks.
+    /// Per-cell mask words.
     pub masks: bool,
     /// Track cones.
     pub tracks: bool,
@@ -55,17 +75,24 @@ pub struct UploadReport {
     pub directions: bool,
 }
 
-pub(super) struct Resources {
-    pub key: SizeKey,
+/// Every buffer of one size. Inputs are written by [`Resources::upload`],
+/// tiles by the call; work buffers live on the device only; outputs are
+/// copied into `staging` for read-back.
+pub(super) struct Buffers {
     pub params: wgpu::Buffer,
     pub sensor_tile: wgpu::Buffer,
     pub pair_tile: wgpu::Buffer,
-    lines: wgpu::Buffer,
-    weights: wgpu::Buffer,
-    sensors: wgpu::Buffer,
-    masks: wgpu::Buffer,
-    tracks: wgpu::Buffer,
-    directions: wgpu::Buffer,
+    pub lines: wgpu::Buffer,
+    pub weights: wgpu::Buffer,
+    pub sensors: wgpu::Buffer,
+    pub masks: wgpu::Buffer,
+    pub tracks: wgpu::Buffer,
+    pub directions: wgpu::Buffer,
+    pub depth: wgpu::Buffer,
+    pub prefix: wgpu::Buffer,
+    pub partial_base: wgpu::Buffer,
+    pub covered: wgpu::Buffer,
+    pub base: wgpu::Buffer,
     pub scalars: wgpu::Buffer,
     pub gain: wgpu::Buffer,
     pub p_r: wgpu::Buffer,
@@ -73,12 +100,9 @@ pub(super) struct Resources {
     pub observation: wgpu::Buffer,
     pub counters: wgpu::Buffer,
     pub staging: wgpu::Buffer,
-    pub groups: BindGroups,
-    uploaded: Uploaded,
-    /// Buffers created for this set (for the no-reallocation test).
-    pub buffers_created: u64,
 }
 
+/// One bind group per kernel, binding i being the i-th buffer of its list.
 pub(super) struct BindGroups {
     pub depth: wgpu::BindGroup,
     pub tables: wgpu::BindGroup,
@@ -88,66 +112,138 @@ pub(super) struct BindGroups {
     pub area: wgpu::BindGroup,
 }
 
-impl Resources {
-    pub fn new(device: &wgpu::Device, kernels: &Kernels, key: SizeKey) -> Resources {
-        use wgpu::BufferUsages as U;
-        let mut created = 0u64;
-        let mut buffer = |label: &str, size: u64, usage: U| {
-            created += 1;
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                // Bindings may not be empty; keep sizes 4-byte aligned.
-                size: size.max(16).next_multiple_of(4),
-                usage,
-                mapped_at_creation: false,
-            })
+/// The buffers and bind groups of one [`SizeKey`].
+pub(super) struct Resources {
+    pub key: SizeKey,
+    pub buffers: Buffers,
+    pub groups: BindGroups,
+    uploaded: Uploaded,
+    /// Buffers created for this set (for the no-reallocation test).
+    pub buffers_created: u64,
+}
+
+/// The resources of the last size used, rebuilt when the size changes.
+#[derive(Default)]
+pub(super) struct Cache {
+    current: Option<Resources>,
+    /// Buffers created since the cache was made.
+    pub buffers_created: u64,
+}
+
+impl Cache {
+    /// The resources for `key`: the held ones when `key` is theirs, else new
+    /// ones (which replace them).
+    pub fn get(
+        &mut self,
+        device: &wgpu::Device,
+        kernels: &Kernels,
+        key: SizeKey,
+    ) -> Result<&mut Resources, FieldError> {
+        let res = match self.current.take() {
+            Some(held) if held.key == key => held,
+            held => match Resources::try_new(device, kernels, key) {
+                Ok(res) => {
+                    self.buffers_created += res.buffers_created;
+                    res
+                }
+                Err(e) => {
+                    // Keep the last size's resources, as if nothing happened.
+                    self.current = held;
+                    return Err(e);
+                }
+            },
         };
+        Ok(self.current.insert(res))
+    }
+}
+
+/// Creates buffers and counts them.
+struct Allocator<'a> {
+    device: &'a wgpu::Device,
+    created: u64,
+}
+
+impl Allocator<'_> {
+    fn buffer(&mut self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        self.created += 1;
+        self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            // Bindings may not be empty; keep sizes 4-byte aligned.
+            size: size.max(16).next_multiple_of(4),
+            usage,
+            mapped_at_creation: false,
+        })
+    }
+}
+
+impl Buffers {
+    /// Allocates every buffer for `key`.
+    fn new(alloc: &mut Allocator<'_>, key: SizeKey) -> Buffers {
+        use wgpu::BufferUsages as U;
+        let uniform = U::UNIFORM | U::COPY_DST;
         let input = U::STORAGE | U::COPY_DST;
         let work = U::STORAGE;
         let output = U::STORAGE | U::COPY_SRC | U::COPY_DST;
         let (cells, theta, rho) = (key.cells as u64, key.n_theta as u64, key.n_rho as u64);
         let (st, pt) = (key.sensor_tile as u64, key.pair_tile as u64);
-        let words = key.words() as u64;
-        let params = buffer(
-            "params",
-            std::mem::size_of::<ParamsRaw>() as u64,
-            U::UNIFORM | U::COPY_DST,
-        );
-        let sensor_tile = buffer("sensor tile", 16, U::UNIFORM | U::COPY_DST);
-        let pair_tile = buffer("pair tile", 16, U::UNIFORM | U::COPY_DST);
-        let lines = buffer("lines", theta * 16, input);
-        let weights = buffer(
-            "weights",
-            if key.has_weights { theta * rho * 4 } else { 4 },
-            input,
-        );
-        let sensors = buffer("sensors", key.n_sensors as u64 * 16, input);
-        let masks = buffer("masks", cells * 4, input);
-        let tracks = buffer("tracks", key.n_tracks.max(1) as u64 * 32, input);
-        let directions = buffer("directions", key.n_angles.max(1) as u64 * 8, input);
-        let depth = buffer("depth", theta * rho * 4, work);
-        let prefix = buffer("prefix", st * theta * (rho + 1) * 4, work);
-        let partial_base = buffer("partial base", st * theta * 4, work);
-        let covered = buffer("covered", theta * 4, work);
-        let base = buffer("base", st * 4, work);
-        let scalars = buffer("scalars", 16, output);
-        let gain = buffer("gain", st * cells * 4, output);
-        let p_r = buffer("p_r", pt * cells * 4, output);
-        let ctarget = buffer("ctarget", pt * words * 4, output);
-        let observation = buffer("observation", key.n_sensors as u64 * words * 4, output);
-        let counters = buffer("counters", 8, output);
-        let staging_size = (st * cells * 4)
-            .max(pt * cells * 4 + pt * words * 4)
-            .max(key.n_sensors as u64 * words * 4 + 32)
-            .next_multiple_of(4);
-        let staging = buffer("staging", staging_size, U::MAP_READ | U::COPY_DST);
+        let (sensors, words) = (key.n_sensors as u64, key.words() as u64);
+        let weights = if key.has_weights { theta * rho } else { 1 };
+        let mut b = |label, size, usage| alloc.buffer(label, size, usage);
+        Buffers {
+            params: b("params", bytes::<ParamsRaw>(1), uniform),
+            sensor_tile: b("sensor tile", bytes::<TileRaw>(1), uniform),
+            pair_tile: b("pair tile", bytes::<TileRaw>(1), uniform),
+            lines: b("lines", bytes::<LineRaw>(theta), input),
+            weights: b("weights", bytes::<f32>(weights), input),
+            sensors: b("sensors", bytes::<SensorRaw>(sensors), input),
+            masks: b("masks", bytes::<u32>(cells), input),
+            tracks: b(
+                "tracks",
+                bytes::<TrackRaw>(key.n_tracks.max(1) as u64),
+                input,
+            ),
+            directions: b(
+                "directions",
+                bytes::<[f32; 2]>(key.n_angles.max(1) as u64),
+                input,
+            ),
+            depth: b("depth", bytes::<u32>(theta * rho), work),
+            prefix: b("prefix", bytes::<f32>(st * theta * (rho + 1)), work),
+            partial_base: b("partial base", bytes::<f32>(st * theta), work),
+            covered: b("covered", bytes::<f32>(theta), work),
+            base: b("base", bytes::<f32>(st), work),
+            scalars: b("scalars", bytes::<f32>(SCALARS), output),
+            gain: b("gain", bytes::<f32>(st * cells), output),
+            p_r: b("p_r", bytes::<f32>(pt * cells), output),
+            ctarget: b("ctarget", bytes::<u32>(pt * words), output),
+            observation: b("observation", bytes::<u32>(sensors * words), output),
+            counters: b("counters", bytes::<u32>(COUNTERS), output),
+            staging: b("staging", staging_size(key), U::MAP_READ | U::COPY_DST),
+        }
+    }
+}
+
+/// The largest read-back: one sensor tile's gains, one pair tile's P_R and
+/// C-target bits, or the observation bits with the counters and scalars.
+fn staging_size(key: SizeKey) -> u64 {
+    let (cells, words) = (key.cells as u64, key.words() as u64);
+    let (st, pt) = (key.sensor_tile as u64, key.pair_tile as u64);
+    let last =
+        bytes::<u32>(key.n_sensors as u64 * words) + bytes::<u32>(COUNTERS) + bytes::<f32>(SCALARS);
+    bytes::<f32>(st * cells)
+        .max(bytes::<f32>(pt * cells) + bytes::<u32>(pt * words))
+        .max(last)
+}
+
+impl BindGroups {
+    /// The bind groups of `kernels` over `b`. Each list is the kernel's
+    /// `@binding` order in its WGSL file.
+    fn new(device: &wgpu::Device, kernels: &Kernels, b: &Buffers) -> BindGroups {
         let group = |kernel: &wgpu::ComputePipeline, label: &str, bufs: &[&wgpu::Buffer]| {
-            let entries: Vec<wgpu::BindGroupEntry> = bufs
-                .iter()
-                .enumerate()
-                .map(|(i, b)| wgpu::BindGroupEntry {
+            let entries: Vec<wgpu::BindGroupEntry> = (bufs.iter().enumerate())
+                .map(|(i, buffer)| wgpu::BindGroupEntry {
                     binding: i as u32,
-                    resource: b.as_entire_binding(),
+                    resource: buffer.as_entire_binding(),
                 })
                 .collect();
             device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -156,138 +252,106 @@ impl Resources {
                 entries: &entries,
             })
         };
-        let groups = BindGroups {
+        let tile = &b.sensor_tile;
+        BindGroups {
             depth: group(
                 &kernels.depth,
                 "depth",
-                &[&params, &lines, &sensors, &depth],
+                &[&b.params, &b.lines, &b.sensors, &b.depth],
             ),
-            tables: group(
-                &kernels.tables,
-                "tables",
-                &[
-                    &params,
-                    &sensor_tile,
-                    &lines,
-                    &weights,
-                    &sensors,
-                    &depth,
-                    &prefix,
-                    &partial_base,
-                    &covered,
-                ],
-            ),
-            finalize: group(
-                &kernels.finalize,
-                "finalize",
-                &[
-                    &params,
-                    &sensor_tile,
-                    &partial_base,
-                    &covered,
-                    &base,
-                    &scalars,
-                ],
-            ),
-            gain: group(
-                &kernels.gain,
-                "gain",
-                &[
-                    &params,
-                    &sensor_tile,
-                    &lines,
-                    &sensors,
-                    &masks,
-                    &prefix,
-                    &base,
-                    &scalars,
-                    &gain,
-                ],
-            ),
-            track: group(
-                &kernels.track,
-                "track",
-                &[
-                    &params,
-                    &pair_tile,
-                    &sensors,
-                    &masks,
-                    &tracks,
-                    &directions,
-                    &p_r,
-                    &ctarget,
-                    &observation,
-                ],
-            ),
+            #[rustfmt::skip]
+            tables: group(&kernels.tables, "tables", &[
+                &b.params, tile, &b.lines, &b.weights, &b.sensors, &b.depth,
+                &b.prefix, &b.partial_base, &b.covered,
+            ]),
+            #[rustfmt::skip]
+            finalize: group(&kernels.finalize, "finalize", &[
+                &b.params, tile, &b.partial_base, &b.covered, &b.base, &b.scalars,
+            ]),
+            #[rustfmt::skip]
+            gain: group(&kernels.gain, "gain", &[
+                &b.params, tile, &b.lines, &b.sensors, &b.masks, &b.prefix, &b.base,
+                &b.scalars, &b.gain,
+            ]),
+            #[rustfmt::skip]
+            track: group(&kernels.track, "track", &[
+                &b.params, &b.pair_tile, &b.sensors, &b.masks, &b.tracks, &b.directions,
+                &b.p_r, &b.ctarget, &b.observation,
+            ]),
             area: group(
                 &kernels.area,
                 "area",
-                &[&params, &sensors, &masks, &counters],
+                &[&b.params, &b.sensors, &b.masks, &b.counters],
             ),
-        };
+        }
+    }
+}
+
+impl Resources {
+    /// [`Resources::new`], failing when the device is out of memory.
+    fn try_new(
+        device: &wgpu::Device,
+        kernels: &Kernels,
+        key: SizeKey,
+    ) -> Result<Resources, FieldError> {
+        let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let res = Resources::new(device, kernels, key);
+        match pollster::block_on(scope.pop()) {
+            Some(err) => Err(FieldError::Device(format!(
+                "allocating field buffers: {err}"
+            ))),
+            None => Ok(res),
+        }
+    }
+
+    /// Allocates the buffers and bind groups for `key`. Allocation failures
+    /// surface through the caller's error scope.
+    fn new(device: &wgpu::Device, kernels: &Kernels, key: SizeKey) -> Resources {
+        let mut alloc = Allocator { device, created: 0 };
+        let buffers = Buffers::new(&mut alloc, key);
         Resources {
             key,
-            params,
-            sensor_tile,
-            pair_tile,
-            lines,
-            weights,
-            sensors,
-            masks,
-            tracks,
-            directions,
-            scalars,
-            gain,
-            p_r,
-            ctarget,
-            observation,
-            counters,
-            staging,
-            groups,
+            groups: BindGroups::new(device, kernels, &buffers),
+            buffers,
             uploaded: Uploaded::default(),
-            buffers_created: created,
+            buffers_created: alloc.created,
         }
     }
 
     /// Writes every input that differs from what the device already holds.
-    #[allow(clippy::too_many_arguments)]
-    pub fn upload(
-        &mut self,
-        queue: &wgpu::Queue,
-        params: ParamsRaw,
-        lines: Vec<LineRaw>,
-        weights: Vec<f32>,
-        sensors: Vec<SensorRaw>,
-        masks: Vec<u32>,
-        tracks: Vec<TrackRaw>,
-        directions: Vec<[f32; 2]>,
-    ) -> UploadReport {
-        let mut report = UploadReport::default();
-        let up = &mut self.uploaded;
-        if up.params != Some(params) {
-            queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
-            up.params = Some(params);
-            report.params = true;
+    /// An empty input (no weights, no tracks) is never written: its buffer
+    /// keeps whatever it held and the kernels do not read it.
+    pub fn upload(&mut self, queue: &wgpu::Queue, inputs: Inputs) -> UploadReport {
+        let (up, b) = (&mut self.uploaded, &self.buffers);
+        let params = up.params != Some(inputs.params);
+        if params {
+            queue.write_buffer(&b.params, 0, bytemuck::bytes_of(&inputs.params));
+            up.params = Some(inputs.params);
         }
-        fn sync<T: bytemuck::Pod + PartialEq>(
-            queue: &wgpu::Queue,
-            buffer: &wgpu::Buffer,
-            held: &mut Vec<T>,
-            new: Vec<T>,
-        ) -> bool {
-            if *held == new || new.is_empty() {
-                return false;
-            }
-            queue.write_buffer(buffer, 0, bytemuck::cast_slice(&new));
-            *held = new;
-            true
+        UploadReport {
+            params,
+            lines: sync(queue, &b.lines, &mut up.lines, inputs.lines),
+            weights: sync(queue, &b.weights, &mut up.weights, inputs.weights),
+            sensors: sync(queue, &b.sensors, &mut up.sensors, inputs.sensors),
+            masks: sync(queue, &b.masks, &mut up.masks, inputs.masks),
+            tracks: sync(queue, &b.tracks, &mut up.tracks, inputs.tracks),
+            directions: sync(queue, &b.directions, &mut up.directions, inputs.directions),
         }
-        report.lines = sync(queue, &self.lines, &mut up.lines, lines);
-        report.weights = sync(queue, &self.weights, &mut up.weights, weights);
-        report.sensors = sync(queue, &self.sensors, &mut up.sensors, sensors);
-        report.masks = sync(queue, &self.masks, &mut up.masks, masks);
-        report.tracks = sync(queue, &self.tracks, &mut up.tracks, tracks);
-        report.directions = sync(queue, &self.directions, &mut up.directions, directions);
-        report
     }
+}
+
+/// Writes `new` into `buffer` unless it is empty or what `held` says the
+/// buffer already holds; says whether it wrote.
+fn sync<T: bytemuck::Pod + PartialEq>(
+    queue: &wgpu::Queue,
+    buffer: &wgpu::Buffer,
+    held: &mut Vec<T>,
+    new: Vec<T>,
+) -> bool {
+    if *held == new || new.is_empty() {
+        return false;
+    }
+    queue.write_buffer(buffer, 0, bytemuck::cast_slice(&new));
+    *held = new;
+    true
 }

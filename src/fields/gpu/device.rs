@@ -1,0 +1,197 @@
+//! The adapter choice and the open device: queue, compiled kernels, the sink
+//! of uncaptured errors, timestamp queries, and waiting with a timeout.
+//!
+//! Everything here lives as long as the backend and does not depend on the
+//! problem size; the sized buffers are `resources.rs`, a call's work `call.rs`.
+
+use super::kernels::Kernels;
+use super::GpuOptions;
+use crate::fields::FieldError;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+/// Describes the adapters wgpu can see, best first (for `auto` and messages).
+pub fn adapters() -> Vec<wgpu::AdapterInfo> {
+    let mut list: Vec<wgpu::AdapterInfo> =
+        pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()))
+            .iter()
+            .map(|a| a.get_info())
+            .collect();
+    list.sort_by_key(is_software);
+    list
+}
+
+/// Whether an adapter is a CPU implementation rather than a real GPU.
+pub fn is_software(info: &wgpu::AdapterInfo) -> bool {
+    info.device_type == wgpu::DeviceType::Cpu
+}
+
+/// A one-line description of an adapter, e.g. `llvmpipe (Vulkan, Cpu)`.
+pub(super) fn describe(info: &wgpu::AdapterInfo) -> String {
+    format!("{} ({:?}, {:?})", info.name, info.backend, info.device_type)
+}
+
+fn instance() -> wgpu::Instance {
+    wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
+}
+
+/// Timestamp queries around each compute pass (adapter feature TIMESTAMP_QUERY).
+pub(super) struct Timestamps {
+    /// Two queries: the start and the end of a pass.
+    pub set: wgpu::QuerySet,
+    /// Where the two u64 ticks are resolved before read-back.
+    pub resolve: wgpu::Buffer,
+    /// Nanoseconds per tick.
+    pub period: f32,
+}
+
+/// The bytes of the two ticks in [`Timestamps::resolve`].
+pub(super) const TIMESTAMP_BYTES: u64 = 2 * std::mem::size_of::<u64>() as u64;
+
+/// The open device and what goes with it for the backend's lifetime.
+pub(super) struct Gpu {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub info: wgpu::AdapterInfo,
+    pub kernels: Kernels,
+    /// Uncaptured errors and device loss, reported by the next wait.
+    errors: Arc<Mutex<Vec<String>>>,
+    /// Longest wait for any one submission or read-back.
+    pub timeout: Duration,
+    pub timestamps: Option<Timestamps>,
+}
+
+impl Gpu {
+    /// Opens the best acceptable adapter and compiles the kernels.
+    pub fn open(options: &GpuOptions) -> Result<Gpu, FieldError> {
+        let adapter = pick_adapter(options.allow_software)?;
+        let info = adapter.get_info();
+        let timestamp_feature = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("marcopolo"),
+            required_features: timestamp_feature,
+            required_limits: wgpu::Limits::default(),
+            ..Default::default()
+        }))
+        .map_err(|e| FieldError::Device(format!("cannot open {}: {e}", describe(&info))))?;
+        let errors = error_sink(&device);
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let kernels = Kernels::new(&device);
+        if let Some(err) = pollster::block_on(scope.pop()) {
+            return Err(FieldError::Device(format!(
+                "shader compilation failed: {err}"
+            )));
+        }
+        let timestamps = (!timestamp_feature.is_empty()).then(|| Timestamps {
+            set: device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("pass timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            }),
+            resolve: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("timestamp resolve"),
+                size: TIMESTAMP_BYTES,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            period: queue.get_timestamp_period(),
+        });
+        Ok(Gpu {
+            device,
+            queue,
+            info,
+            kernels,
+            errors,
+            timeout: options.timeout,
+            timestamps,
+        })
+    }
+
+    /// Fails with the errors reported since the last check, clearing them.
+    pub fn check_errors(&self) -> Result<(), FieldError> {
+        let mut errors = self.errors.lock().unwrap_or_else(|p| p.into_inner());
+        if errors.is_empty() {
+            Ok(())
+        } else {
+            let message = errors.join("; ");
+            errors.clear();
+            Err(FieldError::Device(message))
+        }
+    }
+
+    /// Waits until submission `index` completed, then checks for errors.
+    pub fn wait(&self, index: wgpu::SubmissionIndex, what: &'static str) -> Result<(), FieldError> {
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(index),
+                timeout: Some(self.timeout),
+            })
+            .map_err(|e| match e {
+                wgpu::PollError::Timeout => self.timed_out(what),
+                other => FieldError::Device(format!("waiting for {what}: {other}")),
+            })?;
+        self.check_errors()
+    }
+
+    /// The error of a wait for `what` that ran past the timeout.
+    pub fn timed_out(&self, what: &'static str) -> FieldError {
+        FieldError::Timeout {
+            what,
+            seconds: self.timeout.as_secs_f64(),
+        }
+    }
+
+    /// A compute pass with timestamp writes around it, when the adapter has them.
+    pub fn pass_descriptor(&self) -> wgpu::ComputePassDescriptor<'_> {
+        wgpu::ComputePassDescriptor {
+            label: None,
+            timestamp_writes: self
+                .timestamps
+                .as_ref()
+                .map(|t| wgpu::ComputePassTimestampWrites {
+                    query_set: &t.set,
+                    beginning_of_pass_write_index: Some(0),
+                    end_of_pass_write_index: Some(1),
+                }),
+        }
+    }
+}
+
+/// The best adapter, a real GPU before a software one; a software one only
+/// when `allow_software`.
+fn pick_adapter(allow_software: bool) -> Result<wgpu::Adapter, FieldError> {
+    let mut candidates = pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()));
+    candidates.sort_by_key(|a| is_software(&a.get_info()));
+    let seen: Vec<String> = candidates.iter().map(|a| describe(&a.get_info())).collect();
+    candidates
+        .into_iter()
+        .find(|a| allow_software || !is_software(&a.get_info()))
+        .ok_or_else(|| {
+            FieldError::NoAdapter(if seen.is_empty() {
+                "wgpu found no adapter (is a Vulkan driver installed? on Debian: \
+                 apt-get install mesa-vulkan-drivers)"
+                    .to_string()
+            } else {
+                format!("only software adapters are present: {}", seen.join(", "))
+            })
+        })
+}
+
+/// Collects uncaptured errors and device loss, which wgpu reports through
+/// callbacks, so the next wait can return them as a [`FieldError`].
+fn error_sink(device: &wgpu::Device) -> Arc<Mutex<Vec<String>>> {
+    let errors = Arc::new(Mutex::new(Vec::new()));
+    let sink = errors.clone();
+    device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+        sink.lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .push(e.to_string());
+    }));
+    let sink = errors.clone();
+    device.set_device_lost_callback(move |reason, message| {
+        sink.lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .push(format!("device lost ({reason:?}): {message}"));
+    });
+    errors
+}
