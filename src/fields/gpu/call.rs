@@ -271,3 +271,18 @@ fn unpack_bits(words: &[u8], rows: usize, cells: usize) -> Vec<u8> {
 fn f32s(bytes: &[u8]) -> Vec<f32> {
     bytemuck::pod_collect_to_vec(bytes)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unpack_bits_reads_rows_of_whole_words() {
+        // Two rows of 33 cells: two words each, the second one's bit 0 is cell 32.
+        let words: [u32; 4] = [0b101, 1, 1 << 31, 0];
+        let bytes = unpack_bits(bytemuck::cast_slice(&words), 2, 33);
+        assert_eq!(bytes.len(), 66);
+        let on: Vec<usize> = (0..66).filter(|&i| bytes[i] == 1).collect();
+        assert_eq!(on, vec![0, 2, 32, 33 + 31]);
+    }
+}

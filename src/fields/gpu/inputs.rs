@@ -50,3 +50,54 @@ fn directions(problem: &FieldProblem) -> Vec<[f32; 2]> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::CellGrid;
+    use crate::world::{Scenario, SensorKind};
+
+    fn problem() -> FieldProblem {
+        let scenario = Scenario::from_toml_str(
+            r#"
+            [area]
+            polygon = [[0.0, 0.0], [40.0, 0.0], [40.0, 40.0], [0.0, 40.0]]
+            [[obstacles]]
+            polygon = [[10.0, 10.0], [20.0, 10.0], [20.0, 20.0], [10.0, 20.0]]
+            [grid]
+            cell = 2.0
+            [coverage]
+            k = 1
+            n_theta = 8
+            n_rho = 16
+            [[sensors]]
+            kind = "uav"
+            position = [30.0, 30.0]
+            radius = 5.0
+            speed = 3.0
+            "#,
+            "inputs test",
+        )
+        .unwrap();
+        FieldProblem::new(&scenario, &CellGrid::new(&scenario))
+    }
+
+    #[test]
+    fn mask_words_carry_each_kinds_free_bit_and_the_flags() {
+        let problem = problem();
+        let masks = Inputs::pack(&problem).masks;
+        assert_eq!(masks.len(), problem.shape.len());
+        for (i, word) in masks.iter().enumerate() {
+            for kind in SensorKind::ALL {
+                let k = kind.index();
+                assert_eq!((word >> k) & 1, (problem.free[k][i] != 0) as u32);
+            }
+            assert_eq!(word & mask::INSIDE != 0, problem.inside[i] != 0);
+            assert_eq!(word & mask::TARGET != 0, problem.target_free[i] != 0);
+        }
+        // The obstacle frees some cells for UAVs only, so the kinds differ.
+        assert!(masks
+            .iter()
+            .any(|w| w & 3 == mask::free(SensorKind::Uav.index())));
+    }
+}
