@@ -54,7 +54,7 @@ pub struct ParamsRaw {
     pub n_offsets: u32,
     /// Hypothesis directions N_δ.
     pub n_angles: u32,
-    /// nx·ny.
+    /// Cells nx·ny, the length of every per-cell field row.
     pub cells: u32,
     /// ⌈cells / 32⌉: words per bit-packed mask row.
     pub words: u32,

@@ -35,7 +35,6 @@ mod resources;
 mod tiling;
 
 pub use device::{adapters, is_software};
-pub use kernels::WORKGROUP_SIZE;
 pub use resources::UploadReport;
 
 use super::cancel::Cancel;
