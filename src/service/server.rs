@@ -70,31 +70,36 @@ enum ServiceError {
 impl From<ServiceError> for Status {
     fn from(e: ServiceError) -> Status {
         let message = e.to_string();
-        let bad = |field: &str| {
+        // The message names the field once (`field: problem`, or a sentence
+        // that says which); the violation carries the field and the problem
+        // apart, so a client showing both does not repeat the name.
+        let bad = |field: &str, description: String| {
             Status::with_error_details(
                 Code::InvalidArgument,
                 message.clone(),
-                ErrorDetails::with_bad_request_violation(field, message.clone()),
+                ErrorDetails::with_bad_request_violation(field, description),
             )
         };
         match &e {
-            ServiceError::Snapshot(SnapshotError::Invalid { field, .. }) => bad(field),
+            ServiceError::Snapshot(SnapshotError::Invalid { field, message }) => {
+                bad(field, message.clone())
+            }
             ServiceError::Snapshot(SnapshotError::TooLarge { .. }) => {
                 Status::resource_exhausted(message)
             }
-            ServiceError::Argument { field, .. } => bad(field),
-            ServiceError::Plan(PlanError::GoalNotFree { .. } | PlanError::OutsideGrid { .. }) => {
-                bad("goal")
-            }
-            ServiceError::Plan(PlanError::UnknownSensor { .. }) => bad("sensor"),
-            ServiceError::Plan(PlanError::UnknownTrack(_)) => bad("target"),
+            ServiceError::Argument { field, message } => bad(field, message.clone()),
+            ServiceError::Plan(
+                p @ (PlanError::GoalNotFree { .. } | PlanError::OutsideGrid { .. }),
+            ) => bad("goal", p.to_string()),
+            ServiceError::Plan(p @ PlanError::UnknownSensor { .. }) => bad("sensor", p.to_string()),
+            ServiceError::Plan(p @ PlanError::UnknownTrack(_)) => bad("target", p.to_string()),
             ServiceError::Fields(FieldError::TooLarge { .. }) => {
                 Status::resource_exhausted(message)
             }
             ServiceError::Fields(FieldError::Cancelled) => Status::cancelled(message),
-            ServiceError::Fields(FieldError::Invalid(_) | FieldError::ShapeMismatch { .. }) => {
-                bad("snapshot")
-            }
+            ServiceError::Fields(
+                f @ (FieldError::Invalid(_) | FieldError::ShapeMismatch { .. }),
+            ) => bad("snapshot", f.to_string()),
             _ => Status::internal(message),
         }
     }

@@ -1,31 +1,38 @@
-//! Errors raised while reading and validating a scenario.
+//! Errors raised while reading and validating a scenario: one
+//! [`ScenarioError`] variant per kind of problem, each naming its field.
+//!
+//! A message is `field: problem`, the field named once. It never names the
+//! file: every caller that reads one says which (the CLI's `invalid scenario
+//! PATH: …`), so the name would otherwise appear twice. [`ScenarioError::problem`]
+//! is the message without the field, for callers that show the field
+//! separately (the service's `BadRequest` violations). This is not where
+//! checks live: those are `validate.rs` and the scenario's sections.
 
 use super::polygon::PolygonError;
+use std::fmt;
 use std::path::PathBuf;
 
 /// Everything that can be wrong with a scenario. Each message names the field.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug)]
 #[non_exhaustive]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("cannot read scenario {path}: {source}")]
     Read {
-        /// File that failed.
+        /// File that failed (not in the message: the caller names it).
         path: PathBuf,
         /// Underlying I/O error.
         source: std::io::Error,
     },
     /// TOML syntax, an unknown key, a missing key or a wrong type. The message
     /// carries toml's line, column and excerpt.
-    #[error("{origin}: {message}")]
     Syntax {
-        /// File name (or `<string>`).
+        /// The name given to the text (file name, `<string>`, …); not in the
+        /// message, which the caller puts in the context of that name.
         origin: String,
         /// toml's message, with position.
         message: String,
     },
     /// NaN or infinity.
-    #[error("{field}: {value} is not a finite number")]
     NonFinite {
         /// Dotted path of the field.
         field: String,
@@ -33,7 +40,6 @@ pub enum ScenarioError {
         value: f64,
     },
     /// A size, radius or speed that must be positive.
-    #[error("{field}: must be greater than 0, got {}", num(*value))]
     NonPositive {
         /// Dotted path of the field.
         field: String,
@@ -41,7 +47,6 @@ pub enum ScenarioError {
         value: f64,
     },
     /// A number outside its allowed range.
-    #[error("{field}: {} is out of range, expected {expected}", num(*value))]
     OutOfRange {
         /// Dotted path of the field.
         field: String,
@@ -51,86 +56,72 @@ pub enum ScenarioError {
         expected: &'static str,
     },
     /// A polygon that is not simple, not convex where it must be, or degenerate.
-    #[error("{field}: polygon {source}")]
     Polygon {
         /// Dotted path of the field.
         field: String,
-        /// What is wrong with it.
+        /// What is wrong with it (its text is part of the message).
         source: PolygonError,
     },
     /// An obstacle vertex outside the game area.
-    #[error("{field}: vertex {vertex} at ({x}, {y}) lies outside the area")]
     OutsideArea {
         /// Dotted path of the field.
         field: String,
-        /// Vertex index.
+        /// Index of the vertex in the obstacle's polygon.
         vertex: usize,
-        /// Vertex x.
+        /// The vertex's x in the world frame, m (as the f32 it became).
         x: f32,
-        /// Vertex y.
+        /// The vertex's y in the world frame, m.
         y: f32,
     },
     /// A sensor placed outside S.
-    #[error("{field}: sensor position ({x}, {y}) lies outside the area")]
     SensorOutsideArea {
         /// Dotted path of the field.
         field: String,
-        /// Position x.
+        /// The sensor's x in the world frame, m.
         x: f32,
-        /// Position y.
+        /// The sensor's y in the world frame, m.
         y: f32,
     },
     /// A sensor placed inside an obstacle or zone that blocks its kind.
-    #[error("{field}: {kind} sensor at ({x}, {y}) lies inside {blocker}, which blocks its kind")]
     SensorBlocked {
         /// Dotted path of the field.
         field: String,
-        /// Sensor kind name.
+        /// Sensor kind name (`ugv`, `uav`).
         kind: &'static str,
-        /// Position x.
+        /// The sensor's x in the world frame, m.
         x: f32,
-        /// Position y.
+        /// The sensor's y in the world frame, m.
         y: f32,
         /// Which polygon, e.g. `obstacles[2]`.
         blocker: String,
     },
     /// The grid would need more memory than allowed: refused before allocating.
-    #[error(
-        "grid.cell: {cell} gives {nx} x {ny} = {cells} cells, whose fields need about \
-         {needed_mib} MiB, over the limit of {limit_mib} MiB (grid.max_memory_mib); \
-         use a larger cell"
-    )]
     GridTooLarge {
-        /// Cell side.
+        /// Cell side h as the file wrote it, m.
         cell: f64,
-        /// Columns.
+        /// Columns across the area's bounding box.
         nx: f64,
-        /// Rows.
+        /// Rows across the area's bounding box.
         ny: f64,
-        /// nx·ny.
+        /// Cells in all, nx·ny.
         cells: f64,
-        /// Estimated memory.
+        /// Estimated memory of one field set, MiB, rounded up.
         needed_mib: f64,
-        /// The limit in force.
+        /// The limit in force (`grid.max_memory_mib`).
         limit_mib: u64,
     },
     /// The line space's tables would need more memory than allowed.
-    #[error(
-        "coverage.n_rho: {n_theta} x {n_rho} lines need about {needed_mib} MiB of tables, \
-         over the limit of {limit_mib} MiB (grid.max_memory_mib); use fewer lines"
-    )]
     LineSpaceTooLarge {
-        /// N_θ.
+        /// Line angles N_θ.
         n_theta: u32,
-        /// N_ρ.
+        /// Line offsets N_ρ.
         n_rho: u32,
-        /// Estimated memory.
+        /// Estimated memory of the tables, MiB, rounded up.
         needed_mib: f64,
-        /// The limit in force.
+        /// The limit in force (`grid.max_memory_mib`).
         limit_mib: u64,
     },
     /// A track that cannot be used.
-    #[error("{field}: {reason}")]
     InvalidTrack {
         /// Dotted path of the field.
         field: String,
@@ -138,15 +129,8 @@ pub enum ScenarioError {
         reason: String,
     },
     /// No `[[sensors]]` at all.
-    #[error("sensors: the scenario has no sensors; add at least one [[sensors]] table")]
     NoSensors,
     /// Targets are due but no point of ∂S lets one enter.
-    #[error(
-        "targets: {count} targets are due but no point of the area's boundary (∂S) lets a \
-         target enter: every boundary point moved {offset} m inward lies inside an obstacle \
-         or outside the area (an obstacle covers the boundary, or the area is thinner \
-         than that); free part of the boundary or set targets.count = 0"
-    )]
     NoEntry {
         /// `targets.count`.
         count: u32,
@@ -185,4 +169,84 @@ impl ScenarioError {
             ScenarioError::Read { .. } | ScenarioError::Syntax { .. } => "scenario",
         }
     }
+
+    /// What is wrong, without the field's name: the message is
+    /// `field: problem` (file-level problems have no field prefix).
+    pub fn problem(&self) -> String {
+        match self {
+            ScenarioError::Read { source, .. } => format!("cannot read the file: {source}"),
+            ScenarioError::Syntax { message, .. } => message.clone(),
+            ScenarioError::NonFinite { value, .. } => format!("{value} is not a finite number"),
+            ScenarioError::NonPositive { value, .. } => {
+                format!("must be greater than 0, got {}", num(*value))
+            }
+            ScenarioError::OutOfRange {
+                value, expected, ..
+            } => format!("{} is out of range, expected {expected}", num(*value)),
+            ScenarioError::Polygon { source, .. } => format!("polygon {source}"),
+            ScenarioError::OutsideArea { vertex, x, y, .. } => {
+                format!("vertex {vertex} at ({x}, {y}) lies outside the area")
+            }
+            ScenarioError::SensorOutsideArea { x, y, .. } => {
+                format!("sensor position ({x}, {y}) lies outside the area")
+            }
+            ScenarioError::SensorBlocked {
+                kind,
+                x,
+                y,
+                blocker,
+                ..
+            } => {
+                format!("{kind} sensor at ({x}, {y}) lies inside {blocker}, which blocks its kind")
+            }
+            ScenarioError::GridTooLarge {
+                cell,
+                nx,
+                ny,
+                cells,
+                needed_mib,
+                limit_mib,
+            } => format!(
+                "{cell} gives {nx} x {ny} = {cells} cells, whose fields need about \
+                 {needed_mib} MiB, over the limit of {limit_mib} MiB (grid.max_memory_mib); \
+                 use a larger cell"
+            ),
+            ScenarioError::LineSpaceTooLarge {
+                n_theta,
+                n_rho,
+                needed_mib,
+                limit_mib,
+            } => format!(
+                "{n_theta} x {n_rho} lines need about {needed_mib} MiB of tables, over the \
+                 limit of {limit_mib} MiB (grid.max_memory_mib); use fewer lines"
+            ),
+            ScenarioError::InvalidTrack { reason, .. } => reason.clone(),
+            ScenarioError::NoSensors => {
+                "the scenario has no sensors; add at least one [[sensors]] table".into()
+            }
+            ScenarioError::NoEntry { count, offset } => format!(
+                "{count} targets are due but no point of the area's boundary (∂S) lets a \
+                 target enter: every boundary point moved {offset} m inward lies inside an \
+                 obstacle or outside the area (an obstacle covers the boundary, or the area \
+                 is thinner than that); free part of the boundary or set targets.count = 0"
+            ),
+        }
+    }
 }
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ScenarioError::Read { .. } | ScenarioError::Syntax { .. } => {
+                f.write_str(&self.problem())
+            }
+            _ => write!(f, "{}: {}", self.field(), self.problem()),
+        }
+    }
+}
+
+/// By hand rather than thiserror's derive: a derived `source()` would hand
+/// out the I/O or polygon error whose text the message already carries, and
+/// a chain printer (the CLI's `{:#}`) would then print it twice. The cause
+/// stays in the variant for callers that match on it.
+impl std::error::Error for ScenarioError {}

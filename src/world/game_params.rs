@@ -111,36 +111,39 @@ impl Default for NoiseParams {
     }
 }
 
+/// `[targets]` as written; a key left out (`None`) takes its default.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub(super) struct TargetsFile {
-    count: Option<i64>,
-    mean_interarrival: Option<f64>,
-    speed: Option<[f64; 2]>,
-    heading_interval: Option<[f64; 2]>,
+pub(crate) struct TargetsFile {
+    pub(crate) count: Option<i64>,
+    pub(crate) mean_interarrival: Option<f64>,
+    pub(crate) speed: Option<[f64; 2]>,
+    pub(crate) heading_interval: Option<[f64; 2]>,
 }
 
+/// `[game]` as written; a key left out (`None`) takes its default.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub(super) struct GameFile {
-    seed: Option<u64>,
-    dt: Option<f64>,
-    duration: Option<f64>,
-    map_refresh: Option<f64>,
-    comm_range: Option<f64>,
-    state_interval: Option<f64>,
-    initial_placement: Option<bool>,
-    strategy: Option<SensorStrategy>,
-    min_separation: Option<f64>,
-    pursuit_timeout: Option<f64>,
+pub(crate) struct GameFile {
+    pub(crate) seed: Option<u64>,
+    pub(crate) dt: Option<f64>,
+    pub(crate) duration: Option<f64>,
+    pub(crate) map_refresh: Option<f64>,
+    pub(crate) comm_range: Option<f64>,
+    pub(crate) state_interval: Option<f64>,
+    pub(crate) initial_placement: Option<bool>,
+    pub(crate) strategy: Option<SensorStrategy>,
+    pub(crate) min_separation: Option<f64>,
+    pub(crate) pursuit_timeout: Option<f64>,
 }
 
+/// `[noise]` as written; a key left out (`None`) takes its default.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub(super) struct NoiseFile {
-    position: Option<f64>,
-    velocity: Option<f64>,
-    detection: Option<f64>,
+pub(crate) struct NoiseFile {
+    pub(crate) position: Option<f64>,
+    pub(crate) velocity: Option<f64>,
+    pub(crate) detection: Option<f64>,
 }
 
 fn pos(field: &str, v: Option<f64>, default: f64) -> Result<f64, ScenarioError> {
@@ -176,29 +179,44 @@ fn range(field: &str, v: Option<[f64; 2]>, default: [f32; 2]) -> Result<[f32; 2]
     Ok([lo, hi])
 }
 
+/// The three sections, checked in the order their fields were always
+/// checked (the first bad field is the one reported): the target count,
+/// the game's clock and range, the rest of `[targets]`, the rest of
+/// `[game]`, `[noise]`.
 pub(super) fn validate(
     t: &TargetsFile,
     g: &GameFile,
     n: &NoiseFile,
 ) -> Result<(TargetParams, GameParams, NoiseParams), ScenarioError> {
-    let d = (
-        TargetParams::default(),
-        GameParams::default(),
-        NoiseParams::default(),
-    );
-    let count = match t.count {
-        Some(c) if !(0..=100_000).contains(&c) => {
-            return Err(ScenarioError::OutOfRange {
-                field: "targets.count".into(),
-                value: c as f64,
-                expected: "0..=100000",
-            })
-        }
-        Some(c) => c as u32,
-        None => d.0.count,
-    };
-    let dt = pos("game.dt", g.dt, d.1.dt)?;
-    let duration = pos("game.duration", g.duration, d.1.duration)?;
+    let count = target_count(t.count)?;
+    let clock = clock(g)?;
+    Ok((targets(t, count)?, game(g, clock)?, noise(n)?))
+}
+
+fn target_count(count: Option<i64>) -> Result<u32, ScenarioError> {
+    match count {
+        Some(c) if !(0..=100_000).contains(&c) => Err(ScenarioError::OutOfRange {
+            field: "targets.count".into(),
+            value: c as f64,
+            expected: "0..=100000",
+        }),
+        Some(c) => Ok(c as u32),
+        None => Ok(TargetParams::default().count),
+    }
+}
+
+/// `game.dt`, `game.duration` (s) and `game.comm_range` (m), checked first.
+struct Clock {
+    dt: f64,
+    duration: f64,
+    comm_range: f32,
+}
+
+fn clock(g: &GameFile) -> Result<Clock, ScenarioError> {
+    let d = GameParams::default();
+    let dt = pos("game.dt", g.dt, d.dt)?;
+    let duration = pos("game.duration", g.duration, d.duration)?;
+    // A bound on the loop's length, whatever the step.
     if duration / dt > 1e8 {
         return Err(ScenarioError::OutOfRange {
             field: "game.duration".into(),
@@ -210,43 +228,54 @@ pub(super) fn validate(
         Some(v) => positive("game.comm_range", v)?,
         None => f32::INFINITY,
     };
-    Ok((
-        TargetParams {
-            count,
-            mean_interarrival: pos(
-                "targets.mean_interarrival",
-                t.mean_interarrival,
-                d.0.mean_interarrival,
-            )?,
-            speed: range("targets.speed", t.speed, d.0.speed)?,
-            heading_interval: range(
-                "targets.heading_interval",
-                t.heading_interval,
-                d.0.heading_interval,
-            )?,
-            // Filled in by the scenario, which has the geometry.
-            entry: EntryStretches::default(),
-        },
-        GameParams {
-            seed: g.seed.unwrap_or(d.1.seed),
-            dt,
-            duration,
-            map_refresh: pos("game.map_refresh", g.map_refresh, d.1.map_refresh)?,
-            comm_range,
-            state_interval: pos("game.state_interval", g.state_interval, d.1.state_interval)?,
-            initial_placement: g.initial_placement.unwrap_or(d.1.initial_placement),
-            strategy: g.strategy.unwrap_or_default(),
-            min_separation: sigma("game.min_separation", g.min_separation, d.1.min_separation)?,
-            pursuit_timeout: pos(
-                "game.pursuit_timeout",
-                g.pursuit_timeout,
-                d.1.pursuit_timeout,
-            )?,
-        },
-        NoiseParams {
-            position: sigma("noise.position", n.position, d.2.position)?,
-            velocity: sigma("noise.velocity", n.velocity, d.2.velocity)?,
-            detection: sigma("noise.detection", n.detection, d.2.detection)?,
-        },
-    ))
+    Ok(Clock {
+        dt,
+        duration,
+        comm_range,
+    })
+}
+
+fn targets(t: &TargetsFile, count: u32) -> Result<TargetParams, ScenarioError> {
+    let d = TargetParams::default();
+    Ok(TargetParams {
+        count,
+        mean_interarrival: pos(
+            "targets.mean_interarrival",
+            t.mean_interarrival,
+            d.mean_interarrival,
+        )?,
+        speed: range("targets.speed", t.speed, d.speed)?,
+        heading_interval: range(
+            "targets.heading_interval",
+            t.heading_interval,
+            d.heading_interval,
+        )?,
+        // Filled in by the scenario, which has the geometry.
+        entry: EntryStretches::default(),
+    })
+}
+
+fn game(g: &GameFile, clock: Clock) -> Result<GameParams, ScenarioError> {
+    let d = GameParams::default();
+    Ok(GameParams {
+        seed: g.seed.unwrap_or(d.seed),
+        dt: clock.dt,
+        duration: clock.duration,
+        map_refresh: pos("game.map_refresh", g.map_refresh, d.map_refresh)?,
+        comm_range: clock.comm_range,
+        state_interval: pos("game.state_interval", g.state_interval, d.state_interval)?,
+        initial_placement: g.initial_placement.unwrap_or(d.initial_placement),
+        strategy: g.strategy.unwrap_or_default(),
+        min_separation: sigma("game.min_separation", g.min_separation, d.min_separation)?,
+        pursuit_timeout: pos("game.pursuit_timeout", g.pursuit_timeout, d.pursuit_timeout)?,
+    })
+}
+
+fn noise(n: &NoiseFile) -> Result<NoiseParams, ScenarioError> {
+    let d = NoiseParams::default();
+    Ok(NoiseParams {
+        position: sigma("noise.position", n.position, d.position)?,
+        velocity: sigma("noise.velocity", n.velocity, d.velocity)?,
+        detection: sigma("noise.detection", n.detection, d.detection)?,
+    })
 }

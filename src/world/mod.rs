@@ -29,6 +29,8 @@ pub use scenario::{
     default_half_angle, ConeParams, CoverageParams, GridParams, HeadingPrior, Scenario,
     DEFAULT_MAX_MEMORY_MIB, MAX_COORDINATE,
 };
+// The file format's structs, for the service's snapshot conversion.
+pub(crate) use scenario::{file as scenario_file, grid_cells};
 pub use sensor::{Sensor, SensorKind};
 pub use track::{Detection, Track, TrackLine};
 

@@ -113,28 +113,31 @@ impl Default for PlanParams {
     }
 }
 
+/// `[reward]` as written; a key left out (`None`) takes its default.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub(super) struct RewardFile {
-    w_r: Option<f64>,
-    w_s: Option<f64>,
-    w_d: Option<f64>,
-    w_d_pursuit: Option<f64>,
+pub(crate) struct RewardFile {
+    pub(crate) w_r: Option<f64>,
+    pub(crate) w_s: Option<f64>,
+    pub(crate) w_d: Option<f64>,
+    pub(crate) w_d_pursuit: Option<f64>,
 }
 
+/// `[pursuit]` as written; a key left out (`None`) takes its default.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub(super) struct PursuitFile {
-    strategy: Option<PursuitStrategy>,
-    capture_radius: Option<f64>,
-    capture: Option<CaptureRule>,
+pub(crate) struct PursuitFile {
+    pub(crate) strategy: Option<PursuitStrategy>,
+    pub(crate) capture_radius: Option<f64>,
+    pub(crate) capture: Option<CaptureRule>,
 }
 
+/// `[investigation]` as written; a key left out (`None`) takes its default.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub(super) struct InvestigationFile {
-    sweep_timeout: Option<f64>,
-    sweep_spacing: Option<f64>,
+pub(crate) struct InvestigationFile {
+    pub(crate) sweep_timeout: Option<f64>,
+    pub(crate) sweep_spacing: Option<f64>,
 }
 
 /// The largest reward weight: edge costs are sums of weights times lengths
