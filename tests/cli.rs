@@ -151,9 +151,40 @@ fn missing_scenario_file_is_a_clear_error() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(
-        err.contains("cannot read scenario /no/such/file.toml"),
+        err.contains("invalid scenario /no/such/file.toml: cannot read the file: "),
         "{err}"
     );
+    // The path and the I/O reason, each once.
+    assert_eq!(err.matches("/no/such/file.toml").count(), 1, "{err}");
+    assert_eq!(err.matches("No such file").count(), 1, "{err}");
+}
+
+#[test]
+fn a_bad_scenario_file_names_the_file_and_the_field_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let figure2 = std::fs::read_to_string(scenario_path("figure2.toml")).unwrap();
+    let cell = figure2
+        .lines()
+        .find(|l| l.starts_with("cell ="))
+        .expect("figure2 has a [grid] cell");
+    for (name, text, field) in [
+        ("cell.toml", figure2.replacen(cell, "cell = -1", 1), "grid.cell"),
+        ("typo.toml", figure2.replacen("speed = 2.5", "sped = 2.5", 1), "sped"),
+    ] {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        let out = marcopolo(&["sim", path.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(err.matches(name).count(), 1, "{err}");
+        assert!(err.contains(&format!("invalid scenario {}: ", path.display())), "{err}");
+        if field == "grid.cell" {
+            assert_eq!(err.matches(field).count(), 1, "{err}");
+            assert!(err.contains("grid.cell: must be greater than 0"), "{err}");
+        } else {
+            assert!(err.contains(field), "{err}");
+        }
+    }
 }
 
 #[test]

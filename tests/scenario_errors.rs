@@ -62,8 +62,11 @@ fn the_base_scenario_is_valid() {
 #[test]
 fn unknown_key_names_key_file_line_and_column() {
     let (e, msg) = err(&with("cell = 2.0", "cell = 2.0\ncolour = \"red\""));
-    assert!(matches!(e, ScenarioError::Syntax { .. }));
-    assert_mentions(&msg, &["bad.toml", "colour", "line 6", "column 1"]);
+    // The file's name travels in the error, not in its message: the caller
+    // names the file in its context (`invalid scenario bad.toml: …`).
+    assert!(matches!(e, ScenarioError::Syntax { ref origin, .. } if origin == "bad.toml"));
+    assert_mentions(&msg, &["colour", "line 6", "column 1"]);
+    assert!(!msg.contains("bad.toml"), "{msg}");
 }
 
 #[test]
@@ -308,10 +311,47 @@ fn track_at_a_single_point() {
 #[test]
 fn missing_file() {
     let e = Scenario::load(std::path::Path::new("/nonexistent/s.toml")).unwrap_err();
-    assert_mentions(
-        &e.to_string(),
-        &["cannot read scenario", "/nonexistent/s.toml"],
+    assert!(
+        matches!(&e, ScenarioError::Read { path, .. } if path.ends_with("s.toml")),
+        "{e:?}"
     );
+    // The reason once (it is no `source()` as well), the path left to the caller.
+    let msg = e.to_string();
+    assert_mentions(&msg, &["cannot read the file"]);
+    assert!(!msg.contains("/nonexistent/s.toml"), "{msg}");
+    assert!(std::error::Error::source(&e).is_none());
+}
+
+/// Counts `needle` in `haystack`, for "names it exactly once".
+fn count(haystack: &str, needle: &str) -> usize {
+    haystack.matches(needle).count()
+}
+
+#[test]
+fn every_error_names_its_field_once_and_problem_leaves_it_out() {
+    let cases = [
+        (with("cell = 2.0", "cell = -1.0"), "grid.cell"),
+        (with("cell = 2.0", "cell = 0.001"), "grid.cell"),
+        (with("position = [50.0, 50.0]", "position = [nan, 50.0]"), "sensors[1].position.x"),
+        (with("[100.0, 100.0], [0.0", "[100.0, inf], [0.0"), "area.polygon[2].y"),
+        (with("n_rho = 1024", "n_rho = 0"), "coverage.n_rho"),
+    ];
+    for (text, field) in &cases {
+        let (e, msg) = err(text);
+        assert_eq!(e.field(), *field);
+        assert_eq!(count(&msg, field), 1, "{msg}");
+        assert_eq!(msg, format!("{field}: {}", e.problem()));
+        assert_eq!(count(&e.problem(), field), 0, "{}", e.problem());
+    }
+    // A polygon's own error is part of the message, once: it is not also
+    // the error's `source()`, which a chain printer would repeat.
+    let (e, msg) = err(&with(
+        "polygon = [[0.0, 0.0], [100.0, 0.0], [100.0, 100.0], [0.0, 100.0]]",
+        "polygon = [[0.0, 0.0], [100.0, 100.0], [100.0, 0.0], [0.0, 100.0]]",
+    ));
+    assert_eq!(count(&msg, "area.polygon"), 1, "{msg}");
+    assert_eq!(count(&msg, "self-intersecting"), 1, "{msg}");
+    assert!(std::error::Error::source(&e).is_none());
 }
 
 // ---- where targets enter ------------------------------------------------------
