@@ -168,8 +168,16 @@ fn a_bad_scenario_file_names_the_file_and_the_field_once() {
         .find(|l| l.starts_with("cell ="))
         .expect("figure2 has a [grid] cell");
     for (name, text, field) in [
-        ("cell.toml", figure2.replacen(cell, "cell = -1", 1), "grid.cell"),
-        ("typo.toml", figure2.replacen("speed = 2.5", "sped = 2.5", 1), "sped"),
+        (
+            "cell.toml",
+            figure2.replacen(cell, "cell = -1", 1),
+            "grid.cell",
+        ),
+        (
+            "typo.toml",
+            figure2.replacen("speed = 2.5", "sped = 2.5", 1),
+            "sped",
+        ),
     ] {
         let path = dir.path().join(name);
         std::fs::write(&path, text).unwrap();
@@ -177,7 +185,10 @@ fn a_bad_scenario_file_names_the_file_and_the_field_once() {
         assert_eq!(out.status.code(), Some(2));
         let err = String::from_utf8(out.stderr).unwrap();
         assert_eq!(err.matches(name).count(), 1, "{err}");
-        assert!(err.contains(&format!("invalid scenario {}: ", path.display())), "{err}");
+        assert!(
+            err.contains(&format!("invalid scenario {}: ", path.display())),
+            "{err}"
+        );
         if field == "grid.cell" {
             assert_eq!(err.matches(field).count(), 1, "{err}");
             assert!(err.contains("grid.cell: must be greater than 0"), "{err}");

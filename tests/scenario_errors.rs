@@ -332,8 +332,14 @@ fn every_error_names_its_field_once_and_problem_leaves_it_out() {
     let cases = [
         (with("cell = 2.0", "cell = -1.0"), "grid.cell"),
         (with("cell = 2.0", "cell = 0.001"), "grid.cell"),
-        (with("position = [50.0, 50.0]", "position = [nan, 50.0]"), "sensors[1].position.x"),
-        (with("[100.0, 100.0], [0.0", "[100.0, inf], [0.0"), "area.polygon[2].y"),
+        (
+            with("position = [50.0, 50.0]", "position = [nan, 50.0]"),
+            "sensors[1].position.x",
+        ),
+        (
+            with("[100.0, 100.0], [0.0", "[100.0, inf], [0.0"),
+            "area.polygon[2].y",
+        ),
         (with("n_rho = 1024", "n_rho = 0"), "coverage.n_rho"),
     ];
     for (text, field) in &cases {

@@ -321,6 +321,76 @@ async fn every_bad_input_gets_its_code_and_the_field() {
     server.stop().await;
 }
 
+/// Regression: the message read `field: field: problem` once the field was
+/// prefixed again, and the `BadRequest` violation's description repeated
+/// the field its `field` already gives.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_refusal_names_its_field_exactly_once() {
+    let mut server = start(ServiceConfig::default()).await;
+    type Edit = fn(&mut WorldSnapshot);
+    let cases: Vec<(Edit, &str)> = vec![
+        (
+            |s| s.sensors[1].position = point(f32::NAN, 1.0),
+            "sensors[1].position.x",
+        ),
+        (
+            |s| s.area.as_mut().unwrap().vertices[1].y = f32::INFINITY,
+            "area.polygon[1].y",
+        ),
+        (|s| s.grid.as_mut().unwrap().cell = 0.0, "grid.cell"),
+        (|s| s.sensors[0].kind = 0, "sensors[0].kind"),
+        (
+            |s| s.tracks[0].detections[1].sensor = 99,
+            "tracks[0].detections[1].sensor",
+        ),
+        (
+            |s| s.investigation.as_mut().unwrap().sweep_spacing = f32::NAN,
+            "investigation.sweep_spacing",
+        ),
+        (|s| s.time = f64::NAN, "time"),
+    ];
+    for (edit, field) in cases {
+        let mut snap = good();
+        edit(&mut snap);
+        let status = server
+            .client
+            .compute_fields(request(snap))
+            .await
+            .expect_err("the bad snapshot was accepted");
+        assert_eq!(status.code(), Code::InvalidArgument, "{}", status.message());
+        let message = status.message();
+        assert_eq!(message.matches(field).count(), 1, "{message}");
+        let details = status.get_error_details();
+        let violations = &details
+            .bad_request()
+            .expect("BadRequest details")
+            .field_violations;
+        assert_eq!(violations.len(), 1, "{violations:?}");
+        assert_eq!(violations[0].field, field);
+        let description = &violations[0].description;
+        assert!(!description.contains(field), "{description}");
+        assert_eq!(message, format!("{field}: {description}"));
+    }
+    server.stop().await;
+}
+
+/// A target id beyond TOML's i64 was refused when snapshots went through
+/// scenario text; the typed conversion refuses it too, by name.
+#[test]
+fn a_target_id_no_scenario_file_can_hold_is_refused() {
+    let mut snap = good();
+    snap.tracks[0].target = u64::MAX;
+    let e = marcopolo::service::scenario_from_snapshot(&snap, &Limits::default()).unwrap_err();
+    match e {
+        marcopolo::service::SnapshotError::Invalid { field, .. } => {
+            assert_eq!(field, "tracks[0].target")
+        }
+        other => panic!("{other:?}"),
+    }
+    snap.tracks[0].target = i64::MAX as u64;
+    assert!(marcopolo::service::scenario_from_snapshot(&snap, &Limits::default()).is_ok());
+}
+
 #[test]
 fn the_capture_rule_round_trips_through_a_snapshot() {
     use marcopolo::service::scenario_from_snapshot;
