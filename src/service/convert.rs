@@ -30,11 +30,11 @@ use crate::world::{
 /// Caps on what one request may ask for.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limits {
-    /// Most grid cells.
+    /// Most grid cells (nx·ny over the area's bounding box).
     pub max_cells: u64,
-    /// Most sensors.
+    /// Most sensors in one snapshot.
     pub max_sensors: usize,
-    /// Most tracks.
+    /// Most tracks in one snapshot.
     pub max_tracks: usize,
     /// Most lines in the line space, N_θ·N_ρ (the default is 360·1024).
     pub max_lines: u64,
@@ -66,11 +66,11 @@ pub enum SnapshotError {
     /// A size over the service's caps.
     #[error("{what}: {value} is over the limit of {limit}")]
     TooLarge {
-        /// What was counted.
+        /// What was counted, in words (`grid cells`, `sensors`, …).
         what: &'static str,
-        /// How many.
+        /// How many the request asked for.
         value: u64,
-        /// The cap.
+        /// The cap in force ([`Limits`]).
         limit: u64,
     },
 }

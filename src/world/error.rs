@@ -32,7 +32,7 @@ pub enum ScenarioError {
         /// toml's message, with position.
         message: String,
     },
-    /// NaN or infinity.
+    /// NaN or infinity where a number is due.
     NonFinite {
         /// Dotted path of the field.
         field: String,
@@ -125,7 +125,7 @@ pub enum ScenarioError {
     InvalidTrack {
         /// Dotted path of the field.
         field: String,
-        /// What is wrong.
+        /// What is wrong, in words (without the field).
         reason: String,
     },
     /// No `[[sensors]]` at all.

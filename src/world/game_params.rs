@@ -64,7 +64,7 @@ pub struct GameParams {
     pub state_interval: f64,
     /// Run initial placement before the game.
     pub initial_placement: bool,
-    /// Sensor behaviour.
+    /// Sensor behaviour: the paper's, or a baseline.
     pub strategy: SensorStrategy,
     /// Two sensors closer than this are in conflict (one-step avoidance), m.
     pub min_separation: f32,

@@ -85,14 +85,15 @@ pub struct InvestigationParams {
     pub sweep_spacing: f32,
 }
 
-/// All planning parameters.
+/// All planning parameters: the `[reward]`, `[pursuit]` and
+/// `[investigation]` sections, validated.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlanParams {
-    /// Reward weights.
+    /// Reward weights (`[reward]`).
     pub reward: RewardWeights,
-    /// Pursuit.
+    /// How pursuers chase and capture (`[pursuit]`).
     pub pursuit: PursuitParams,
-    /// Investigation.
+    /// How investigations sweep a C-target (`[investigation]`).
     pub investigation: InvestigationParams,
 }
 
