@@ -81,13 +81,17 @@ impl From<ServiceError> for Status {
             )
         };
         match &e {
-            ServiceError::Snapshot(SnapshotError::Invalid { field, message }) => {
-                bad(field, message.clone())
-            }
+            ServiceError::Snapshot(SnapshotError::Invalid {
+                field,
+                message: problem,
+            }) => bad(field, problem.clone()),
             ServiceError::Snapshot(SnapshotError::TooLarge { .. }) => {
                 Status::resource_exhausted(message)
             }
-            ServiceError::Argument { field, message } => bad(field, message.clone()),
+            ServiceError::Argument {
+                field,
+                message: problem,
+            } => bad(field, problem.clone()),
             ServiceError::Plan(
                 p @ (PlanError::GoalNotFree { .. } | PlanError::OutsideGrid { .. }),
             ) => bad("goal", p.to_string()),
