@@ -4,12 +4,21 @@
 //! UGVs and UAVs detect, track and capture targets crossing a polygonal area
 //! with convex obstacles and comm-poor zones.
 //!
-//! The crate follows the data flow scenario → world → grid → fields:
+//! The crate follows the data flow scenario → world → grid → fields → plan →
+//! game, one module per layer (ARCHITECTURE.md has the map):
 //! - [`world`]: scenario files, the validated world (area, obstacles, zones,
-//!   sensors, tracks) and its geometry;
-//! - [`grid`]: the uniform cell decomposition, free masks and connectivity;
+//!   sensors, tracks), its geometry and the sensor-kind table;
+//! - [`grid`]: the uniform cell decomposition, free masks per kind and
+//!   connectivity;
 //! - [`fields`]: track coverage P_S^k, gain, area coverage, C-target and P_R
-//!   fields, behind the [`fields::FieldBackend`] trait (CPU reference backend);
+//!   fields, behind the [`fields::FieldBackend`] trait (a rayon CPU reference
+//!   backend and a wgpu one);
+//! - [`plan`]: decisions (SPEC §6): A*, the reward, investigation, sweep,
+//!   pursuit, placement, and the [`plan::Planner`] seam the game calls;
+//! - [`hybrid`]: hybrid automata, executions and Σ's proximity graphs;
+//! - [`game`]: the paper's game (SPEC §7) and its trace;
+//! - [`render`]: Figure 2-style SVG and PNG; [`view`]: the HTML replay page;
+//! - [`service`]: the gRPC service and the planner that calls it;
 //! - [`stats`]: means of per-run values with Student-t intervals, paired differences;
 //! - [`io`]: NumPy output.
 //!

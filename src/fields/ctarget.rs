@@ -65,7 +65,7 @@ pub struct ConeShape {
     pub half_angle: f32,
     /// Sensing radius r_j the hypotheses are tested against.
     pub radius: f32,
-    /// N_s.
+    /// Hypothesis ray offsets N_s across the apex.
     pub n_offsets: u32,
     /// N_δ.
     pub n_angles: u32,

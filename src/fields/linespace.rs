@@ -24,9 +24,9 @@ pub struct LineSpace {
     pub centre: Vec2,
     /// R = max over hull vertices of |v − c|.
     pub radius: f32,
-    /// N_θ.
+    /// Line directions N_θ over [0, π).
     pub n_theta: u32,
-    /// N_ρ.
+    /// Offsets N_ρ per direction, across the hull.
     pub n_rho: u32,
     /// N_ρ / (2R): index units per unit of ρ.
     pub inv_step: f32,

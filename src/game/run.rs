@@ -41,24 +41,24 @@ pub enum GameError {
 /// What a sensor looks like from outside.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensorView {
-    /// Kind.
+    /// Platform kind.
     pub kind: SensorKind,
-    /// Position.
+    /// Disc centre (x, y), m.
     pub position: Vec2,
-    /// Radius.
+    /// Sensing radius, m.
     pub radius: f32,
-    /// Mode.
+    /// Mode of its automaton.
     pub mode: SensorMode,
-    /// Task.
+    /// The deployment it is on, if any.
     pub task: Task,
 }
 
 /// What a target looks like from outside.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TargetView {
-    /// Id.
+    /// Target id (order of arrival, from 0).
     pub id: u64,
-    /// Mode.
+    /// Mode of its automaton.
     pub mode: TargetMode,
     /// State (position, velocity, entry heading).
     pub state: TargetState,
@@ -69,7 +69,7 @@ pub struct TargetView {
 /// The state at the end of a run, for rendering.
 #[derive(Debug, Clone)]
 pub struct FinalState {
-    /// Sensors.
+    /// Every sensor, by id.
     pub sensors: Vec<SensorView>,
     /// Targets that entered.
     pub targets: Vec<TargetView>,

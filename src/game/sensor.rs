@@ -30,7 +30,7 @@ pub enum SensorMode {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(tag = "task", rename_all = "snake_case")]
 pub enum Task {
-    /// None.
+    /// No task: sensing where it stands (or walking at random).
     Idle,
     /// Investigate target `target`.
     Investigate {
@@ -47,7 +47,7 @@ pub enum Task {
 /// Continuous state: the position and the odometer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensorState {
-    /// Position.
+    /// Disc centre (x, y), m.
     pub position: Vec2,
     /// Distance travelled, m: an f64 odometer, since an f32 one stops
     /// growing by a step of a few centimetres after a few hundred km.

@@ -30,7 +30,7 @@ pub enum TargetMode {
 /// Continuous state of a target.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TargetState {
-    /// Position.
+    /// Position (x, y), m.
     pub position: Vec2,
     /// Velocity; always v·v₀ > 0.
     pub velocity: Vec2,

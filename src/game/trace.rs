@@ -17,7 +17,7 @@ pub const TRACE_VERSION: u32 = 1;
 /// A sensor as the header describes it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SensorInfo {
-    /// Id.
+    /// Sensor id: its index in the scenario.
     pub id: usize,
     /// `"ugv"` or `"uav"`.
     pub kind: &'static str,
@@ -32,11 +32,11 @@ pub struct SensorInfo {
 /// One agent's state in a `state` record.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AgentState<M> {
-    /// Id.
+    /// Sensor id (its index) or target id.
     pub id: u64,
-    /// Position.
+    /// Position (x, y), m, in the scenario frame.
     pub position: [f32; 2],
-    /// Mode.
+    /// Mode at the record time (snake case).
     pub mode: M,
 }
 
@@ -67,7 +67,7 @@ pub enum Record {
         obstacles: Vec<Vec<[f32; 2]>>,
         /// Comm-poor zone polygons.
         zones: Vec<Vec<[f32; 2]>>,
-        /// Sensors.
+        /// The sensors at the start of the run.
         sensors: Vec<SensorInfo>,
         /// Grid: nx, ny, cell, origin.
         grid: GridInfo,
@@ -82,7 +82,7 @@ pub enum Record {
     },
     /// A target entered S.
     Enter {
-        /// Time.
+        /// Game time of the entry, s.
         t: f64,
         /// Target id.
         target: u64,
@@ -91,7 +91,7 @@ pub enum Record {
     },
     /// A first-entry detection (noisy position).
     Detection {
-        /// Time.
+        /// Game time of the detection, s.
         t: f64,
         /// Detecting sensor.
         sensor: usize,
@@ -107,7 +107,7 @@ pub enum Record {
     },
     /// A mode switch of a sensor or target.
     Mode {
-        /// Time.
+        /// Game time of the switch, s.
         t: f64,
         /// `"sensor"` or `"target"`.
         agent: &'static str,
@@ -120,7 +120,7 @@ pub enum Record {
     },
     /// A deployment decision.
     Deploy {
-        /// Time.
+        /// Game time of the deployment, s.
         t: f64,
         /// `"investigate"` or `"pursue"`.
         task: &'static str,
@@ -139,7 +139,7 @@ pub enum Record {
     },
     /// A capture.
     Capture {
-        /// Time.
+        /// Game time of the capture, s.
         t: f64,
         /// Capturing UGV.
         sensor: usize,
@@ -152,23 +152,23 @@ pub enum Record {
     },
     /// A target left S.
     Escape {
-        /// Time.
+        /// Game time of the escape, s.
         t: f64,
         /// Target id.
         target: u64,
     },
     /// Periodic positions and modes.
     State {
-        /// Time.
+        /// Game time, s.
         t: f64,
-        /// Sensors.
+        /// Every sensor, by id.
         sensors: Vec<AgentState<SensorMode>>,
         /// Targets in S.
         targets: Vec<AgentState<TargetMode>>,
     },
     /// Track and area coverage after a map refresh.
     Coverage {
-        /// Time.
+        /// Game time of the map refresh, s.
         t: f64,
         /// P_S^k.
         p_track_k: f64,
@@ -182,9 +182,9 @@ pub enum Record {
 /// Grid description in the header.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GridInfo {
-    /// Columns.
+    /// Cells along x.
     pub nx: usize,
-    /// Rows.
+    /// Cells along y.
     pub ny: usize,
     /// Cell side.
     pub cell: f32,
@@ -195,7 +195,7 @@ pub struct GridInfo {
 /// The numbers a user quotes about one run (SPEC §8).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
-    /// Seed.
+    /// The seed the run was played with.
     pub seed: u64,
     /// Strategy name.
     pub strategy: String,
@@ -216,7 +216,7 @@ pub struct Summary {
     pub captures_by_pursuer: u32,
     /// Targets that escaped.
     pub targets_escaped: u32,
-    /// Detections.
+    /// First-entry detections made (one per sensor and target at most).
     pub detections: u32,
     /// Investigations launched.
     pub investigations: u32,
@@ -232,7 +232,7 @@ pub struct Summary {
     pub capture_times: Vec<f64>,
     /// Simulated time, s.
     pub sim_time: f64,
-    /// Steps.
+    /// Steps of `dt` played.
     pub steps: u64,
     /// Distance travelled per sensor, m (accumulated in f64).
     pub distance_per_sensor: Vec<f64>,

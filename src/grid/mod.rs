@@ -14,9 +14,9 @@ use rayon::prelude::*;
 /// Size and placement of the grid.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GridShape {
-    /// Columns.
+    /// Cells along x.
     pub nx: usize,
-    /// Rows.
+    /// Cells along y.
     pub ny: usize,
     /// Cell side h.
     pub cell: f32,
@@ -72,7 +72,7 @@ impl GridShape {
 /// The grid with its masks: what every planner and field computation shares.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CellGrid {
-    /// Geometry.
+    /// Cell geometry: size, origin, counts.
     pub shape: GridShape,
     /// Per kind (in [`SensorKind::ALL`] order), 1 where a sensor of that kind may be.
     pub free: [Vec<u8>; SensorKind::COUNT],

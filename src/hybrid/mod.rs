@@ -76,7 +76,7 @@ pub struct Interval<M> {
 /// A discrete transition taken by an execution.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Transition<M> {
-    /// When.
+    /// Time of the switch, s.
     pub t: f64,
     /// From mode.
     pub from: M,

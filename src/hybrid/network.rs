@@ -23,49 +23,6 @@ impl Graph {
             out: vec![Vec::new(); n],
         }
     }
-
-    /// Whether i → j is an edge.
-    pub fn has(&self, i: usize, j: usize) -> bool {
-        self.out.get(i).is_some_and(|o| o.binary_search(&j).is_ok())
-    }
-
-    /// Number of edges.
-    pub fn edge_count(&self) -> usize {
-        self.out.iter().map(Vec::len).sum()
-    }
-
-    /// Connected components of the undirected version, as a component id per node.
-    pub fn components(&self) -> Vec<usize> {
-        let n = self.out.len();
-        let mut undirected = vec![Vec::new(); n];
-        for (i, out) in self.out.iter().enumerate() {
-            for &j in out {
-                if j < n {
-                    undirected[i].push(j);
-                    undirected[j].push(i);
-                }
-            }
-        }
-        let mut id = vec![usize::MAX; n];
-        let mut next = 0;
-        for s in 0..n {
-            if id[s] != usize::MAX {
-                continue;
-            }
-            let mut stack = vec![s];
-            id[s] = next;
-            while let Some(u) = stack.pop() {
-                for &v in &undirected[u] {
-                    if id[v] == usize::MAX {
-                        id[v] = next;
-                        stack.push(v);
-                    }
-                }
-            }
-            next += 1;
-        }
-        id
-    }
 }
 
 /// Σ at one instant.

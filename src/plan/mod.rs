@@ -6,10 +6,14 @@
 //!   the sweep manoeuvre inside a C-target;
 //! - [`pursuit`]: pursuit deployment for fully-observed tracks (UGVs only);
 //! - [`task`]: which of the two a track needs, planned as one decision;
-//! - [`placement`]: initial placement maximising P_S^k subject to A_min.
+//! - [`placement`]: initial placement maximising P_S^k subject to A_min;
+//! - [`planner`]: the [`Planner`] seam through which the game and placement
+//!   get fields, routes and deployments, and [`LocalPlanner`], which answers
+//!   in this process; `problem.rs` builds a world's
+//!   [`FieldProblem`](crate::fields::FieldProblem).
 //!
-//! Planning reads fields (a [`FieldSet`](crate::fields::FieldSet)) and never
-//! computes them itself, except placement, which asks a backend after each move.
+//! Decisions read fields (a [`FieldSet`](crate::fields::FieldSet)) and never
+//! compute them; placement asks its planner for new fields after each move.
 
 pub mod astar;
 pub mod deploy;
@@ -51,9 +55,9 @@ pub enum PlanError {
     OutsideGrid {
         /// What the point is.
         what: &'static str,
-        /// x.
+        /// x, m.
         x: f32,
-        /// y.
+        /// y, m.
         y: f32,
     },
     /// A goal mask of the wrong length.

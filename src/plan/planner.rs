@@ -2,7 +2,7 @@
 //! [`Planner`] evaluates fields, finds routes and decides deployments.
 //!
 //! [`LocalPlanner`] does it in this process with any
-//! [`FieldBackend`](crate::fields::FieldBackend); the service's
+//! [`FieldBackend`]; the service's
 //! `RemotePlanner` asks a marcopolo server (`ComputeFields`, `PlanPath`,
 //! `Deploy`). Both run the same planning code ([`shortest_route`],
 //! [`plan_task`]) on the same fields, so a game gives the same run either way.

@@ -20,7 +20,7 @@ pub struct RewardField {
     pub gain: Vec<f32>,
     /// Ĝ per cell in [0, 1].
     pub g_hat: Vec<f32>,
-    /// Weights.
+    /// w_R, w_S, w_d and the distance weights of SPEC §6.
     pub weights: RewardWeights,
     /// w_d, or w_d_pursuit for pursuit.
     pub w_d: f32,

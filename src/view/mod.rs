@@ -23,15 +23,15 @@ pub enum ViewError {
     /// Unreadable file.
     #[error("cannot read {path}: {source}")]
     Read {
-        /// File.
+        /// The trace file.
         path: String,
-        /// Cause.
+        /// What the system said.
         source: std::io::Error,
     },
     /// A line that is not one JSON object (e.g. truncated).
     #[error("{path}:{line}: not a JSON record ({message})")]
     Json {
-        /// File.
+        /// The trace file.
         path: String,
         /// 1-based line.
         line: usize,
@@ -41,7 +41,7 @@ pub enum ViewError {
     /// A record whose `type` is missing or unknown.
     #[error("{path}:{line}: unknown record type {found}; expected one of {}", RECORD_TYPES.join(", "))]
     UnknownType {
-        /// File.
+        /// The trace file.
         path: String,
         /// 1-based line.
         line: usize,
@@ -51,7 +51,7 @@ pub enum ViewError {
     /// The first record is not the header.
     #[error("{path}:1: a trace must start with a header record, found {found}")]
     NoHeader {
-        /// File.
+        /// The trace file.
         path: String,
         /// What was there.
         found: String,
@@ -59,7 +59,7 @@ pub enum ViewError {
     /// No records at all.
     #[error("{path}: the trace is empty")]
     Empty {
-        /// File.
+        /// The trace file.
         path: String,
     },
 }
@@ -67,7 +67,7 @@ pub enum ViewError {
 /// Counts of a checked trace.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TraceCounts {
-    /// Records.
+    /// Lines read, the header and the summary included.
     pub records: usize,
     /// `state` records.
     pub states: usize,
