@@ -1,10 +1,9 @@
 //! `marcopolo report`: statistics and a figure over batch outputs, refusing
 //! inputs that mix scenarios or repeat a seed unless told `--allow-mixed`.
 
+use super::metrics::{estimate, share, Metric, METRICS, NOTE_INTERVALS, NOTE_MEANS, NOTE_SHARES};
 use super::output::{self, Stamp};
-use super::{
-    estimate, share, Metric, ReportArgs, METRICS, NOTE_INTERVALS, NOTE_MEANS, NOTE_SHARES,
-};
+use super::ReportArgs;
 use anyhow::bail;
 use marcopolo::game::Summary;
 use marcopolo::stats::Estimate;
