@@ -14,7 +14,7 @@ use marcopolo::plan::deploy::PlanContext;
 use marcopolo::plan::task::plan_task;
 use marcopolo::plan::GridSearch;
 use marcopolo::world::synthetic::square_world;
-use marcopolo::world::{Detection, Track};
+use marcopolo::world::{Detection, Scenario, Track};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -40,13 +40,8 @@ pub fn run(args: DeployArgs) -> anyhow::Result<ExitCode> {
         anyhow::bail!("--sensors: {bad} is out of range, expected 3..=1024");
     }
     args.timing.check()?;
-    let TimingArgs {
-        n_theta,
-        n_rho,
-        repeats,
-        json,
-    } = args.timing;
-    if !json {
+    let timing = &args.timing;
+    if !timing.json {
         println!(
             "| cells | sensors | fields ms | decision ms | decision / fields | bids with a path |"
         );
@@ -55,63 +50,107 @@ pub fn run(args: DeployArgs) -> anyhow::Result<ExitCode> {
     let mut backend = CpuBackend::new();
     for &size in &args.sizes {
         for &n in &args.sensors {
-            let mut scenario = square_world(size, n, n_theta, n_rho, 7);
-            // Sensors 0 and 1 saw target 1 cross the lower left quarter at
-            // half a sensor's speed, heading north-east.
-            let s = size as f32;
-            scenario.world.tracks = vec![Track {
-                target: 1,
-                detections: vec![
-                    Detection {
-                        t: 0.0,
-                        position: Vec2::new(0.1 * s, 0.1 * s),
-                        sensor: 0,
-                    },
-                    Detection {
-                        t: (0.1 * s * std::f32::consts::SQRT_2 / 0.5) as f64,
-                        position: Vec2::new(0.2 * s, 0.2 * s),
-                        sensor: 1,
-                    },
-                ],
-            }];
-            let now = scenario.world.tracks[0].detections[1].t;
-            let grid = CellGrid::new(&scenario);
-            let problem = FieldProblem::new(&scenario, &grid);
-            let fields = backend.compute(&problem)?;
-            let (mut fields_s, mut decision_s) = (f64::INFINITY, f64::INFINITY);
-            let mut search = GridSearch::new(grid.shape.len());
-            let mut candidates = 0;
-            for _ in 0..repeats {
-                let t = Instant::now();
-                std::hint::black_box(backend.compute(&problem)?);
-                fields_s = fields_s.min(t.elapsed().as_secs_f64());
-                let ctx = PlanContext::for_scenario(&scenario, &grid, &problem, &fields);
-                let t = Instant::now();
-                let plan = plan_task(&ctx, &mut search, 1, &vec![false; n], now)?;
-                decision_s = decision_s.min(t.elapsed().as_secs_f64());
-                candidates = plan
-                    .and_then(|p| p.assignment())
-                    .map_or(0, |a| a.candidates);
-            }
-            let ratio = decision_s / fields_s;
-            if json {
-                println!(
-                    "{}",
-                    serde_json::json!({
-                        "cells": size * size, "side": size, "sensors": n,
-                        "fields_s": fields_s, "decision_s": decision_s,
-                        "decision_over_fields": ratio, "candidates": candidates,
-                        "n_theta": n_theta, "n_rho": n_rho,
-                    })
-                );
-            } else {
-                println!(
-                    "| {size}² | {n} | {:.0} | {:.0} | {ratio:.2} | {candidates} |",
-                    fields_s * 1e3,
-                    decision_s * 1e3
-                );
-            }
+            let (scenario, now) = crossing_world(size, n, timing);
+            let row = time_decision(&mut backend, &scenario, n, now, timing.repeats)?;
+            row.print(size, n, timing);
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// A synthetic world where sensors 0 and 1 saw target 1 cross the lower
+/// left quarter at half a sensor's speed, heading north-east; with the time
+/// of the last detection, when the decision is taken.
+fn crossing_world(size: usize, n: usize, timing: &TimingArgs) -> (Scenario, f64) {
+    let mut scenario = square_world(size, n, timing.n_theta, timing.n_rho, 7);
+    let s = size as f32;
+    scenario.world.tracks = vec![Track {
+        target: 1,
+        detections: vec![
+            Detection {
+                t: 0.0,
+                position: Vec2::new(0.1 * s, 0.1 * s),
+                sensor: 0,
+            },
+            Detection {
+                t: (0.1 * s * std::f32::consts::SQRT_2 / 0.5) as f64,
+                position: Vec2::new(0.2 * s, 0.2 * s),
+                sensor: 1,
+            },
+        ],
+    }];
+    let now = scenario.world.tracks[0].detections[1].t;
+    (scenario, now)
+}
+
+/// The fastest field set and the fastest decision of `repeats`, side by side.
+struct DecisionRow {
+    /// Seconds of the fastest field set.
+    fields_s: f64,
+    /// Seconds of the fastest investigation decision.
+    decision_s: f64,
+    /// Sensors whose bid found a path, in the last decision.
+    candidates: usize,
+}
+
+/// Times the field set and, on it, the investigation decision among the
+/// `n` sensors (none busy) for the track's target at `now`, `repeats` times
+/// each.
+fn time_decision(
+    backend: &mut CpuBackend,
+    scenario: &Scenario,
+    n: usize,
+    now: f64,
+    repeats: u32,
+) -> anyhow::Result<DecisionRow> {
+    let grid = CellGrid::new(scenario);
+    let problem = FieldProblem::new(scenario, &grid);
+    let fields = backend.compute(&problem)?;
+    let (mut fields_s, mut decision_s) = (f64::INFINITY, f64::INFINITY);
+    let mut search = GridSearch::new(grid.shape.len());
+    let mut candidates = 0;
+    for _ in 0..repeats {
+        let t = Instant::now();
+        std::hint::black_box(backend.compute(&problem)?);
+        fields_s = fields_s.min(t.elapsed().as_secs_f64());
+        let ctx = PlanContext::for_scenario(scenario, &grid, &problem, &fields);
+        let t = Instant::now();
+        let plan = plan_task(&ctx, &mut search, 1, &vec![false; n], now)?;
+        decision_s = decision_s.min(t.elapsed().as_secs_f64());
+        candidates = plan
+            .and_then(|p| p.assignment())
+            .map_or(0, |a| a.candidates);
+    }
+    Ok(DecisionRow {
+        fields_s,
+        decision_s,
+        candidates,
+    })
+}
+
+impl DecisionRow {
+    /// Prints the row of a `size`² world with `n` sensors, as a JSON object
+    /// or a table line.
+    fn print(&self, size: usize, n: usize, timing: &TimingArgs) {
+        let (fields_s, decision_s, candidates) = (self.fields_s, self.decision_s, self.candidates);
+        let (n_theta, n_rho) = (timing.n_theta, timing.n_rho);
+        let ratio = decision_s / fields_s;
+        if timing.json {
+            println!(
+                "{}",
+                serde_json::json!({
+                    "cells": size * size, "side": size, "sensors": n,
+                    "fields_s": fields_s, "decision_s": decision_s,
+                    "decision_over_fields": ratio, "candidates": candidates,
+                    "n_theta": n_theta, "n_rho": n_rho,
+                })
+            );
+        } else {
+            println!(
+                "| {size}² | {n} | {:.0} | {:.0} | {ratio:.2} | {candidates} |",
+                fields_s * 1e3,
+                decision_s * 1e3
+            );
+        }
+    }
 }

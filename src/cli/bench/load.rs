@@ -1,0 +1,190 @@
+//! `marcopolo bench load`: the gRPC service under load on loopback, C clients
+//! asking for the same snapshot's fields for T seconds per grid size.
+//!
+//! The server runs in this process, so the peak memory column is the
+//! server's (and the clients'); each row compares the median request with
+//! the same work done in-process, which is the cost of gRPC itself.
+
+use marcopolo::fields::cpu::CpuBackend;
+use marcopolo::fields::{FieldBackend, FieldProblem};
+use marcopolo::grid::CellGrid;
+use marcopolo::service::proto::field_service_client::FieldServiceClient;
+use marcopolo::service::proto::{ComputeFieldsRequest, WorldSnapshot};
+use marcopolo::service::{serve, snapshot_of, Limits, ServiceConfig};
+use marcopolo::world::synthetic::square_world;
+use marcopolo::world::Scenario;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+/// Arguments of `marcopolo bench load`.
+#[derive(Debug, clap::Args)]
+pub struct LoadArgs {
+    /// Grid sides in cells.
+    #[arg(long, value_delimiter = ',', default_values_t = [128usize, 256])]
+    pub sizes: Vec<usize>,
+    /// Concurrent clients.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=256))]
+    pub clients: u32,
+    /// Seconds of load per size.
+    #[arg(long, default_value_t = 5.0)]
+    pub seconds: f64,
+    /// Sensors in each snapshot.
+    #[arg(long, default_value_t = 16)]
+    pub sensors: usize,
+    /// Line-space angles N_θ (N_ρ is four times this).
+    #[arg(long, default_value_t = 90)]
+    pub n_theta: u32,
+}
+
+/// What the clients of one size measured.
+struct Load {
+    /// Seconds per answered request.
+    latencies: Vec<f64>,
+    /// Requests that failed.
+    errors: u64,
+    /// Seconds from the first request to the last client's end.
+    wall: f64,
+}
+
+pub fn run(args: LoadArgs) -> anyhow::Result<ExitCode> {
+    if !(0.1..=600.0).contains(&args.seconds) {
+        anyhow::bail!(
+            "--seconds: {} is out of range, expected 0.1..=600",
+            args.seconds
+        );
+    }
+    if let Some(bad) = args.sizes.iter().find(|&&s| !(8..=1024).contains(&s)) {
+        anyhow::bail!("--sizes: {bad} is out of range, expected 8..=1024");
+    }
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?;
+    println!("| cells | clients | requests/s | p50 ms | p99 ms | errors | gRPC / in-process (p50) | peak MiB |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for &size in &args.sizes {
+        let scenario = square_world(size, args.sensors, args.n_theta, 4 * args.n_theta, 7);
+        let snapshot = snapshot_of(&scenario, &scenario.world, 0.0);
+        let local_p50 = in_process_p50(&scenario);
+        let load = runtime.block_on(serve_and_load(snapshot, args.seconds, args.clients))?;
+        print_row(size, args.clients, load, local_p50);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The median of five in-process evaluations of the work a request asks
+/// for, without gRPC, in seconds.
+fn in_process_p50(scenario: &Scenario) -> f64 {
+    let grid = CellGrid::new(scenario);
+    let problem = FieldProblem::new(scenario, &grid);
+    let mut local: Vec<f64> = (0..5)
+        .map(|_| {
+            let t = Instant::now();
+            std::hint::black_box(CpuBackend::new().compute(&problem).expect("fields"));
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
+    local.sort_by(f64::total_cmp);
+    local[local.len() / 2]
+}
+
+/// Serves on a loopback port, lets `clients` clients ask for `snapshot`'s
+/// fields for `seconds`, then stops the server.
+async fn serve_and_load(
+    snapshot: WorldSnapshot,
+    seconds: f64,
+    clients: u32,
+) -> anyhow::Result<Load> {
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await?;
+    let addr = listener.local_addr()?;
+    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+    let config = ServiceConfig {
+        limits: Limits {
+            max_cells: 4 << 20,
+            ..Limits::default()
+        },
+        ..ServiceConfig::default()
+    };
+    let server = tokio::spawn(serve(listener, config, async {
+        let _ = stopped.await;
+    }));
+    let url = format!("http://{addr}");
+    let started = Instant::now();
+    let deadline = started + Duration::from_secs_f64(seconds);
+    let tasks: Vec<_> = (0..clients)
+        .map(|_| tokio::spawn(client(url.clone(), snapshot.clone(), deadline)))
+        .collect();
+    let mut latencies = Vec::new();
+    let mut errors = 0;
+    for t in tasks {
+        let (l, e) = t.await?;
+        latencies.extend(l);
+        errors += e;
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let _ = stop.send(());
+    server.await?.map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(Load {
+        latencies,
+        errors,
+        wall,
+    })
+}
+
+/// One client: connects (retrying until the server listens), then asks for
+/// the fields until `deadline`; its latencies in seconds and its failures.
+async fn client(url: String, snapshot: WorldSnapshot, deadline: Instant) -> (Vec<f64>, u64) {
+    let mut client = loop {
+        match FieldServiceClient::connect(url.clone()).await {
+            Ok(c) => break c.max_decoding_message_size(usize::MAX),
+            Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
+        }
+    };
+    let (mut lat, mut errors) = (Vec::new(), 0u64);
+    // Bounded: stops by itself at the deadline.
+    while Instant::now() < deadline {
+        let t = Instant::now();
+        let request = ComputeFieldsRequest {
+            snapshot: Some(snapshot.clone()),
+            gain: true,
+            ..Default::default()
+        };
+        match client.compute_fields(request).await {
+            Ok(_) => lat.push(t.elapsed().as_secs_f64()),
+            Err(_) => errors += 1,
+        }
+    }
+    (lat, errors)
+}
+
+/// One table row: throughput, latency percentiles, failures, the median
+/// request over the same work in-process, and peak memory.
+fn print_row(size: usize, clients: u32, load: Load, local_p50: f64) {
+    let Load {
+        latencies: mut sorted,
+        errors,
+        wall,
+    } = load;
+    sorted.sort_by(f64::total_cmp);
+    let pct = |q: f64| {
+        sorted
+            .get(((sorted.len() as f64 - 1.0) * q).round() as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
+    println!(
+        "| {size}² | {clients} | {:.1} | {:.1} | {:.1} | {errors} | {:.2}× | {:.0} |",
+        sorted.len() as f64 / wall,
+        pct(0.5) * 1e3,
+        pct(0.99) * 1e3,
+        pct(0.5) / local_p50,
+        peak_mib().unwrap_or(f64::NAN)
+    );
+}
+
+/// Peak resident memory of this process (the in-process server's), MiB.
+fn peak_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
+}
