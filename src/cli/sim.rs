@@ -2,12 +2,12 @@
 
 use super::BackendArg;
 use anyhow::Context;
-use marcopolo::game::Game;
+use marcopolo::game::{Game, Summary};
 use marcopolo::plan::{LocalPlanner, Planner};
 use marcopolo::render::{render_file, FieldOverlay};
 use marcopolo::world::Scenario;
 use std::io::BufWriter;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -50,19 +50,9 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
         marcopolo::render::check_extension(path)?;
     }
     let seed = args.seed.unwrap_or(scenario.game.seed);
-    // Everything the game computes comes from its planner: here, or the server.
-    let planner: Box<dyn Planner> = match &args.server {
-        Some(url) => Box::new(marcopolo::service::RemotePlanner::connect(url, &scenario)?),
-        None => Box::new(LocalPlanner::new(args.backend.open()?)),
-    };
+    let planner = open_planner(&args, &scenario)?;
     let backend_name = planner.name().to_string();
-    let mut trace_file = match &args.trace {
-        Some(path) => Some(BufWriter::new(
-            std::fs::File::create(path)
-                .with_context(|| format!("cannot create {}", path.display()))?,
-        )),
-        None => None,
-    };
+    let mut trace_file = create_trace(args.trace.as_deref())?;
     // Without --trace, --view keeps the trace in memory.
     let mut in_memory = Vec::new();
     let started = Instant::now();
@@ -76,52 +66,89 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
     let wall = started.elapsed().as_secs_f64();
     drop(trace_file);
     if let Some(view) = &args.view {
-        let text = match &args.trace {
-            Some(path) => std::fs::read_to_string(path)?,
-            None => String::from_utf8(in_memory)?,
-        };
-        marcopolo::view::check_trace(&text, "trace")?;
-        std::fs::write(view, marcopolo::view::html(&text))
-            .with_context(|| format!("cannot write {}", view.display()))?;
+        write_view(view, args.trace.as_deref(), in_memory)?;
     }
     if let Some(path) = &args.render {
         render_file(path, &scenario, &final_state, args.render_field)
             .with_context(|| format!("cannot render {}", path.display()))?;
     }
     if args.json {
-        let mut v = serde_json::to_value(&summary)?;
-        v["wall_s"] = serde_json::json!(wall);
-        v["real_time_factor"] = serde_json::json!(summary.sim_time / wall.max(1e-9));
-        v["backend"] = serde_json::json!(backend_name);
-        println!("{}", serde_json::to_string(&v)?);
+        print_json(&summary, wall, &backend_name)?;
     } else {
-        println!(
-            "{}: seed {seed}, {:.0} s simulated in {:.2} s ({:.0}× real time, backend {})",
-            args.scenario.display(),
-            summary.sim_time,
-            wall,
-            summary.sim_time / wall.max(1e-9),
-            backend_name
-        );
-        println!(
-            "targets: {} entered, {} detected, {} captured ({} by their pursuer), {} escaped",
-            summary.targets_entered,
-            summary.targets_detected,
-            summary.targets_captured,
-            summary.captures_by_pursuer,
-            summary.targets_escaped
-        );
-        println!(
-            "detections {}, investigations {} ({} succeeded), pursuits {}",
-            summary.detections,
-            summary.investigations,
-            summary.investigations_succeeded,
-            summary.pursuits
-        );
-        match summary.mean_capture_time {
-            Some(m) => println!("mean time from entry to capture: {m:.1} s"),
-            None => println!("no captures"),
-        }
+        print_text(&args.scenario, seed, &summary, wall, &backend_name);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The planner everything the game computes comes from: in this process on
+/// `--backend`, or on the `--server`.
+fn open_planner(args: &SimArgs, scenario: &Scenario) -> anyhow::Result<Box<dyn Planner>> {
+    Ok(match &args.server {
+        Some(url) => Box::new(marcopolo::service::RemotePlanner::connect(url, scenario)?),
+        None => Box::new(LocalPlanner::new(args.backend.open()?)),
+    })
+}
+
+/// The `--trace` file, created before the game runs.
+fn create_trace(path: Option<&Path>) -> anyhow::Result<Option<BufWriter<std::fs::File>>> {
+    path.map(|path| {
+        let file = std::fs::File::create(path)
+            .with_context(|| format!("cannot create {}", path.display()))?;
+        Ok(BufWriter::new(file))
+    })
+    .transpose()
+}
+
+/// Checks the trace (the `--trace` file once written, else the one kept in
+/// memory) and writes it as the HTML replay `view`.
+fn write_view(view: &Path, trace: Option<&Path>, in_memory: Vec<u8>) -> anyhow::Result<()> {
+    let text = match trace {
+        Some(path) => std::fs::read_to_string(path)?,
+        None => String::from_utf8(in_memory)?,
+    };
+    marcopolo::view::check_trace(&text, "trace")?;
+    std::fs::write(view, marcopolo::view::html(&text))
+        .with_context(|| format!("cannot write {}", view.display()))
+}
+
+/// The summary as one JSON object, with the wall time (s), the simulated
+/// seconds per wall second and the backend's name added.
+fn print_json(summary: &Summary, wall: f64, backend_name: &str) -> anyhow::Result<()> {
+    let mut v = serde_json::to_value(summary)?;
+    v["wall_s"] = serde_json::json!(wall);
+    v["real_time_factor"] = serde_json::json!(summary.sim_time / wall.max(1e-9));
+    v["backend"] = serde_json::json!(backend_name);
+    println!("{}", serde_json::to_string(&v)?);
+    Ok(())
+}
+
+/// The summary in four lines of text.
+fn print_text(scenario: &Path, seed: u64, summary: &Summary, wall: f64, backend_name: &str) {
+    println!(
+        "{}: seed {seed}, {:.0} s simulated in {:.2} s ({:.0}× real time, backend {})",
+        scenario.display(),
+        summary.sim_time,
+        wall,
+        summary.sim_time / wall.max(1e-9),
+        backend_name
+    );
+    println!(
+        "targets: {} entered, {} detected, {} captured ({} by their pursuer), {} escaped",
+        summary.targets_entered,
+        summary.targets_detected,
+        summary.targets_captured,
+        summary.captures_by_pursuer,
+        summary.targets_escaped
+    );
+    println!(
+        "detections {}, investigations {} ({} succeeded), pursuits {}",
+        summary.detections,
+        summary.investigations,
+        summary.investigations_succeeded,
+        summary.pursuits
+    );
+    match summary.mean_capture_time {
+        Some(m) => println!("mean time from entry to capture: {m:.1} s"),
+        None => println!("no captures"),
+    }
 }
