@@ -94,8 +94,8 @@ struct DecisionRow {
 }
 
 /// Times the field set and, on it, the investigation decision among the
-/// `n` sensors (none busy) for the track's target at `now`, `repeats` times
-/// each.
+/// `n` sensors (none busy) for the track's target at `now`: the fastest of
+/// `repeats` of each.
 fn time_decision(
     backend: &mut CpuBackend,
     scenario: &Scenario,
