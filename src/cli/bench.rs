@@ -13,6 +13,7 @@
 
 mod deploy;
 mod load;
+mod parity;
 
 use marcopolo::fields::cpu::CpuBackend;
 use marcopolo::fields::gpu::{GpuBackend, GpuOptions, GpuTimings};
@@ -32,6 +33,8 @@ pub enum BenchCommand {
     Load(load::LoadArgs),
     /// Time an investigation decision against the field set it reads.
     Deploy(deploy::DeployArgs),
+    /// Compare every field of a scenario, CPU against GPU backend.
+    Parity(parity::ParityArgs),
 }
 
 /// A backend to time.
@@ -92,6 +95,7 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<ExitCode> {
         BenchCommand::Fields(args) => fields(args),
         BenchCommand::Load(args) => load::run(args),
         BenchCommand::Deploy(args) => deploy::run(args),
+        BenchCommand::Parity(args) => parity::run(args),
     }
 }
 
