@@ -123,6 +123,25 @@ const UNTOUCHED: Node = Node {
     stamp: 0,
 };
 
+/// What every expansion of one search reads: the free mask, the grid's size,
+/// the two edge lengths, this generation's stamps, the costs and the heuristic.
+struct Pass<'a, C: ?Sized, H> {
+    free: &'a [u8],
+    nx: usize,
+    ny: usize,
+    /// Orthogonal edge length: the cell side.
+    straight: f32,
+    /// Diagonal edge length: side·√2.
+    diagonal: f32,
+    /// Stamp of a cell opened in this search.
+    open: u32,
+    /// Stamp of a cell closed in this search.
+    closed: u32,
+    costs: &'a C,
+    /// Lower bound on the cost to the goal, from cell coordinates (x, y).
+    heuristic: H,
+}
+
 /// Reusable search state for one grid.
 pub struct GridSearch {
     nodes: Vec<Node>,
@@ -263,95 +282,133 @@ impl GridSearch {
         if start >= cells || !grid.is_free(kind, start) {
             return Err(PlanError::StartNotFree { cell: start, kind });
         }
-        let shape = grid.shape;
         self.next_generation();
-        let open = 2 * self.generation;
-        let closed = open + 1;
-        let nx = shape.nx;
-        let ny = shape.ny;
-        self.nodes[start] = Node {
-            g: 0.0,
-            length: 0.0,
-            parent: u32::MAX,
-            stamp: open,
+        let h = grid.shape.cell;
+        let pass = Pass {
+            free: grid.free_mask(kind),
+            nx: grid.shape.nx,
+            ny: grid.shape.ny,
+            straight: h,
+            diagonal: h * std::f32::consts::SQRT_2,
+            open: 2 * self.generation,
+            closed: 2 * self.generation + 1,
+            costs,
+            heuristic,
         };
-        self.heap
-            .push(Entry::new(heuristic(start % nx, start / nx), start as u32));
-        let free = grid.free_mask(kind);
-        let h = shape.cell;
-        let diagonal = h * std::f32::consts::SQRT_2;
+        self.open_start(&pass, start);
         let mut expansions = 0usize;
         while let Some(entry) = self.heap.pop() {
             let cell = entry.cell();
             let node = self.nodes[cell];
-            if node.stamp == closed {
+            if node.stamp == pass.closed {
                 continue; // stale entry
             }
-            let g = node.g;
-            self.nodes[cell].stamp = closed;
+            self.nodes[cell].stamp = pass.closed;
             expansions += 1;
             let report = Closed {
                 cell,
                 parent: (node.parent != u32::MAX).then_some(node.parent as usize),
-                cost: g,
+                cost: node.g,
                 length: node.length,
             };
             if on_close(report) == Explore::Stop {
                 return Ok(expansions);
             }
-            // The 8-neighbourhood inline (same rule as CellGrid::neighbours:
-            // no diagonal past a blocked orthogonal cell).
-            let (x, y) = (cell % nx, cell / nx);
-            let left = x > 0 && free[cell - 1] != 0;
-            let right = x + 1 < nx && free[cell + 1] != 0;
-            let down = y > 0 && free[cell - nx] != 0;
-            let up = y + 1 < ny && free[cell + nx] != 0;
-            // A macro rather than a closure: it must inline into this loop.
-            macro_rules! relax {
-                ($next:expr, $x:expr, $y:expr, $len:expr) => {{
-                    let next = $next;
-                    let n = &mut self.nodes[next];
-                    if n.stamp != closed {
-                        let candidate = g + costs.edge(cell, next, $len);
-                        if n.stamp != open || candidate < n.g {
-                            *n = Node {
-                                g: candidate,
-                                length: node.length + $len,
-                                parent: cell as u32,
-                                stamp: open,
-                            };
-                            self.heap
-                                .push(Entry::new(candidate + heuristic($x, $y), next as u32));
-                        }
-                    }
-                }};
-            }
-            if right {
-                relax!(cell + 1, x + 1, y, h);
-            }
-            if left {
-                relax!(cell - 1, x - 1, y, h);
-            }
-            if up {
-                relax!(cell + nx, x, y + 1, h);
-            }
-            if down {
-                relax!(cell - nx, x, y - 1, h);
-            }
-            if right && up && free[cell + nx + 1] != 0 {
-                relax!(cell + nx + 1, x + 1, y + 1, diagonal);
-            }
-            if right && down && free[cell + 1 - nx] != 0 {
-                relax!(cell + 1 - nx, x + 1, y - 1, diagonal);
-            }
-            if left && up && free[cell + nx - 1] != 0 {
-                relax!(cell + nx - 1, x - 1, y + 1, diagonal);
-            }
-            if left && down && free[cell - nx - 1] != 0 {
-                relax!(cell - nx - 1, x - 1, y - 1, diagonal);
-            }
+            self.expand(&pass, cell, node);
         }
         Ok(expansions)
+    }
+
+    /// Opens `start` at cost zero: the heap's one entry.
+    fn open_start<C: CostModel + ?Sized, H: Fn(usize, usize) -> f32>(
+        &mut self,
+        pass: &Pass<'_, C, H>,
+        start: usize,
+    ) {
+        self.nodes[start] = Node {
+            g: 0.0,
+            length: 0.0,
+            parent: u32::MAX,
+            stamp: pass.open,
+        };
+        let nx = pass.nx;
+        self.heap.push(Entry::new(
+            (pass.heuristic)(start % nx, start / nx),
+            start as u32,
+        ));
+    }
+
+    /// Relaxes the free 8-neighbours of the just-closed `cell`, whose state
+    /// is `node`. Same rule as CellGrid::neighbours: no diagonal past a
+    /// blocked orthogonal cell. Forced inline: it is the body of the hot loop.
+    #[inline(always)]
+    fn expand<C: CostModel + ?Sized, H: Fn(usize, usize) -> f32>(
+        &mut self,
+        pass: &Pass<'_, C, H>,
+        cell: usize,
+        node: Node,
+    ) {
+        let (free, nx, h, diagonal) = (pass.free, pass.nx, pass.straight, pass.diagonal);
+        let (x, y) = (cell % nx, cell / nx);
+        let left = x > 0 && free[cell - 1] != 0;
+        let right = x + 1 < nx && free[cell + 1] != 0;
+        let down = y > 0 && free[cell - nx] != 0;
+        let up = y + 1 < pass.ny && free[cell + nx] != 0;
+        if right {
+            self.relax(pass, cell, node, cell + 1, (x + 1, y), h);
+        }
+        if left {
+            self.relax(pass, cell, node, cell - 1, (x - 1, y), h);
+        }
+        if up {
+            self.relax(pass, cell, node, cell + nx, (x, y + 1), h);
+        }
+        if down {
+            self.relax(pass, cell, node, cell - nx, (x, y - 1), h);
+        }
+        if right && up && free[cell + nx + 1] != 0 {
+            self.relax(pass, cell, node, cell + nx + 1, (x + 1, y + 1), diagonal);
+        }
+        if right && down && free[cell + 1 - nx] != 0 {
+            self.relax(pass, cell, node, cell + 1 - nx, (x + 1, y - 1), diagonal);
+        }
+        if left && up && free[cell + nx - 1] != 0 {
+            self.relax(pass, cell, node, cell + nx - 1, (x - 1, y + 1), diagonal);
+        }
+        if left && down && free[cell - nx - 1] != 0 {
+            self.relax(pass, cell, node, cell - nx - 1, (x - 1, y - 1), diagonal);
+        }
+    }
+
+    /// Offers `next`, at cell coordinates `at`, the path through the closed
+    /// `cell` (state `node`) over an edge of length `len`: opened or
+    /// improved, it is pushed again.
+    #[inline(always)]
+    fn relax<C: CostModel + ?Sized, H: Fn(usize, usize) -> f32>(
+        &mut self,
+        pass: &Pass<'_, C, H>,
+        cell: usize,
+        node: Node,
+        next: usize,
+        at: (usize, usize),
+        len: f32,
+    ) {
+        let n = &mut self.nodes[next];
+        if n.stamp != pass.closed {
+            let candidate = node.g + pass.costs.edge(cell, next, len);
+            if n.stamp != pass.open || candidate < n.g {
+                *n = Node {
+                    g: candidate,
+                    length: node.length + len,
+                    parent: cell as u32,
+                    stamp: pass.open,
+                };
+                self.heap.push(Entry::new(
+                    candidate + (pass.heuristic)(at.0, at.1),
+                    next as u32,
+                ));
+            }
+        }
     }
 
     fn path_to(&self, grid: &CellGrid, goal: usize, expansions: usize) -> Path {
