@@ -111,85 +111,145 @@ pub(super) fn gain_fields(
     cancel: &Cancel,
 ) -> Vec<f32> {
     let cells = p.shape.len();
-    let nx = p.shape.nx;
     let mut gain = vec![0f32; p.sensors.len() * cells];
-    let c = p.lines.centre;
-    // Offsets of the cell centres from c, exactly as LineSpace::project forms them.
-    let dxs: Vec<f32> = (0..nx).map(|ix| p.shape.centre(ix, 0).x - c.x).collect();
-    let dys: Vec<f32> = (0..p.shape.ny)
-        .map(|iy| p.shape.centre(0, iy).y - c.y)
-        .collect();
-    let band = band_rows(nx, p.shape.ny, p.sensors.len());
+    let offsets = CentreOffsets::new(p);
+    let band = band_rows(p.shape.nx, p.shape.ny, p.sensors.len());
     gain.par_chunks_mut(cells)
         .enumerate()
         .for_each(|(j, field)| {
             if cancel.is_cancelled() {
                 return;
             }
-            let sensor = &p.sensors[j];
-            let tables = excluded_tables(p, depth, j);
-            let w = sensor.radius * p.lines.inv_step;
-            let n1 = p.lines.n_rho as usize + 1;
-            let windows = table_pays(cells, p.lines.n_rho, w).then(|| {
-                WindowTable::new(&tables.prefix, p.lines.n_theta as usize, p.lines.n_rho, w)
-            });
-            let free = &p.free[sensor.kind.index()];
-            field
-                .par_chunks_mut(band * nx)
-                .enumerate()
-                .for_each(|(index, out)| {
-                    if cancel.is_cancelled() {
-                        return;
-                    }
-                    let iy0 = index * band;
-                    // Window sums of ANGLE_BLOCK angles at a time in f32 (the
-                    // fast lookups), carried into f64 between blocks: no
-                    // rounding drift over N_θ angles, exact for unit weights.
-                    let mut acc = vec![0f64; out.len()];
-                    let mut part = vec![0f32; out.len()];
-                    let n_theta = p.lines.n_theta as usize;
-                    for a in 0..n_theta {
-                        for (r, acc_row) in part.chunks_mut(nx).enumerate() {
-                            let params = RowParams {
-                                angle: a,
-                                cos: p.lines.cos[a],
-                                qy: dys[iy0 + r] * p.lines.sin[a],
-                                radius: p.lines.radius,
-                                inv_step: p.lines.inv_step,
-                            };
-                            match &windows {
-                                Some(table) => add_window_sums(acc_row, &dxs, params, table),
-                                None => {
-                                    let row = &tables.prefix[a * n1..(a + 1) * n1];
-                                    add_window_sums_direct(
-                                        acc_row,
-                                        &dxs,
-                                        params,
-                                        row,
-                                        w,
-                                        p.lines.n_rho,
-                                    )
-                                }
-                            }
-                        }
-                        if (a + 1) % ANGLE_BLOCK == 0 || a + 1 == n_theta {
-                            for (sum, block) in acc.iter_mut().zip(part.iter_mut()) {
-                                *sum += *block as f64;
-                                *block = 0.0;
-                            }
-                        }
-                    }
-                    let total = p.lines.total_weight;
-                    for (i, (g, sum)) in out.iter_mut().zip(&acc).enumerate() {
-                        *g = if free[iy0 * nx + i] != 0 {
-                            ((tables.base + *sum) / total - p_now) as f32
-                        } else {
-                            f32::NAN
-                        };
-                    }
-                });
+            sensor_gain(p, depth, p_now, cancel, j, &offsets, band, field);
         });
     gain
+}
+
+/// Offsets of the cell centres from the line space's centre c, per column
+/// (x) and per row (y), exactly as LineSpace::project forms them.
+struct CentreOffsets {
+    dxs: Vec<f32>,
+    dys: Vec<f32>,
+}
+
+impl CentreOffsets {
+    fn new(p: &FieldProblem) -> CentreOffsets {
+        let c = p.lines.centre;
+        let dxs = (0..p.shape.nx)
+            .map(|ix| p.shape.centre(ix, 0).x - c.x)
+            .collect();
+        let dys = (0..p.shape.ny)
+            .map(|iy| p.shape.centre(0, iy).y - c.y)
+            .collect();
+        CentreOffsets { dxs, dys }
+    }
+}
+
+/// One sensor's excluded-depth tables and, where it pays, their window
+/// table: what every band of its gain field reads.
+struct SensorWindows {
+    tables: ExcludedTables,
+    windows: Option<WindowTable>,
+    /// The sensor's radius in ρ index units.
+    w: f32,
+}
+
+/// Sensor j's gain field, `field` (one value per cell), band by band in parallel.
+#[allow(clippy::too_many_arguments)] // the field's inputs, passed through from gain_fields
+fn sensor_gain(
+    p: &FieldProblem,
+    depth: &[u16],
+    p_now: f64,
+    cancel: &Cancel,
+    j: usize,
+    offsets: &CentreOffsets,
+    band: usize,
+    field: &mut [f32],
+) {
+    let cells = p.shape.len();
+    let nx = p.shape.nx;
+    let sensor = &p.sensors[j];
+    let tables = excluded_tables(p, depth, j);
+    let w = sensor.radius * p.lines.inv_step;
+    let windows = table_pays(cells, p.lines.n_rho, w)
+        .then(|| WindowTable::new(&tables.prefix, p.lines.n_theta as usize, p.lines.n_rho, w));
+    let sums = SensorWindows { tables, windows, w };
+    let free = &p.free[sensor.kind.index()];
+    field
+        .par_chunks_mut(band * nx)
+        .enumerate()
+        .for_each(|(index, out)| {
+            if cancel.is_cancelled() {
+                return;
+            }
+            let iy0 = index * band;
+            let acc = band_sums(p, &sums, offsets, iy0, out.len());
+            let total = p.lines.total_weight;
+            for (i, (g, sum)) in out.iter_mut().zip(&acc).enumerate() {
+                *g = if free[iy0 * nx + i] != 0 {
+                    ((sums.tables.base + *sum) / total - p_now) as f32
+                } else {
+                    f32::NAN
+                };
+            }
+        });
+}
+
+/// Σ over all angles of the window sums of the `len` cells of the band
+/// starting at row `iy0`. ANGLE_BLOCK angles at a time are added in f32
+/// (the fast lookups), carried into f64 between blocks: no rounding drift
+/// over N_θ angles, exact for unit weights.
+fn band_sums(
+    p: &FieldProblem,
+    sums: &SensorWindows,
+    offsets: &CentreOffsets,
+    iy0: usize,
+    len: usize,
+) -> Vec<f64> {
+    let nx = p.shape.nx;
+    let mut acc = vec![0f64; len];
+    let mut part = vec![0f32; len];
+    let n_theta = p.lines.n_theta as usize;
+    for a in 0..n_theta {
+        for (r, acc_row) in part.chunks_mut(nx).enumerate() {
+            add_row_sums(p, sums, offsets, a, iy0 + r, acc_row);
+        }
+        if (a + 1) % ANGLE_BLOCK == 0 || a + 1 == n_theta {
+            for (sum, block) in acc.iter_mut().zip(part.iter_mut()) {
+                *sum += *block as f64;
+                *block = 0.0;
+            }
+        }
+    }
+    acc
+}
+
+/// Adds angle a's window sums of grid row `iy` to `acc_row`: by table
+/// lookup where the table was built, from the prefix sums otherwise.
+#[inline]
+fn add_row_sums(
+    p: &FieldProblem,
+    sums: &SensorWindows,
+    offsets: &CentreOffsets,
+    a: usize,
+    iy: usize,
+    acc_row: &mut [f32],
+) {
+    let params = RowParams {
+        angle: a,
+        cos: p.lines.cos[a],
+        qy: offsets.dys[iy] * p.lines.sin[a],
+        radius: p.lines.radius,
+        inv_step: p.lines.inv_step,
+    };
+    match &sums.windows {
+        Some(table) => add_window_sums(acc_row, &offsets.dxs, params, table),
+        None => {
+            let n1 = p.lines.n_rho as usize + 1;
+            let row = &sums.tables.prefix[a * n1..(a + 1) * n1];
+            add_window_sums_direct(acc_row, &offsets.dxs, params, row, sums.w, p.lines.n_rho)
+        }
+    }
 }
 
 /// Share of target-free cells whose centre is within some sensor's radius.
