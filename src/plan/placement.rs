@@ -11,8 +11,9 @@
 //! the optimum of P_S^k for k ≥ 2 stacks k sensors on one spot.
 
 use super::{PlanError, Planner, Situation};
+use crate::fields::FieldSet;
 use crate::grid::CellGrid;
-use crate::world::Scenario;
+use crate::world::{Scenario, World};
 use glam::Vec2;
 
 /// Gains at or below this are treated as no improvement.
@@ -67,7 +68,7 @@ pub fn place(
     let grid = CellGrid::new(scenario);
     let mut world = scenario.world.clone();
     let a_min = scenario.coverage.min_area_coverage as f64;
-    let evaluate = |world: &crate::world::World, planner: &mut dyn Planner| {
+    let evaluate = |world: &World, planner: &mut dyn Planner| {
         let trial = Situation {
             scenario,
             grid: &grid,
@@ -78,10 +79,7 @@ pub fn place(
         planner.fields(&trial).cloned()
     };
     let first = evaluate(&world, planner)?;
-    let before = PlacementScore {
-        p_track_k: first.p_track_k,
-        area_coverage: first.area_coverage,
-    };
+    let before = PlacementScore::of(&first);
     let mut current = first;
     let mut moves = Vec::new();
     let mut rounds = 0;
@@ -89,52 +87,29 @@ pub fn place(
         rounds += 1;
         let mut moved = false;
         for j in 0..world.sensors.len() {
-            let cover = CoverCounter::new(&grid, &world, j);
-            let repairing = current.area_coverage < a_min;
-            let gain = current.gain_of(j);
-            let mut order: Vec<usize> = (0..gain.len()).filter(|&c| !gain[c].is_nan()).collect();
-            order.sort_by(|&a, &b| gain[b].total_cmp(&gain[a]).then(a.cmp(&b)));
-            let radius = world.sensors[j].radius;
-            let taken: Vec<usize> = world
-                .sensors
-                .iter()
-                .enumerate()
-                .filter(|(i, _)| *i != j)
-                .filter_map(|(_, s)| grid.shape.cell_at(s.position))
-                .collect();
-            let choice = order.into_iter().filter(|c| !taken.contains(c)).find(|&c| {
-                let coverage = cover.coverage_with(&grid, grid.shape.centre_of(c), radius);
-                if repairing {
-                    coverage > current.area_coverage + 1e-12
-                } else {
-                    gain[c] > MIN_GAIN && coverage >= a_min
-                }
-            });
-            if let Some(cell) = choice {
-                let to = grid.shape.centre_of(cell);
-                let from = world.sensors[j].position;
-                if to == from {
-                    continue;
-                }
-                moves.push(Move {
-                    sensor: j,
-                    from,
-                    to,
-                    gain: gain[cell],
-                });
-                world.sensors[j].position = to;
-                current = evaluate(&world, planner)?;
-                moved = true;
+            let Some(cell) = best_cell(&grid, &world, j, &current, a_min) else {
+                continue;
+            };
+            let to = grid.shape.centre_of(cell);
+            let from = world.sensors[j].position;
+            if to == from {
+                continue;
             }
+            moves.push(Move {
+                sensor: j,
+                from,
+                to,
+                gain: current.gain_of(j)[cell],
+            });
+            world.sensors[j].position = to;
+            current = evaluate(&world, planner)?;
+            moved = true;
         }
         if !moved {
             break;
         }
     }
-    let after = PlacementScore {
-        p_track_k: current.p_track_k,
-        area_coverage: current.area_coverage,
-    };
+    let after = PlacementScore::of(&current);
     Ok(PlacementReport {
         before,
         after,
@@ -142,6 +117,49 @@ pub fn place(
         moves,
         rounds,
         feasible: after.area_coverage >= a_min,
+    })
+}
+
+impl PlacementScore {
+    fn of(fields: &FieldSet) -> PlacementScore {
+        PlacementScore {
+            p_track_k: fields.p_track_k,
+            area_coverage: fields.area_coverage,
+        }
+    }
+}
+
+/// Where sensor j should go under the fields `current`: the free cell not
+/// taken by another sensor with the greatest gain (ties to the lower cell)
+/// that raises area coverage while below `a_min`, or that gains and keeps
+/// coverage ≥ `a_min` otherwise. `None` if no cell qualifies.
+fn best_cell(
+    grid: &CellGrid,
+    world: &World,
+    j: usize,
+    current: &FieldSet,
+    a_min: f64,
+) -> Option<usize> {
+    let cover = CoverCounter::new(grid, world, j);
+    let repairing = current.area_coverage < a_min;
+    let gain = current.gain_of(j);
+    let mut order: Vec<usize> = (0..gain.len()).filter(|&c| !gain[c].is_nan()).collect();
+    order.sort_by(|&a, &b| gain[b].total_cmp(&gain[a]).then(a.cmp(&b)));
+    let radius = world.sensors[j].radius;
+    let taken: Vec<usize> = world
+        .sensors
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i != j)
+        .filter_map(|(_, s)| grid.shape.cell_at(s.position))
+        .collect();
+    order.into_iter().filter(|c| !taken.contains(c)).find(|&c| {
+        let coverage = cover.coverage_with(grid, grid.shape.centre_of(c), radius);
+        if repairing {
+            coverage > current.area_coverage + 1e-12
+        } else {
+            gain[c] > MIN_GAIN && coverage >= a_min
+        }
     })
 }
 
@@ -154,7 +172,7 @@ struct CoverCounter {
 }
 
 impl CoverCounter {
-    fn new(grid: &CellGrid, world: &crate::world::World, except: usize) -> CoverCounter {
+    fn new(grid: &CellGrid, world: &World, except: usize) -> CoverCounter {
         let mut covered_by_others = vec![0u16; grid.shape.len()];
         for (_, s) in world
             .sensors
