@@ -67,68 +67,16 @@ impl EntryStretches {
 
     /// Like [`EntryStretches::compute`] with a given offset δ > 0.
     pub fn with_offset(area: &Polygon, obstacles: &[Polygon], offset: f64) -> EntryStretches {
-        let boxes: Vec<(DVec2, DVec2)> = obstacles.iter().map(dbounds).collect();
-        let index = EdgeIndex::new(area);
+        let cutter = Cutter {
+            index: EdgeIndex::new(area),
+            obstacles,
+            boxes: obstacles.iter().map(dbounds).collect(),
+        };
         let mut candidates = Vec::new();
         let mut stretches = Vec::new();
         for (edge, (a, b)) in area.edges().enumerate() {
             let (a, b) = (a.as_dvec2(), b.as_dvec2());
-            let dir = (b - a).normalize_or_zero();
-            if dir == DVec2::ZERO {
-                continue;
-            }
-            // Vertices are counter-clockwise: the inward normal is dir turned left.
-            let inward = dir.perp();
-            let (p0, p1) = (a + inward * offset, b + inward * offset);
-            let (lo, hi) = (p0.min(p1), p0.max(p1));
-            let mut cuts = vec![0.0, 1.0];
-            index.near(lo, hi, &mut candidates);
-            for &e in &candidates {
-                let (c, d) = index.edges[e];
-                if let Some(t) = crossing(p0, p1, c, d) {
-                    cuts.push(t);
-                }
-            }
-            let mut cut_by = |poly: &Polygon| {
-                for (c, d) in poly.edges() {
-                    let (c, d) = (c.as_dvec2(), d.as_dvec2());
-                    if c.max(d).cmplt(lo).any() || c.min(d).cmpgt(hi).any() {
-                        continue;
-                    }
-                    if let Some(t) = crossing(p0, p1, c, d) {
-                        cuts.push(t);
-                    }
-                }
-            };
-            for (o, &(olo, ohi)) in obstacles.iter().zip(&boxes) {
-                if ohi.cmpge(lo).all() && olo.cmple(hi).all() {
-                    cut_by(o);
-                }
-            }
-            cuts.sort_by(f64::total_cmp);
-            cuts.dedup();
-            let mut near = Vec::new();
-            let mut free = |t: f64| {
-                let (q, p) = (a + (b - a) * t, p0 + (p1 - p0) * t);
-                index.near(q.min(p), q.max(p), &mut near);
-                let leaves_s = near
-                    .iter()
-                    .any(|&e| e != edge && crossing_closed(q, p, index.edges[e]));
-                let p = p.as_vec2();
-                !leaves_s && !obstacles.iter().any(|o| o.contains(p))
-            };
-            let mut open: Option<f64> = None;
-            for w in cuts.windows(2) {
-                let (t0, t1) = (w[0], w[1]);
-                if free(0.5 * (t0 + t1)) {
-                    open.get_or_insert(t0);
-                } else if let Some(s) = open.take() {
-                    stretches.push(stretch(edge, a, b, inward, s, t0));
-                }
-            }
-            if let Some(s) = open {
-                stretches.push(stretch(edge, a, b, inward, s, 1.0));
-            }
+            cutter.edge_stretches(edge, (a, b), offset, &mut candidates, &mut stretches);
         }
         stretches.retain(|s| s.length() > 0.0);
         let mut total = 0.0;
@@ -215,6 +163,96 @@ fn crossing_closed(q: DVec2, p: DVec2, (c, d): (DVec2, DVec2)) -> bool {
     let (t, u) = (w.perp_dot(s) / denom, w.perp_dot(r) / denom);
     let tol = 1e-12;
     t > tol && t <= 1.0 + tol && (-tol..=1.0 + tol).contains(&u)
+}
+
+/// What cuts an edge of S offset inward: the other edges of S (through
+/// their index) and the obstacles' edges (behind their bounding boxes).
+struct Cutter<'a> {
+    index: EdgeIndex,
+    obstacles: &'a [Polygon],
+    /// Each obstacle's bounding box.
+    boxes: Vec<(DVec2, DVec2)>,
+}
+
+impl Cutter<'_> {
+    /// Appends to `stretches` the pieces of edge `edge`, running `a` → `b`,
+    /// whose points offset inward by `offset` are free. `candidates` is
+    /// scratch space, reused across edges.
+    fn edge_stretches(
+        &self,
+        edge: usize,
+        (a, b): (DVec2, DVec2),
+        offset: f64,
+        candidates: &mut Vec<usize>,
+        stretches: &mut Vec<EntryStretch>,
+    ) {
+        let dir = (b - a).normalize_or_zero();
+        if dir == DVec2::ZERO {
+            return;
+        }
+        // Vertices are counter-clockwise: the inward normal is dir turned left.
+        let inward = dir.perp();
+        let (p0, p1) = (a + inward * offset, b + inward * offset);
+        let cuts = self.cuts(p0, p1, candidates);
+        let mut near = Vec::new();
+        let mut open: Option<f64> = None;
+        for w in cuts.windows(2) {
+            let (t0, t1) = (w[0], w[1]);
+            let t = 0.5 * (t0 + t1);
+            let (q, p) = (a + (b - a) * t, p0 + (p1 - p0) * t);
+            if self.is_free(edge, q, p, &mut near) {
+                open.get_or_insert(t0);
+            } else if let Some(s) = open.take() {
+                stretches.push(stretch(edge, a, b, inward, s, t0));
+            }
+        }
+        if let Some(s) = open {
+            stretches.push(stretch(edge, a, b, inward, s, 1.0));
+        }
+    }
+
+    /// Where the offset edge `p0` → `p1` crosses an edge of S or of an
+    /// obstacle, as parameters t in [0, 1], with 0 and 1, sorted, no repeats.
+    fn cuts(&self, p0: DVec2, p1: DVec2, candidates: &mut Vec<usize>) -> Vec<f64> {
+        let (lo, hi) = (p0.min(p1), p0.max(p1));
+        let mut cuts = vec![0.0, 1.0];
+        self.index.near(lo, hi, candidates);
+        for &e in candidates.iter() {
+            let (c, d) = self.index.edges[e];
+            if let Some(t) = crossing(p0, p1, c, d) {
+                cuts.push(t);
+            }
+        }
+        for (o, &(olo, ohi)) in self.obstacles.iter().zip(&self.boxes) {
+            if !(ohi.cmpge(lo).all() && olo.cmple(hi).all()) {
+                continue;
+            }
+            for (c, d) in o.edges() {
+                let (c, d) = (c.as_dvec2(), d.as_dvec2());
+                if c.max(d).cmplt(lo).any() || c.min(d).cmpgt(hi).any() {
+                    continue;
+                }
+                if let Some(t) = crossing(p0, p1, c, d) {
+                    cuts.push(t);
+                }
+            }
+        }
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup();
+        cuts
+    }
+
+    /// Whether `p`, the point of edge `edge`'s point `q` offset inward, is
+    /// inside S (the segment q → p crosses no other edge of S) and outside
+    /// every obstacle. `near` is scratch space.
+    fn is_free(&self, edge: usize, q: DVec2, p: DVec2, near: &mut Vec<usize>) -> bool {
+        self.index.near(q.min(p), q.max(p), near);
+        let leaves_s = near
+            .iter()
+            .any(|&e| e != edge && crossing_closed(q, p, self.index.edges[e]));
+        let p = p.as_vec2();
+        !leaves_s && !self.obstacles.iter().any(|o| o.contains(p))
+    }
 }
 
 /// The edges of S in a uniform grid of buckets over its bounding box, each
