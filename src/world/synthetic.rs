@@ -16,51 +16,8 @@ use rand_chacha::ChaCha8Rng;
 /// (alternately UGV and UAV) at seeded random free positions.
 pub fn square_world(cells: usize, sensors: usize, n_theta: u32, n_rho: u32, seed: u64) -> Scenario {
     let side = cells as f32;
-    let square = |x0: f32, y0: f32, w: f32| {
-        Polygon::new_convex(vec![
-            Vec2::new(x0, y0),
-            Vec2::new(x0 + w, y0),
-            Vec2::new(x0 + w, y0 + w),
-            Vec2::new(x0, y0 + w),
-        ])
-        .expect("axis-aligned squares are convex")
-    };
-    let area = square(0.0, 0.0, side);
-    let obstacles = [(0.2, 0.2), (0.65, 0.2), (0.2, 0.65), (0.65, 0.65)]
-        .iter()
-        .map(|&(fx, fy)| square(fx * side, fy * side, 0.12 * side))
-        .collect();
-    let zones = vec![square(0.44 * side, 0.44 * side, 0.12 * side)];
-    let mut world = World {
-        area,
-        obstacles,
-        zones,
-        sensors: Vec::new(),
-        tracks: Vec::new(),
-    };
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    while world.sensors.len() < sensors {
-        let kind = if world.sensors.len().is_multiple_of(2) {
-            SensorKind::Ugv
-        } else {
-            SensorKind::Uav
-        };
-        let p = Vec2::new(rng.random_range(0.0..side), rng.random_range(0.0..side));
-        if world.is_free(kind, p, 0.0) {
-            // Aerial discs twice the ground ones, as in the paper's Figure 2.
-            let radius = if kind == SensorKind::Uav {
-                side / 10.0
-            } else {
-                side / 20.0
-            };
-            world.sensors.push(Sensor {
-                kind,
-                position: p,
-                radius,
-                speed: 1.0,
-            });
-        }
-    }
+    let mut world = layout(side);
+    place_sensors(&mut world, side, sensors, seed);
     Scenario {
         world,
         grid: GridParams {
@@ -86,5 +43,62 @@ pub fn square_world(cells: usize, sensors: usize, n_theta: u32, n_rho: u32, seed
         targets: TargetParams::default(),
         game: GameParams::default(),
         noise: NoiseParams::default(),
+    }
+}
+
+/// The fixed layout on a square of side `side`: four square obstacles, one
+/// comm-poor zone in the middle, no sensors or tracks yet.
+fn layout(side: f32) -> World {
+    let area = square(0.0, 0.0, side);
+    let obstacles = [(0.2, 0.2), (0.65, 0.2), (0.2, 0.65), (0.65, 0.65)]
+        .iter()
+        .map(|&(fx, fy)| square(fx * side, fy * side, 0.12 * side))
+        .collect();
+    let zones = vec![square(0.44 * side, 0.44 * side, 0.12 * side)];
+    World {
+        area,
+        obstacles,
+        zones,
+        sensors: Vec::new(),
+        tracks: Vec::new(),
+    }
+}
+
+/// The axis-aligned square of side `w` with lower-left corner (x0, y0).
+fn square(x0: f32, y0: f32, w: f32) -> Polygon {
+    Polygon::new_convex(vec![
+        Vec2::new(x0, y0),
+        Vec2::new(x0 + w, y0),
+        Vec2::new(x0 + w, y0 + w),
+        Vec2::new(x0, y0 + w),
+    ])
+    .expect("axis-aligned squares are convex")
+}
+
+/// Adds `sensors` sensors, alternately UGV and UAV, each at the first
+/// seeded random point of the square of side `side` free for its kind.
+fn place_sensors(world: &mut World, side: f32, sensors: usize, seed: u64) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    while world.sensors.len() < sensors {
+        let kind = if world.sensors.len().is_multiple_of(2) {
+            SensorKind::Ugv
+        } else {
+            SensorKind::Uav
+        };
+        let p = Vec2::new(rng.random_range(0.0..side), rng.random_range(0.0..side));
+        if world.is_free(kind, p, 0.0) {
+            // Aerial discs twice the ground ones, as in the paper's Figure 2.
+            let radius = if kind == SensorKind::Uav {
+                side / 10.0
+            } else {
+                side / 20.0
+            };
+            world.sensors.push(Sensor {
+                kind,
+                position: p,
+                radius,
+                speed: 1.0,
+            });
+        }
     }
 }
