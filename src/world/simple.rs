@@ -206,7 +206,16 @@ pub(super) fn meeting_edges(v: &[Vec2]) -> Option<(usize, usize)> {
         return Some(ordered(w[0], w[1]));
     }
 
-    // Shamos–Hoey sweep. From here on only adjacent edges share endpoints.
+    sweep(&p, &by_position)
+}
+
+/// The Shamos–Hoey sweep over the ring `p`, its vertices visited in
+/// lexicographic order `by_position`: the first pair of edges found to meet.
+/// Only adjacent edges may share endpoints (the caller has ruled out
+/// fold-backs and repeated vertices).
+fn sweep(p: &[Pt], by_position: &[usize]) -> Option<(usize, usize)> {
+    let n = p.len();
+    let prev = |k: usize| (k + n - 1) % n;
     let starts_left: Vec<bool> = (0..n)
         .map(|i| lex(p[i], p[(i + 1) % n]) == Ordering::Less)
         .collect();
@@ -222,9 +231,9 @@ pub(super) fn meeting_edges(v: &[Vec2]) -> Option<(usize, usize)> {
         .collect();
     let finite = p.iter().flatten().all(|c| c.is_finite());
     let mut status: BTreeSet<Active<'_>> = BTreeSet::new();
-    let meet = |a: Active<'_>, b: Active<'_>| edges_meet(&p, a.e, b.e).then(|| ordered(a.e, b.e));
+    let meet = |a: Active<'_>, b: Active<'_>| edges_meet(p, a.e, b.e).then(|| ordered(a.e, b.e));
 
-    for &k in &by_position {
+    for &k in by_position {
         // Vertex k ends edge prev(k) and starts edge k; each either ends here
         // (k is its right endpoint) or begins here. Endings go first.
         let incident = [(prev(k), !starts_left[prev(k)]), (k, starts_left[k])];
@@ -233,8 +242,7 @@ pub(super) fn meeting_edges(v: &[Vec2]) -> Option<(usize, usize)> {
                 continue;
             }
             let key = Active { segs: &segs, e };
-            let below = status.range(..key).next_back().copied();
-            let above = status.range((Excluded(key), Unbounded)).next().copied();
+            let (below, above) = neighbours(&status, key);
             let removed = status.remove(&key);
             debug_assert!(removed || !finite, "edge {e} lost from the sweep status");
             if let (Some(a), Some(b)) = (below, above) {
@@ -249,8 +257,7 @@ pub(super) fn meeting_edges(v: &[Vec2]) -> Option<(usize, usize)> {
             }
             let key = Active { segs: &segs, e };
             status.insert(key);
-            let below = status.range(..key).next_back().copied();
-            let above = status.range((Excluded(key), Unbounded)).next().copied();
+            let (below, above) = neighbours(&status, key);
             for other in [below, above].into_iter().flatten() {
                 if let Some(pair) = meet(key, other) {
                     return Some(pair);
@@ -259,6 +266,17 @@ pub(super) fn meeting_edges(v: &[Vec2]) -> Option<(usize, usize)> {
         }
     }
     None
+}
+
+/// The edges just below and just above `key` in the sweep status (`key`
+/// itself excluded, whether or not it is there).
+fn neighbours<'a>(
+    status: &BTreeSet<Active<'a>>,
+    key: Active<'a>,
+) -> (Option<Active<'a>>, Option<Active<'a>>) {
+    let below = status.range(..key).next_back().copied();
+    let above = status.range((Excluded(key), Unbounded)).next().copied();
+    (below, above)
 }
 
 #[cfg(test)]
