@@ -321,17 +321,7 @@ fn plan_path(
     backend: &mut dyn FieldBackend,
     cancel: &Cancel,
 ) -> Result<proto::PlanPathResponse, ServiceError> {
-    let goal = glam::Vec2::new(goal.x, goal.y);
-    if !goal.is_finite() {
-        return Err(ServiceError::Argument {
-            field: "goal",
-            message: "not a finite point".into(),
-        });
-    }
-    let cost = proto::PathCost::try_from(req.cost).map_err(|_| ServiceError::Argument {
-        field: "cost",
-        message: format!("unknown path cost {}", req.cost),
-    })?;
+    let (goal, cost) = goal_and_cost(req, goal)?;
     let j = req.sensor as usize;
     let by_length = cost == proto::PathCost::Length;
     // The shortest path needs the grid alone: no fields.
@@ -369,7 +359,32 @@ fn plan_path(
             ctx.path_to(&mut search, j, goal, "goal")?
         }
     };
-    Ok(match outcome {
+    Ok(path_response(outcome, reward))
+}
+
+/// The request's goal as a finite point and its path cost, checked in that order.
+fn goal_and_cost(
+    req: &proto::PlanPathRequest,
+    goal: proto::Point,
+) -> Result<(glam::Vec2, proto::PathCost), ServiceError> {
+    let goal = glam::Vec2::new(goal.x, goal.y);
+    if !goal.is_finite() {
+        return Err(ServiceError::Argument {
+            field: "goal",
+            message: "not a finite point".into(),
+        });
+    }
+    let cost = proto::PathCost::try_from(req.cost).map_err(|_| ServiceError::Argument {
+        field: "cost",
+        message: format!("unknown path cost {}", req.cost),
+    })?;
+    Ok((goal, cost))
+}
+
+/// A search's outcome as the reply: the path with its reward, or how many
+/// cells were expanded without reaching the goal.
+fn path_response(outcome: SearchOutcome, reward: f32) -> proto::PlanPathResponse {
+    match outcome {
         SearchOutcome::Found(path) => proto::PlanPathResponse {
             found: true,
             reward,
@@ -383,7 +398,7 @@ fn plan_path(
             expansions: expansions as u64,
             ..Default::default()
         },
-    })
+    }
 }
 
 fn deploy(
