@@ -323,55 +323,25 @@ pub fn sweep_waypoints(
 ) -> Vec<Vec2> {
     let step = (spacing * shape.radius).max(grid.shape.cell);
     let tan = shape.half_angle.tan();
-    let x_axis = cone.x_axis();
-    let at = |x: f32, y: f32| cone.origin + x_axis * x + cone.axis * y;
-    let free = |p: Vec2| grid.shape.cell_at(p).is_some_and(|c| grid.is_free(kind, c));
-    let grid_diagonal =
-        grid.shape.cell * ((grid.shape.nx.pow(2) + grid.shape.ny.pow(2)) as f32).sqrt();
+    let sweep = SweepFrame {
+        grid,
+        kind,
+        cone,
+        x_axis: cone.x_axis(),
+        grid_diagonal: grid.shape.cell
+            * ((grid.shape.nx.pow(2) + grid.shape.ny.pow(2)) as f32).sqrt(),
+    };
     let mut out: Vec<Vec2> = Vec::new();
     let mut travelled = 0.0f32;
     let mut rightwards = true;
     for i in 0..MAX_SWEEP_LEGS {
         let y = from_y.max(0.0) + i as f32 * step;
         let reach = shape.half_width + y * tan - shape.radius;
-        let leg: Vec<Vec2> = if reach <= 0.0 {
-            Some(at(0.0, y)).filter(|p| free(*p)).into_iter().collect()
-        } else {
-            // A cone wider than the grid (β near 90°) is cut to the grid's
-            // diagonal; then sample at half a cell: the first and last free
-            // samples.
-            let reach = reach.min(grid_diagonal);
-            let (x0, x1) = if rightwards {
-                (-reach, reach)
-            } else {
-                (reach, -reach)
-            };
-            let samples = ((2.0 * reach) / (0.5 * grid.shape.cell)).ceil().max(1.0) as usize;
-            let points = (0..=samples).map(|s| at(x0 + (x1 - x0) * s as f32 / samples as f32, y));
-            let mut inside = points.filter(|p| free(*p));
-            match inside.next() {
-                Some(first) => {
-                    let last = inside.next_back().unwrap_or(first);
-                    if first == last {
-                        vec![first]
-                    } else {
-                        vec![first, last]
-                    }
-                }
-                None => Vec::new(),
-            }
-        };
+        let leg = sweep.leg(y, reach, rightwards);
         if leg.is_empty() {
             continue;
         }
-        let mut length = 0.0;
-        let mut from = out.last().copied();
-        for p in &leg {
-            if let Some(f) = from {
-                length += f.distance(*p);
-            }
-            from = Some(*p);
-        }
+        let length = path_length(out.last().copied(), &leg);
         if !out.is_empty() && travelled + length > budget {
             break;
         }
@@ -382,6 +352,83 @@ pub fn sweep_waypoints(
         }
     }
     out
+}
+
+/// A cone's frame (x across, y along the bisector from the origin) on the
+/// grid of one sensor kind: where a sweep's legs lie and which points of them
+/// a sensor may occupy.
+struct SweepFrame<'a> {
+    grid: &'a CellGrid,
+    kind: SensorKind,
+    cone: &'a TrackCone,
+    /// The unit vector across the cone.
+    x_axis: Vec2,
+    /// Length of the grid's diagonal, m: no leg reaches further.
+    grid_diagonal: f32,
+}
+
+impl SweepFrame<'_> {
+    /// The world point at (x, y) in the cone's frame.
+    fn at(&self, x: f32, y: f32) -> Vec2 {
+        self.cone.origin + self.x_axis * x + self.cone.axis * y
+    }
+
+    /// Whether `p` is on a cell free for the sensor kind.
+    fn free(&self, p: Vec2) -> bool {
+        let grid = self.grid;
+        grid.shape
+            .cell_at(p)
+            .is_some_and(|c| grid.is_free(self.kind, c))
+    }
+
+    /// The leg at distance `y` along the bisector, its centre reaching
+    /// `reach` either side of it (≤ 0: the one point on the bisector), run
+    /// rightwards or back: its first and last free points, or none.
+    fn leg(&self, y: f32, reach: f32, rightwards: bool) -> Vec<Vec2> {
+        if reach <= 0.0 {
+            return Some(self.at(0.0, y))
+                .filter(|p| self.free(*p))
+                .into_iter()
+                .collect();
+        }
+        // A cone wider than the grid (β near 90°) is cut to the grid's
+        // diagonal; then sample at half a cell: the first and last free
+        // samples.
+        let reach = reach.min(self.grid_diagonal);
+        let (x0, x1) = if rightwards {
+            (-reach, reach)
+        } else {
+            (reach, -reach)
+        };
+        let cell = self.grid.shape.cell;
+        let samples = ((2.0 * reach) / (0.5 * cell)).ceil().max(1.0) as usize;
+        let points = (0..=samples).map(|s| self.at(x0 + (x1 - x0) * s as f32 / samples as f32, y));
+        let mut inside = points.filter(|p| self.free(*p));
+        match inside.next() {
+            Some(first) => {
+                let last = inside.next_back().unwrap_or(first);
+                if first == last {
+                    vec![first]
+                } else {
+                    vec![first, last]
+                }
+            }
+            None => Vec::new(),
+        }
+    }
+}
+
+/// Length of the path through `leg`'s points, from `from` if given.
+fn path_length(from: Option<Vec2>, leg: &[Vec2]) -> f32 {
+    let mut length = 0.0;
+    let mut from = from;
+    for p in leg {
+        if let Some(f) = from {
+            length += f.distance(*p);
+        }
+        from = Some(*p);
+    }
+    length
 }
 
 /// The most legs a sweep plans (a sweep ends at its timeout anyway).
