@@ -175,9 +175,10 @@ impl Call<'_> {
         gpu.wait(index, "field kernels")?;
         self.timings.compute += started.elapsed();
         if let Some(t) = &gpu.timestamps {
-            let readback = self.timings.readback;
+            let (readback, read_bytes) = (self.timings.readback, self.timings.readback_bytes);
             let bytes = self.read(&[(&t.resolve, TIMESTAMP_BYTES)])?;
-            self.timings.readback = readback; // not part of the fields' read-back
+            // Not part of the fields' read-back.
+            (self.timings.readback, self.timings.readback_bytes) = (readback, read_bytes);
             let ticks: &[u64] = bytemuck::cast_slice(&bytes[0]);
             let nanos = ticks[1].saturating_sub(ticks[0]) as f64 * t.period as f64;
             let total = self.timings.device_compute.unwrap_or_default()
@@ -201,6 +202,7 @@ impl Call<'_> {
         }
         let index = gpu.queue.submit([encoder.finish()]);
         gpu.wait(index, "read-back copy")?;
+        self.timings.readback_bytes += offset;
         let slice = staging.slice(0..offset.max(4));
         map(gpu, &slice)?;
         let out = {

@@ -79,6 +79,8 @@ pub struct GpuTimings {
     pub device_compute: Option<Duration>,
     /// Copies to the staging buffer, mapping and copying out.
     pub readback: Duration,
+    /// Bytes of field data copied back from the device (timestamps excluded).
+    pub readback_bytes: u64,
     /// Tiles used for sensors and for (track, sensor) pairs.
     pub tiles: (u32, u32),
 }
