@@ -69,6 +69,10 @@ pub struct FieldsArgs {
     /// Backends to time side by side, e.g. `cpu,gpu`.
     #[arg(long, value_delimiter = ',', value_enum, default_values_t = [BenchBackend::Cpu])]
     pub backend: Vec<BenchBackend>,
+    /// Synthetic tracks added to each world (seeded cones, alternately
+    /// partially and fully observed), so P_R and C-target fields are timed.
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=64))]
+    pub tracks: u32,
     /// Line space, repetitions, output.
     #[command(flatten)]
     pub timing: TimingArgs,
@@ -142,6 +146,7 @@ fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
         sizes,
         sensors,
         backend,
+        tracks,
         timing:
             TimingArgs {
                 n_theta,
@@ -164,15 +169,16 @@ fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
     }
     if !json {
         println!(
-            "| cells | sensors | backend | ms per field set | Meval/s | speed-up | upload / compute / read-back ms |"
+            "| cells | sensors | tracks | backend | ms per field set | Meval/s | speed-up | upload / compute / read-back ms | MiB read back |"
         );
-        println!("|---|---|---|---|---|---|---|");
+        println!("|---|---|---|---|---|---|---|---|---|");
     }
     for &size in &sizes {
         for &n in &sensors {
             let scenario = square_world(size, n, n_theta, n_rho, 7);
             let grid = CellGrid::new(&scenario);
-            let problem = FieldProblem::new(&scenario, &grid);
+            let mut problem = FieldProblem::new(&scenario, &grid);
+            problem.tracks = synthetic_tracks(size, tracks);
             let mut reference = None;
             for timed in &mut backends {
                 std::hint::black_box(timed.backend().compute(&problem)?);
@@ -200,19 +206,23 @@ fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
                             "compute_s": s.compute.as_secs_f64(),
                             "device_compute_s": s.device_compute.map(|d| d.as_secs_f64()),
                             "readback_s": s.readback.as_secs_f64(),
+                            "readback_bytes": s.readback_bytes,
                             "tiles": [s.tiles.0, s.tiles.1],
                         })
                     });
                     println!(
                         "{}",
                         serde_json::json!({
-                            "cells": size * size, "side": size, "sensors": n,
+                            "cells": size * size, "side": size, "sensors": n, "tracks": tracks,
                             "backend": name, "seconds": best, "meval_per_s": rate,
                             "speedup_vs_first": speedup, "gpu": split,
                             "n_theta": n_theta, "n_rho": n_rho,
                         })
                     );
                 } else {
+                    let read = split.map_or("–".to_string(), |s| {
+                        format!("{:.2}", s.readback_bytes as f64 / (1 << 20) as f64)
+                    });
                     let split = split.map_or("–".to_string(), |s| {
                         let device = s.device_compute.map_or(String::new(), |d| {
                             format!(" (device {:.1})", d.as_secs_f64() * 1e3)
@@ -225,7 +235,7 @@ fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
                         )
                     });
                     println!(
-                        "| {size}² | {n} | {name} | {:.1} | {rate:.0} | {speedup:.2}× | {split} |",
+                        "| {size}² | {n} | {tracks} | {name} | {:.1} | {rate:.0} | {speedup:.2}× | {split} | {read} |",
                         best * 1e3
                     );
                 }
@@ -233,6 +243,30 @@ fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `n` seeded track cones in a `side` × `side` world: apexes in its middle
+/// half, any heading, alternately partially and fully observed.
+fn synthetic_tracks(side: usize, n: u32) -> Vec<marcopolo::fields::ctarget::TrackCone> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(14);
+    let side = side as f32;
+    (0..n)
+        .map(|t| {
+            let heading: f32 = rng.random_range(0.0..std::f32::consts::TAU);
+            marcopolo::fields::ctarget::TrackCone {
+                target: t as u64,
+                origin: glam::Vec2::new(
+                    rng.random_range(0.25..0.75) * side,
+                    rng.random_range(0.25..0.75) * side,
+                ),
+                axis: glam::Vec2::new(heading.cos(), heading.sin()),
+                partial: t % 2 == 0,
+                speed: 1.0,
+                last_time: 0.0,
+            }
+        })
+        .collect()
 }
 
 /// Peak resident memory of this process (the in-process server's), MiB.
