@@ -70,7 +70,7 @@ impl Gpu {
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("marcopolo"),
             required_features: timestamp_feature,
-            required_limits: wgpu::Limits::default(),
+            required_limits: capped(adapter.limits()),
             ..Default::default()
         }))
         .map_err(|e| FieldError::Device(format!("cannot open {}: {e}", describe(&info))))?;
@@ -154,6 +154,22 @@ impl Gpu {
                     end_of_pass_write_index: Some(1),
                 }),
         }
+    }
+}
+
+/// Largest buffer and storage binding the backend asks for: the shaders
+/// index with u32 and one binding never needs more than a tile's worth.
+const MAX_BUFFER_BYTES: u64 = 1 << 30;
+
+/// The adapter's own limits (so tiles appear only where the device needs
+/// them, not at wgpu's 128 MiB default), with buffers and storage bindings
+/// capped at [`MAX_BUFFER_BYTES`].
+fn capped(adapter: wgpu::Limits) -> wgpu::Limits {
+    wgpu::Limits {
+        max_buffer_size: adapter.max_buffer_size.min(MAX_BUFFER_BYTES),
+        max_storage_buffer_binding_size: (adapter.max_storage_buffer_binding_size)
+            .min(MAX_BUFFER_BYTES),
+        ..adapter
     }
 }
 
