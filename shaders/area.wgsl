@@ -17,7 +17,10 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     for (var j = 0u; j < params.n_sensors; j++) {
         let s = sensors[j];
         let d = x - s.position;
-        hit = hit || (d.x * d.x + d.y * d.y <= s.radius * s.radius);
+        // Fusion-proof: the squares are rounded before they are added, as
+        // glam's length_squared does on the CPU.
+        let z = params.zero;
+        hit = hit || (rounded(d.x * d.x, z) + rounded(d.y * d.y, z) <= s.radius * s.radius);
     }
     atomicAdd(&counters[0], 1u);
     if (hit) {

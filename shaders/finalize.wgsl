@@ -1,4 +1,5 @@
-// base_j = Σ_θ partial base, and P_S^k of the current placement (scalars[0]).
+// base_j = Σ_θ partial base, P_S^k of the current placement (scalars[0]) and
+// the weight of the lines covered now (scalars[1]).
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<uniform> tile: Tile;
@@ -25,5 +26,6 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             now += covered[a];
         }
         scalars[0] = now / params.total_weight;
+        scalars[1] = now;
     }
 }

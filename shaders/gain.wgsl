@@ -34,5 +34,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let row = (local_j * params.n_theta + a) * n1;
         acc += prefix[row + span.y] - prefix[row + span.x];
     }
-    gain[out] = (base[local_j] + acc) / params.total_weight - scalars[0];
+    // (base − now + acc) / Σw with one rounding at the end: with unit weights
+    // every term is a whole number below 2^24, so the numerator is exact and
+    // the gain is the correctly rounded quotient, whatever the compiler fuses.
+    gain[out] = (base[local_j] - scalars[1] + acc) / params.total_weight;
 }

@@ -4,7 +4,9 @@
 //! workgroup size the host uses are the ones the shaders read.
 
 use marcopolo::fields::gpu::kernels;
-use marcopolo::fields::gpu::layout::{mask, LineRaw, ParamsRaw, SensorRaw, TileRaw, TrackRaw};
+use marcopolo::fields::gpu::layout::{
+    mask, LineRaw, ParamsRaw, RadiusRaw, SensorRaw, TileRaw, TrackRaw,
+};
 use std::mem::{offset_of, size_of};
 
 /// A kernel's module as naga parses it (overrides left unresolved).
@@ -67,6 +69,10 @@ fn params_layout_matches_wgsl() {
             n_angles,
             cells,
             words,
+            n_radii,
+            hit_words,
+            hits_packed,
+            zero,
             _pad0,
         ]
     );
@@ -87,6 +93,11 @@ fn line_layout_matches_wgsl() {
 #[test]
 fn sensor_layout_matches_wgsl() {
     check_layout!("Sensor", SensorRaw, [position, radius, kind]);
+}
+
+#[test]
+fn radius_layout_matches_wgsl() {
+    check_layout!("Radius", RadiusRaw, [radius, half_width]);
 }
 
 #[test]

@@ -2,9 +2,10 @@
 //! gains and P_R within 1e-4 absolute everywhere, masks identical. Worlds use
 //! the default line space (360 × 1024): the device may fuse multiply-adds, so
 //! a line exactly on a disc's edge can fall either way, and one line is worth
-//! 1/Σw ≈ 3e-6 of P_S^k there (at 60 × 160 it would be 1.5e-4). Also: tiled
-//! runs agree, and a second call re-uploads only what changed and allocates
-//! nothing. Each test skips (saying so) without an adapter, and fails under
+//! 1/Σw ≈ 3e-6 of P_S^k there (at 60 × 160 it would be 1.5e-4); the masks'
+//! edges (cone, P_R hit counts) are computed fusion-proof, so they must match
+//! exactly. Also: tiled runs agree, a second call re-uploads only what changed
+//! and allocates nothing, and nor does a call with one more track. Each test skips (saying so) without an adapter, and fails under
 //! MARCOPOLO_REQUIRE_GPU=1.
 
 mod common;
@@ -239,14 +240,15 @@ fn figure2_scenario_agrees() {
 fn tiled_run_agrees_with_the_cpu() {
     let Some(_serialise) = gpu() else { return };
     // A 1.5 MiB binding limit holds one sensor's prefix table (360 × 1025
-    // floats) and about 38 of the 48 (track, sensor) fields on 100² cells, so
-    // both sensors and pairs need several tiles.
+    // floats) and 19 (track, radius) planes of packed hit counts on 200²
+    // cells (80 kB each) of the 48 here (3 tracks, 16 radii), so both sensors
+    // and planes need several tiles.
     let options = GpuOptions {
         max_binding_bytes: Some(1536 * 1024),
         ..GpuOptions::default()
     };
     let mut tiled = GpuBackend::new(options).unwrap();
-    let s = random_world(7, 16, Some(100.0), Some(3));
+    let s = random_world(7, 16, Some(200.0), Some(3));
     assert!(
         !s.world.tracks.is_empty(),
         "the test world must have tracks"
@@ -300,6 +302,36 @@ fn second_call_reuploads_only_what_changed_and_allocates_nothing() {
     );
     let cpu = CpuBackend::new().compute(&moved).unwrap();
     compare("after a move", &cpu, &g);
+}
+
+#[test]
+fn a_call_with_one_more_track_allocates_nothing_under_capacity() {
+    let Some(mut gpu) = gpu() else { return };
+    // Three tracks leave room for four (buffers are sized by powers of two).
+    let s = random_world(12, 9, None, Some(4));
+    let grid = CellGrid::new(&s);
+    let mut problem = FieldProblem::new(&s, &grid);
+    assert_eq!(problem.tracks.len(), 4, "the test world must have 4 tracks");
+    let all = problem.tracks.clone();
+    problem.tracks.truncate(all.len() - 1);
+    gpu.compute(&problem).unwrap();
+    let buffers = gpu.buffers_created();
+    problem.tracks = all;
+    let g = gpu.compute(&problem).unwrap();
+    assert_eq!(
+        gpu.buffers_created(),
+        buffers,
+        "one more track allocated new buffers"
+    );
+    assert!(gpu.last_upload().tracks);
+    let cpu = CpuBackend::new().compute(&problem).unwrap();
+    compare("one more track", &cpu, &g);
+    // Fewer tracks than before fit too.
+    problem.tracks.truncate(1);
+    let g = gpu.compute(&problem).unwrap();
+    assert_eq!(gpu.buffers_created(), buffers, "fewer tracks allocated");
+    let cpu = CpuBackend::new().compute(&problem).unwrap();
+    compare("fewer tracks", &cpu, &g);
 }
 
 #[test]

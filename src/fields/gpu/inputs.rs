@@ -3,8 +3,30 @@
 //! decides what changed since the last call) nor the struct layouts
 //! (`layout.rs`).
 
-use super::layout::{mask, LineRaw, ParamsRaw, SensorRaw, TrackRaw};
+use super::layout::{mask, LineRaw, ParamsRaw, RadiusRaw, SensorRaw, TrackRaw};
 use crate::fields::FieldProblem;
+
+/// The distinct sensor radii of a problem, in the CPU backend's order
+/// (ascending by `total_cmp`), and each sensor's index into them.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Radii {
+    pub values: Vec<f32>,
+    /// Per sensor, the index of its radius in `values`.
+    pub of_sensor: Vec<u32>,
+}
+
+impl Radii {
+    /// The radii of `problem`'s sensors.
+    pub fn of(problem: &FieldProblem) -> Radii {
+        let mut values: Vec<f32> = problem.sensors.iter().map(|s| s.radius).collect();
+        values.sort_by(f32::total_cmp);
+        values.dedup();
+        let of_sensor = (problem.sensors.iter())
+            .map(|s| values.partition_point(|&r| r.total_cmp(&s.radius).is_lt()) as u32)
+            .collect();
+        Radii { values, of_sensor }
+    }
+}
 
 /// The packed inputs of one call, one field per input buffer.
 #[derive(Debug)]
@@ -19,14 +41,21 @@ pub(super) struct Inputs {
     pub tracks: Vec<TrackRaw>,
     /// The unit hypothesis directions (-sin δ_m, cos δ_m) in the track frame.
     pub directions: Vec<[f32; 2]>,
+    /// The distinct radii with their apex half-widths.
+    pub radii: Vec<RadiusRaw>,
+    /// Hypothesis offsets s_i across the apex, `[radius][i]`.
+    pub offsets: Vec<f32>,
 }
 
 impl Inputs {
-    /// Packs `problem`.
-    pub fn pack(problem: &FieldProblem) -> Inputs {
+    /// Packs `problem`, whose distinct radii are `radii`.
+    pub fn pack(problem: &FieldProblem, radii: &Radii) -> Inputs {
         let lines = &problem.lines;
+        let shapes: Vec<_> = (radii.values.iter())
+            .map(|&r| problem.cone_shape(r))
+            .collect();
         Inputs {
-            params: ParamsRaw::from_problem(problem),
+            params: ParamsRaw::from_problem(problem, radii.values.len() as u32),
             lines: (0..lines.n_theta as usize)
                 .map(|a| LineRaw::from_angle(lines, a))
                 .collect(),
@@ -35,6 +64,12 @@ impl Inputs {
             masks: mask::pack(problem),
             tracks: problem.tracks.iter().map(TrackRaw::from_cone).collect(),
             directions: directions(problem),
+            radii: shapes.iter().map(RadiusRaw::from_shape).collect(),
+            // ConeShape::hypothesis's s values, so P_R agrees bit for bit and
+            // the device divides nothing.
+            offsets: (shapes.iter())
+                .flat_map(|shape| (0..shape.n_offsets).map(|i| shape.hypothesis(i, 0).0))
+                .collect(),
         }
     }
 }
@@ -85,7 +120,7 @@ mod tests {
     #[test]
     fn mask_words_carry_each_kinds_free_bit_and_the_flags() {
         let problem = problem();
-        let masks = Inputs::pack(&problem).masks;
+        let masks = Inputs::pack(&problem, &Radii::of(&problem)).masks;
         assert_eq!(masks.len(), problem.shape.len());
         for (i, word) in masks.iter().enumerate() {
             for kind in SensorKind::ALL {

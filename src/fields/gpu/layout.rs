@@ -58,15 +58,25 @@ pub struct ParamsRaw {
     pub cells: u32,
     /// ⌈cells / 32⌉: words per bit-packed mask row.
     pub words: u32,
+    /// Distinct sensor radii: P_R planes per track.
+    pub n_radii: u32,
+    /// u32 words per plane of hit counts (⌈cells / 2⌉ when packed, else cells).
+    pub hit_words: u32,
+    /// 1 when hit counts are packed two to a word (N_s·N_δ < 2^16).
+    pub hits_packed: u32,
+    /// Always 0: the shaders XOR products with it so no compiler can fuse
+    /// them into a multiply-add (`rounded` in common.wgsl).
+    pub zero: u32,
     /// Padding to a multiple of 16 bytes.
     pub _pad0: u32,
 }
 
 impl ParamsRaw {
-    /// The constants of `problem`.
-    pub fn from_problem(problem: &FieldProblem) -> ParamsRaw {
+    /// The constants of `problem` with `n_radii` distinct sensor radii.
+    pub fn from_problem(problem: &FieldProblem, n_radii: u32) -> ParamsRaw {
         let (shape, lines, cone) = (&problem.shape, &problem.lines, &problem.cone);
         let cells = shape.len();
+        let packed = hits_fit_16_bits(cone.n_offsets, cone.n_angles);
         ParamsRaw {
             origin: shape.origin.to_array(),
             centre: lines.centre.to_array(),
@@ -89,18 +99,36 @@ impl ParamsRaw {
             n_angles: cone.n_angles,
             cells: cells as u32,
             words: cells.div_ceil(32) as u32,
+            n_radii,
+            hit_words: hit_words(cells as u32, packed),
+            hits_packed: packed as u32,
+            zero: 0,
             _pad0: 0,
         }
     }
 }
 
-/// The slice of sensors or pairs one submission covers (`Tile`, a uniform).
+/// Whether `n` hypotheses per plane give counts that fit 16 bits.
+pub fn hits_fit_16_bits(n_offsets: u32, n_angles: u32) -> bool {
+    (n_offsets as u64 * n_angles as u64) < 1 << 16
+}
+
+/// u32 words per plane of `cells` hit counts.
+pub fn hit_words(cells: u32, packed: bool) -> u32 {
+    if packed {
+        cells.div_ceil(2)
+    } else {
+        cells
+    }
+}
+
+/// The slice of sensors or planes one submission covers (`Tile`, a uniform).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
 pub struct TileRaw {
-    /// First sensor (or pair) of the tile.
+    /// First sensor (or (track, radius) plane) of the tile.
     pub offset: u32,
-    /// Sensors (or pairs) in the tile.
+    /// Sensors (or planes) in the tile.
     pub len: u32,
     /// Padding to 16 bytes.
     pub _pad0: u32,
@@ -109,7 +137,7 @@ pub struct TileRaw {
 }
 
 impl TileRaw {
-    /// The tile of `len` sensors (or pairs) from `offset`.
+    /// The tile of `len` sensors (or planes) from `offset`.
     pub fn new(offset: u32, len: u32) -> TileRaw {
         TileRaw {
             offset,
@@ -165,6 +193,26 @@ impl SensorRaw {
             position: disc.position.to_array(),
             radius: disc.radius,
             kind: disc.kind.index() as u32,
+        }
+    }
+}
+
+/// One distinct sensor radius and its cone's apex half-width (`Radius`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct RadiusRaw {
+    /// Sensing radius r, in metres.
+    pub radius: f32,
+    /// Apex half-width a of the C-target cone for r, in metres.
+    pub half_width: f32,
+}
+
+impl RadiusRaw {
+    /// From the CPU's cone shape for this radius, so both read the same a.
+    pub fn from_shape(shape: &crate::fields::ctarget::ConeShape) -> RadiusRaw {
+        RadiusRaw {
+            radius: shape.radius,
+            half_width: shape.half_width,
         }
     }
 }
@@ -233,7 +281,8 @@ pub mod mask {
 }
 
 const _: () = {
-    assert!(std::mem::size_of::<ParamsRaw>() == 96);
+    assert!(std::mem::size_of::<ParamsRaw>() == 112);
+    assert!(std::mem::size_of::<RadiusRaw>() == 8);
     assert!(std::mem::size_of::<TileRaw>() == 16);
     assert!(std::mem::size_of::<LineRaw>() == 16);
     assert!(std::mem::size_of::<SensorRaw>() == 16);

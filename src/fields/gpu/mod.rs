@@ -1,31 +1,45 @@
 //! The GPU backend: every field in WGSL compute shaders through wgpu, giving
-//! the CPU backend's numbers (within 1e-4, tested in `tests/parity.rs`).
+//! the CPU backend's numbers (gains and P_S^k within 1e-4, masks and P_R
+//! exactly; tested in `tests/parity.rs`).
 //!
 //! Which step runs where:
 //! - host: building the [`FieldProblem`] (masks, line space, track cones, the
-//!   hypothesis directions), packing it into the `layout` structs
-//!   (`inputs.rs`), and unpacking bit masks after read-back (`call.rs`);
+//!   hypothesis directions and offsets, the distinct radii), packing it into
+//!   the `layout` structs (`inputs.rs`), and expanding the per-(track, radius)
+//!   planes into the per-(track, sensor) outputs (`expand.rs`: P_R from hit
+//!   counts, NaN by kind, C-target bits, observation cells);
 //! - device: line depth counts (`depth.wgsl`), the per-(sensor, θ)
 //!   excluded-depth prefix sums and base sums (`tables.wgsl`, `finalize.wgsl`),
-//!   every (sensor, cell) gain in one dispatch (`gain.wgsl`), P_R, C-target and
-//!   observation bits for every (track, sensor, cell) (`track.wgsl`) and area
-//!   coverage (`area.wgsl`).
+//!   every (sensor, cell) gain in one dispatch (`gain.wgsl`), P_R hit counts
+//!   and C-target bits per (track, distinct radius, cell) (`track.wgsl`: they
+//!   depend on a sensor only through its radius, as the CPU backend uses too)
+//!   and area coverage (`area.wgsl`).
 //!
-//! Buffers respect wgpu's default limits: when the prefix tables or an output
-//! would exceed the storage-binding limit (128 MiB by default), sensors and
-//! (track, sensor) pairs are processed in tiles, one submission per tile. The
-//! device, pipelines and buffers persist across calls; a call with the same
-//! sizes re-uploads only the inputs that changed and allocates nothing.
+//! Exact edges: a GPU compiler may fuse `a·b + c` into one FMA, which the CPU
+//! never does. Every product that decides a window, cone or disc edge passes
+//! through `rounded` (common.wgsl) first, so it is rounded as on the CPU.
 //!
-//! Modules: `device` (adapter, device, kernels' lifetime), `kernels` (the
-//! pipelines and the shared workgroup size), `layout` (the WGSL struct
-//! mirrors), `inputs` (packing a problem), `tiling` (tile sizes under the
-//! binding limit), `resources` (sized buffers and bind groups), `call` (one
-//! evaluation, phase by phase). This file holds the backend type and the
-//! order of the phases.
+//! The device is opened with the adapter's limits (buffers capped at 1 GiB).
+//! When the prefix tables or an output would exceed the storage-binding
+//! limit, sensors and planes are processed in tiles; each submission carries
+//! one sensor tile and one plane tile and ends in one wait and one map of the
+//! staging buffer, so an untiled call is one submission and one wait, and
+//! cancellation is checked between submissions. The device, pipelines and
+//! buffers persist across calls; buffers are sized by capacities (powers of
+//! two of the sensor, track and radius counts), so a call that fits them
+//! re-uploads only the inputs that changed and allocates nothing.
+//!
+//! Modules: `device` (adapter, limits, device, kernels' lifetime), `kernels`
+//! (the pipelines and the shared workgroup size), `layout` (the WGSL struct
+//! mirrors), `inputs` (packing a problem), `tiling` (capacities and tile sizes
+//! under the binding limit), `resources` (sized buffers, bind groups, the
+//! staging layout), `call` (one evaluation, submission by submission),
+//! `expand` (planes to outputs on the host). This file holds the backend type
+//! and the order of the phases.
 
 mod call;
 mod device;
+mod expand;
 mod inputs;
 #[doc(hidden)]
 pub mod kernels;
@@ -41,6 +55,7 @@ use super::cancel::Cancel;
 use super::{FieldBackend, FieldError, FieldProblem, FieldSet};
 use call::Call;
 use device::Gpu;
+use inputs::Radii;
 use std::time::{Duration, Instant};
 
 /// How the backend chooses and uses its device.
@@ -69,19 +84,21 @@ impl Default for GpuOptions {
 /// Wall time of the last call's phases, measured on the host around waits.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct GpuTimings {
-    /// Sizing, allocating if the size changed, and writing inputs until the
-    /// device has them.
+    /// Sizing, allocating if the size changed, and queueing the inputs that
+    /// changed (the first submission carries them to the device).
     pub upload: Duration,
-    /// Dispatches until they completed, as the host saw it.
+    /// Submissions until they completed, as the host saw it (the upload's
+    /// transfer included).
     pub compute: Duration,
     /// Kernel time measured on the device with timestamp queries, when the
     /// adapter supports them.
     pub device_compute: Option<Duration>,
-    /// Copies to the staging buffer, mapping and copying out.
+    /// Copying out of the mapped staging buffer and expanding the
+    /// (track, radius) planes into the per-(track, sensor) outputs.
     pub readback: Duration,
     /// Bytes of field data copied back from the device (timestamps excluded).
     pub readback_bytes: u64,
-    /// Tiles used for sensors and for (track, sensor) pairs.
+    /// Tiles used for sensors and for (track, radius) planes.
     pub tiles: (u32, u32),
 }
 
@@ -137,7 +154,8 @@ impl FieldBackend for GpuBackend {
         "gpu"
     }
 
-    /// Stops between tiles once `cancel` is set (a submitted tile runs to its end).
+    /// Stops between submissions once `cancel` is set (a submitted one runs
+    /// to its end; an untiled call is one submission).
     fn compute_cancellable(
         &mut self,
         problem: &FieldProblem,
@@ -148,10 +166,13 @@ impl FieldBackend for GpuBackend {
         self.gpu.check_errors()?;
         self.timings = GpuTimings::default();
         let started = Instant::now();
+        let radii = Radii::of(problem);
         let limits = self.gpu.device.limits();
-        let key = tiling::size_key(problem, &limits, self.options.max_binding_bytes)?;
+        let max_binding = self.options.max_binding_bytes;
+        let key = tiling::size_key(problem, radii.values.len(), &limits, max_binding)?;
         let res = (self.resources).get(&self.gpu.device, &self.gpu.kernels, key)?;
-        self.last_upload = call::upload(&self.gpu, res, problem)?;
+        let key = res.key;
+        self.last_upload = call::upload(&self.gpu, res, problem, &radii);
         self.timings.upload = started.elapsed();
         let mut call = Call {
             gpu: &self.gpu,
@@ -159,22 +180,24 @@ impl FieldBackend for GpuBackend {
             timings: &mut self.timings,
             cancel,
         };
-        let (gain, sensor_tiles) = call.sensor_tiles()?;
-        let (p_r, ctarget, pair_tiles) = call.tracks()?;
-        let totals = call.totals()?;
-        self.timings.tiles = (sensor_tiles, pair_tiles);
+        let n_planes = (problem.tracks.len() * radii.values.len()) as u32;
+        let (out, tiles) = call.run(problem.sensors.len() as u32, n_planes)?;
+        self.timings.tiles = tiles;
         self.gpu.check_errors()?;
+        let started = Instant::now();
+        let tracks = expand::track_fields(problem, &radii, key, &out.hits, &out.ctarget);
+        self.timings.readback += started.elapsed();
         Ok(FieldSet {
             nx: problem.shape.nx,
             ny: problem.shape.ny,
             n_sensors: problem.sensors.len(),
             n_tracks: problem.tracks.len(),
-            p_track_k: totals.p_track_k,
-            area_coverage: totals.area_coverage,
-            gain,
-            p_r,
-            ctarget,
-            observation: totals.observation,
+            p_track_k: out.p_track_k,
+            area_coverage: out.area_coverage,
+            gain: out.gain,
+            p_r: tracks.p_r,
+            ctarget: tracks.ctarget,
+            observation: tracks.observation,
         })
     }
 }

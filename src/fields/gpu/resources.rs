@@ -4,14 +4,15 @@
 //! Not the packing of inputs (`inputs.rs`) nor when each buffer is written or
 //! read during a call (`call.rs`).
 
+use super::device::TIMESTAMP_BYTES;
 use super::inputs::Inputs;
 use super::kernels::Kernels;
-use super::layout::{LineRaw, ParamsRaw, SensorRaw, TileRaw, TrackRaw};
+use super::layout::{hit_words, LineRaw, ParamsRaw, RadiusRaw, SensorRaw, TileRaw, TrackRaw};
 use crate::fields::FieldError;
 use std::mem::size_of;
 
-/// f32s in the `scalars` buffer: `[0]` is P_S^k of the current placement; the
-/// rest keep the binding at 16 bytes.
+/// f32s in the `scalars` buffer: `[0]` is P_S^k of the current placement,
+/// `[1]` the weight of the lines it covers; the rest keep the binding at 16 bytes.
 pub(super) const SCALARS: u64 = 4;
 /// u32s in the `counters` buffer: target-free cells, and those some sensor covers.
 pub(super) const COUNTERS: u64 = 2;
@@ -21,27 +22,92 @@ pub(super) fn bytes<T>(n: u64) -> u64 {
     n * size_of::<T>() as u64
 }
 
-/// What fixes the buffer sizes. A call with the same key reuses everything.
+/// What fixes the buffer sizes. A call with the same key reuses everything;
+/// counts enter only as capacities (`tiling::capacity`), so a call with a few
+/// more sensors, tracks or radii than the last usually has the same key.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) struct SizeKey {
     pub cells: u32,
     pub n_theta: u32,
     pub n_rho: u32,
-    pub n_sensors: u32,
-    pub n_tracks: u32,
+    /// Room for sensors, tracks and distinct radii.
+    pub sensor_cap: u32,
+    pub track_cap: u32,
+    pub radius_cap: u32,
     pub n_angles: u32,
+    pub n_offsets: u32,
+    /// Hit counts two to a word.
+    pub hits_packed: bool,
     pub has_weights: bool,
     /// Sensors per submission.
     pub sensor_tile: u32,
-    /// (track, sensor) pairs per submission.
-    pub pair_tile: u32,
+    /// (track, radius) planes per submission.
+    pub plane_tile: u32,
 }
 
 impl SizeKey {
+    /// Whether buffers sized by `self` serve a call that needs `need`: the
+    /// same sizes, and at least its capacities (tiles follow from those).
+    pub fn holds(&self, need: &SizeKey) -> bool {
+        let fixed = |k: &SizeKey| {
+            (k.cells, k.n_theta, k.n_rho, k.n_angles, k.n_offsets)
+                == (
+                    need.cells,
+                    need.n_theta,
+                    need.n_rho,
+                    need.n_angles,
+                    need.n_offsets,
+                )
+                && (k.hits_packed, k.has_weights) == (need.hits_packed, need.has_weights)
+        };
+        fixed(self)
+            && self.sensor_cap >= need.sensor_cap
+            && self.track_cap >= need.track_cap
+            && self.radius_cap >= need.radius_cap
+    }
+
     /// u32 words per bit-packed row of `cells` bits.
     pub fn words(&self) -> u32 {
         self.cells.div_ceil(32)
     }
+
+    /// u32 words per plane of hit counts.
+    pub fn hit_words(&self) -> u32 {
+        hit_words(self.cells, self.hits_packed)
+    }
+
+    /// Where each output lands in the staging buffer.
+    pub fn staging(&self) -> Staging {
+        let gain = bytes::<f32>(self.sensor_tile as u64 * self.cells as u64);
+        let hits = bytes::<u32>(self.plane_tile as u64 * self.hit_words() as u64);
+        let ctarget = bytes::<u32>(self.plane_tile as u64 * self.words() as u64);
+        let hits_at = gain;
+        let ctarget_at = hits_at + hits;
+        let counters_at = ctarget_at + ctarget;
+        let scalars_at = counters_at + bytes::<u32>(COUNTERS);
+        let timestamps_at = (scalars_at + bytes::<f32>(SCALARS)).next_multiple_of(8);
+        Staging {
+            hits_at,
+            ctarget_at,
+            counters_at,
+            scalars_at,
+            timestamps_at,
+            size: timestamps_at + TIMESTAMP_BYTES,
+        }
+    }
+}
+
+/// Byte offsets in the staging buffer of one submission's outputs: a sensor
+/// tile's gains at 0, a plane tile's hit counts and C-target bits, the area
+/// counters, the scalars and the pass timestamps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct Staging {
+    pub hits_at: u64,
+    pub ctarget_at: u64,
+    pub counters_at: u64,
+    pub scalars_at: u64,
+    pub timestamps_at: u64,
+    pub size: u64,
 }
 
 /// Host copies of what was last uploaded, to skip unchanged data.
@@ -54,6 +120,8 @@ struct Uploaded {
     masks: Vec<u32>,
     tracks: Vec<TrackRaw>,
     directions: Vec<[f32; 2]>,
+    radii: Vec<RadiusRaw>,
+    offsets: Vec<f32>,
 }
 
 /// Which inputs the last call actually uploaded.
@@ -73,21 +141,27 @@ pub struct UploadReport {
     pub tracks: bool,
     /// Hypothesis directions.
     pub directions: bool,
+    /// Distinct sensor radii.
+    pub radii: bool,
+    /// Hypothesis offsets per radius.
+    pub offsets: bool,
 }
 
 /// Every buffer of one size. Inputs are written by [`Resources::upload`],
 /// tiles by the call; work buffers live on the device only; outputs are
-/// copied into `staging` for read-back.
+/// copied into `staging` (laid out by [`SizeKey::staging`]) for read-back.
 pub(super) struct Buffers {
     pub params: wgpu::Buffer,
     pub sensor_tile: wgpu::Buffer,
-    pub pair_tile: wgpu::Buffer,
+    pub plane_tile: wgpu::Buffer,
     pub lines: wgpu::Buffer,
     pub weights: wgpu::Buffer,
     pub sensors: wgpu::Buffer,
     pub masks: wgpu::Buffer,
     pub tracks: wgpu::Buffer,
     pub directions: wgpu::Buffer,
+    pub radii: wgpu::Buffer,
+    pub offsets: wgpu::Buffer,
     pub depth: wgpu::Buffer,
     pub prefix: wgpu::Buffer,
     pub partial_base: wgpu::Buffer,
@@ -95,9 +169,8 @@ pub(super) struct Buffers {
     pub base: wgpu::Buffer,
     pub scalars: wgpu::Buffer,
     pub gain: wgpu::Buffer,
-    pub p_r: wgpu::Buffer,
+    pub hits: wgpu::Buffer,
     pub ctarget: wgpu::Buffer,
-    pub observation: wgpu::Buffer,
     pub counters: wgpu::Buffer,
     pub staging: wgpu::Buffer,
 }
@@ -131,8 +204,9 @@ pub(super) struct Cache {
 }
 
 impl Cache {
-    /// The resources for `key`: the held ones when `key` is theirs, else new
-    /// ones (which replace them).
+    /// The resources for `key`: the held ones when they hold it (same sizes,
+    /// capacities at least `key`'s; their own key then sizes the call), else
+    /// new ones (which replace them).
     pub fn get(
         &mut self,
         device: &wgpu::Device,
@@ -140,7 +214,7 @@ impl Cache {
         key: SizeKey,
     ) -> Result<&mut Resources, FieldError> {
         let res = match self.current.take() {
-            Some(held) if held.key == key => held,
+            Some(held) if held.key.holds(&key) => held,
             held => match Resources::try_new(device, kernels, key) {
                 Ok(res) => {
                     self.buffers_created += res.buffers_created;
@@ -185,26 +259,29 @@ impl Buffers {
         let work = U::STORAGE;
         let output = U::STORAGE | U::COPY_SRC | U::COPY_DST;
         let (cells, theta, rho) = (key.cells as u64, key.n_theta as u64, key.n_rho as u64);
-        let (st, pt) = (key.sensor_tile as u64, key.pair_tile as u64);
-        let (sensors, words) = (key.n_sensors as u64, key.words() as u64);
+        let (st, pt) = (key.sensor_tile as u64, key.plane_tile as u64);
+        let (sensors, words) = (key.sensor_cap as u64, key.words() as u64);
+        let (tracks, radii) = (key.track_cap as u64, key.radius_cap as u64);
         let weights = if key.has_weights { theta * rho } else { 1 };
         let mut b = |label, size, usage| alloc.buffer(label, size, usage);
         Buffers {
             params: b("params", bytes::<ParamsRaw>(1), uniform),
             sensor_tile: b("sensor tile", bytes::<TileRaw>(1), uniform),
-            pair_tile: b("pair tile", bytes::<TileRaw>(1), uniform),
+            plane_tile: b("plane tile", bytes::<TileRaw>(1), uniform),
             lines: b("lines", bytes::<LineRaw>(theta), input),
             weights: b("weights", bytes::<f32>(weights), input),
             sensors: b("sensors", bytes::<SensorRaw>(sensors), input),
             masks: b("masks", bytes::<u32>(cells), input),
-            tracks: b(
-                "tracks",
-                bytes::<TrackRaw>(key.n_tracks.max(1) as u64),
-                input,
-            ),
+            tracks: b("tracks", bytes::<TrackRaw>(tracks), input),
             directions: b(
                 "directions",
                 bytes::<[f32; 2]>(key.n_angles.max(1) as u64),
+                input,
+            ),
+            radii: b("radii", bytes::<RadiusRaw>(radii), input),
+            offsets: b(
+                "offsets",
+                bytes::<f32>(radii * key.n_offsets.max(1) as u64),
                 input,
             ),
             depth: b("depth", bytes::<u32>(theta * rho), work),
@@ -214,25 +291,12 @@ impl Buffers {
             base: b("base", bytes::<f32>(st), work),
             scalars: b("scalars", bytes::<f32>(SCALARS), output),
             gain: b("gain", bytes::<f32>(st * cells), output),
-            p_r: b("p_r", bytes::<f32>(pt * cells), output),
+            hits: b("hits", bytes::<u32>(pt * key.hit_words() as u64), output),
             ctarget: b("ctarget", bytes::<u32>(pt * words), output),
-            observation: b("observation", bytes::<u32>(sensors * words), output),
             counters: b("counters", bytes::<u32>(COUNTERS), output),
-            staging: b("staging", staging_size(key), U::MAP_READ | U::COPY_DST),
+            staging: b("staging", key.staging().size, U::MAP_READ | U::COPY_DST),
         }
     }
-}
-
-/// The largest read-back: one sensor tile's gains, one pair tile's P_R and
-/// C-target bits, or the observation bits with the counters and scalars.
-fn staging_size(key: SizeKey) -> u64 {
-    let (cells, words) = (key.cells as u64, key.words() as u64);
-    let (st, pt) = (key.sensor_tile as u64, key.pair_tile as u64);
-    let last =
-        bytes::<u32>(key.n_sensors as u64 * words) + bytes::<u32>(COUNTERS) + bytes::<f32>(SCALARS);
-    bytes::<f32>(st * cells)
-        .max(bytes::<f32>(pt * cells) + bytes::<u32>(pt * words))
-        .max(last)
 }
 
 impl BindGroups {
@@ -275,8 +339,8 @@ impl BindGroups {
             ]),
             #[rustfmt::skip]
             track: group(&kernels.track, "track", &[
-                &b.params, &b.pair_tile, &b.sensors, &b.masks, &b.tracks, &b.directions,
-                &b.p_r, &b.ctarget, &b.observation,
+                &b.params, &b.plane_tile, &b.radii, &b.masks, &b.tracks, &b.directions,
+                &b.offsets, &b.hits, &b.ctarget,
             ]),
             area: group(
                 &kernels.area,
@@ -336,6 +400,8 @@ impl Resources {
             masks: sync(queue, &b.masks, &mut up.masks, inputs.masks),
             tracks: sync(queue, &b.tracks, &mut up.tracks, inputs.tracks),
             directions: sync(queue, &b.directions, &mut up.directions, inputs.directions),
+            radii: sync(queue, &b.radii, &mut up.radii, inputs.radii),
+            offsets: sync(queue, &b.offsets, &mut up.offsets, inputs.offsets),
         }
     }
 }
