@@ -58,6 +58,10 @@ pub struct FieldsArgs {
     /// Backends to time side by side, e.g. `cpu,gpu`.
     #[arg(long, value_delimiter = ',', value_enum, default_values_t = [BenchBackend::Cpu])]
     pub backend: Vec<BenchBackend>,
+    /// Synthetic tracks added to each world (seeded cones, alternately
+    /// partially and fully observed), so P_R and C-target fields are timed.
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=64))]
+    pub tracks: u32,
     /// Line space, repetitions, output.
     #[command(flatten)]
     pub timing: TimingArgs,
@@ -135,21 +139,23 @@ fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
     let timing = &args.timing;
     if !timing.json {
         println!(
-            "| cells | sensors | backend | ms per field set | Meval/s | speed-up | upload / compute / read-back ms |"
+            "| cells | sensors | tracks | backend | ms per field set | Meval/s | speed-up | upload / compute / read-back ms | MiB read back |"
         );
-        println!("|---|---|---|---|---|---|---|");
+        println!("|---|---|---|---|---|---|---|---|---|");
     }
     for &side in &args.sizes {
         for &sensors in &args.sensors {
             let scenario = square_world(side, sensors, timing.n_theta, timing.n_rho, 7);
             let grid = CellGrid::new(&scenario);
-            let problem = FieldProblem::new(&scenario, &grid);
+            let mut problem = FieldProblem::new(&scenario, &grid);
+            problem.tracks = synthetic_tracks(side, args.tracks);
             let mut reference = None;
             for timed in &mut backends {
                 let (seconds, split) = time_fields(timed, &problem, timing.repeats)?;
                 let row = FieldsRow {
                     side,
                     sensors,
+                    tracks: args.tracks,
                     backend: timed.backend().name().to_string(),
                     seconds,
                     speedup: *reference.get_or_insert(seconds) / seconds,
@@ -207,6 +213,7 @@ struct FieldsRow {
     /// Grid side in cells.
     side: usize,
     sensors: usize,
+    tracks: u32,
     /// The backend's own name.
     backend: String,
     /// The fastest field set, seconds.
@@ -221,6 +228,7 @@ impl FieldsRow {
     /// Prints the row as a JSON object or a table line.
     fn print(&self, timing: &TimingArgs) {
         let (size, n, best, speedup) = (self.side, self.sensors, self.seconds, self.speedup);
+        let tracks = self.tracks;
         let (n_theta, n_rho, name) = (timing.n_theta, timing.n_rho, &self.backend);
         let evals = (size * size * n) as f64 * n_theta as f64;
         let rate = evals / best / 1e6;
@@ -231,19 +239,23 @@ impl FieldsRow {
                     "compute_s": s.compute.as_secs_f64(),
                     "device_compute_s": s.device_compute.map(|d| d.as_secs_f64()),
                     "readback_s": s.readback.as_secs_f64(),
+                    "readback_bytes": s.readback_bytes,
                     "tiles": [s.tiles.0, s.tiles.1],
                 })
             });
             println!(
                 "{}",
                 serde_json::json!({
-                    "cells": size * size, "side": size, "sensors": n,
+                    "cells": size * size, "side": size, "sensors": n, "tracks": tracks,
                     "backend": name, "seconds": best, "meval_per_s": rate,
                     "speedup_vs_first": speedup, "gpu": split,
                     "n_theta": n_theta, "n_rho": n_rho,
                 })
             );
         } else {
+            let read = self.split.map_or("–".to_string(), |s| {
+                format!("{:.2}", s.readback_bytes as f64 / (1 << 20) as f64)
+            });
             let split = self.split.map_or("–".to_string(), |s| {
                 let device = s.device_compute.map_or(String::new(), |d| {
                     format!(" (device {:.1})", d.as_secs_f64() * 1e3)
@@ -256,9 +268,33 @@ impl FieldsRow {
                 )
             });
             println!(
-                "| {size}² | {n} | {name} | {:.1} | {rate:.0} | {speedup:.2}× | {split} |",
+                "| {size}² | {n} | {tracks} | {name} | {:.1} | {rate:.0} | {speedup:.2}× | {split} | {read} |",
                 best * 1e3
             );
         }
     }
+}
+
+/// `n` seeded track cones in a `side` × `side` world: apexes in its middle
+/// half, any heading, alternately partially and fully observed.
+fn synthetic_tracks(side: usize, n: u32) -> Vec<marcopolo::fields::ctarget::TrackCone> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(14);
+    let side = side as f32;
+    (0..n)
+        .map(|t| {
+            let heading: f32 = rng.random_range(0.0..std::f32::consts::TAU);
+            marcopolo::fields::ctarget::TrackCone {
+                target: t as u64,
+                origin: glam::Vec2::new(
+                    rng.random_range(0.25..0.75) * side,
+                    rng.random_range(0.25..0.75) * side,
+                ),
+                axis: glam::Vec2::new(heading.cos(), heading.sin()),
+                partial: t % 2 == 0,
+                speed: 1.0,
+                last_time: 0.0,
+            }
+        })
+        .collect()
 }
