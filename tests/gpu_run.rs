@@ -77,7 +77,11 @@ fn the_prepared_gpu_run_works_from_its_kit_alone() {
     );
     let rows = json_lines(&out.join("bench-fields.jsonl"));
     let gpu_rows: Vec<_> = rows.iter().filter(|r| r["backend"] == "gpu").collect();
-    assert_eq!(gpu_rows.len(), rows.len() / 2, "a GPU row beside every CPU row");
+    assert_eq!(
+        gpu_rows.len(),
+        rows.len() / 2,
+        "a GPU row beside every CPU row"
+    );
     for r in &gpu_rows {
         let kernels = r["gpu"]["kernels"].as_array().expect("the cost model");
         assert!(kernels.iter().any(|k| k["name"] == "gain"), "{r}");
@@ -86,7 +90,8 @@ fn the_prepared_gpu_run_works_from_its_kit_alone() {
     assert_eq!(parity[0]["ok"], true, "{}", parity[0]);
     let load = json_lines(&out.join("load.json"));
     assert!(
-        load.iter().all(|r| r["errors"] == 0 && r["ok"].as_u64() > Some(0)),
+        load.iter()
+            .all(|r| r["errors"] == 0 && r["ok"].as_u64() > Some(0)),
         "{load:?}"
     );
 }

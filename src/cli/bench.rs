@@ -11,6 +11,7 @@
 //! load) in `load.rs`, `bench deploy` (an investigation decision) in
 //! `deploy.rs`.
 
+mod adapters;
 mod deploy;
 mod load;
 mod parity;
@@ -35,6 +36,8 @@ pub enum BenchCommand {
     Deploy(deploy::DeployArgs),
     /// Compare every field of a scenario, CPU against GPU backend.
     Parity(parity::ParityArgs),
+    /// What wgpu sees: every adapter, and the limits the GPU backend uses.
+    Adapters(adapters::AdaptersArgs),
 }
 
 /// A backend to time.
@@ -100,6 +103,7 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<ExitCode> {
         BenchCommand::Load(args) => load::run(args),
         BenchCommand::Deploy(args) => deploy::run(args),
         BenchCommand::Parity(args) => parity::run(args),
+        BenchCommand::Adapters(args) => adapters::run(args),
     }
 }
 

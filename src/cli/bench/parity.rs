@@ -89,10 +89,7 @@ fn compare(cpu: &FieldSet, gpu: &FieldSet) -> Vec<Row> {
 /// Runs `bench parity`.
 pub fn run(args: ParityArgs) -> anyhow::Result<ExitCode> {
     if !(args.tolerance.is_finite() && args.tolerance >= 0.0) {
-        anyhow::bail!(
-            "--tolerance: {} is not a difference >= 0",
-            args.tolerance
-        );
+        anyhow::bail!("--tolerance: {} is not a difference >= 0", args.tolerance);
     }
     let scenario = Scenario::load(&args.scenario)
         .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;

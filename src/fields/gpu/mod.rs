@@ -130,6 +130,22 @@ impl GpuBackend {
         device::describe(&self.gpu.info)
     }
 
+    /// The adapter this backend opened (name, vendor, driver, backend).
+    pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
+        &self.gpu.info
+    }
+
+    /// The limits the device was opened with (the adapter's, with buffers
+    /// capped at 1 GiB), which size the tiles.
+    pub fn device_limits(&self) -> wgpu::Limits {
+        self.gpu.device.limits()
+    }
+
+    /// Whether kernel times come from device timestamps.
+    pub fn has_timestamps(&self) -> bool {
+        self.gpu.timestamps.is_some()
+    }
+
     /// Phase timings of the last call.
     pub fn last_timings(&self) -> GpuTimings {
         self.timings
