@@ -1,9 +1,12 @@
 //! `marcopolo bench load`: the gRPC service under load on loopback, C clients
 //! asking for the same snapshot's fields for T seconds per grid size.
 //!
-//! The server runs in this process, so the peak memory column is the
-//! server's (and the clients'); each row compares the median request with
-//! the same work done in-process, which is the cost of gRPC itself.
+//! By default the server runs in this process, so the peak memory column is
+//! the server's (and the clients'), and each row compares the median request
+//! with the same work done in-process on the CPU backend, which is the cost
+//! of gRPC itself. With `--server URL` the clients load a server started
+//! elsewhere (`serve --backend gpu`, say): the row then has no in-process
+//! ratio and no peak memory, which belong to that other process.
 
 use marcopolo::fields::cpu::CpuBackend;
 use marcopolo::fields::{FieldBackend, FieldProblem};
@@ -34,6 +37,13 @@ pub struct LoadArgs {
     /// Line-space angles N_θ (N_ρ is four times this).
     #[arg(long, default_value_t = 90)]
     pub n_theta: u32,
+    /// Load this running server (e.g. `http://127.0.0.1:50051`) instead of
+    /// one started in this process.
+    #[arg(long)]
+    pub server: Option<String>,
+    /// Print one JSON object per row instead of the table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// What the clients of one size measured.
@@ -59,16 +69,41 @@ pub fn run(args: LoadArgs) -> anyhow::Result<ExitCode> {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()?;
-    println!("| cells | clients | requests/s | p50 ms | p99 ms | errors | gRPC / in-process (p50) | peak MiB |");
-    println!("|---|---|---|---|---|---|---|---|");
+    if let Some(url) = &args.server {
+        tonic::transport::Endpoint::from_shared(url.clone())
+            .map_err(|e| anyhow::anyhow!("--server: {url:?} is not a server address: {e}"))?;
+    }
+    if !args.json {
+        println!("| cells | clients | requests/s | p50 ms | p99 ms | errors | gRPC / in-process (p50) | peak MiB |");
+        println!("|---|---|---|---|---|---|---|---|");
+    }
     for &size in &args.sizes {
         let scenario = square_world(size, args.sensors, args.n_theta, 4 * args.n_theta, 7);
         let snapshot = snapshot_of(&scenario, &scenario.world, 0.0);
-        let local_p50 = in_process_p50(&scenario);
-        let load = runtime.block_on(serve_and_load(snapshot, args.seconds, args.clients))?;
-        print_row(size, args.clients, load, local_p50);
+        let (load, local_p50) = match &args.server {
+            Some(url) => {
+                let load = runtime.block_on(load_server(url, &snapshot, &args))?;
+                (load, None)
+            }
+            None => {
+                let local_p50 = in_process_p50(&scenario);
+                let load =
+                    runtime.block_on(serve_and_load(snapshot, args.seconds, args.clients))?;
+                (load, Some(local_p50))
+            }
+        };
+        print_row(size, &args, load, local_p50);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Lets the clients load the server at `url` for `--seconds`.
+async fn load_server(url: &str, snapshot: &WorldSnapshot, args: &LoadArgs) -> anyhow::Result<Load> {
+    // Fail fast when nobody listens there, instead of retrying forever.
+    FieldServiceClient::connect(url.to_string())
+        .await
+        .map_err(|e| anyhow::anyhow!("--server: cannot reach {url}: {e}"))?;
+    clients_for(url, snapshot, args.seconds, args.clients).await
 }
 
 /// The median of five in-process evaluations of the work a request asks
@@ -107,11 +142,24 @@ async fn serve_and_load(
     let server = tokio::spawn(serve(listener, config, async {
         let _ = stopped.await;
     }));
-    let url = format!("http://{addr}");
+    let load = clients_for(&format!("http://{addr}"), &snapshot, seconds, clients).await?;
+    let _ = stop.send(());
+    server.await?.map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(load)
+}
+
+/// `clients` clients asking the server at `url` for `snapshot`'s fields
+/// until `seconds` have passed.
+async fn clients_for(
+    url: &str,
+    snapshot: &WorldSnapshot,
+    seconds: f64,
+    clients: u32,
+) -> anyhow::Result<Load> {
     let started = Instant::now();
     let deadline = started + Duration::from_secs_f64(seconds);
     let tasks: Vec<_> = (0..clients)
-        .map(|_| tokio::spawn(client(url.clone(), snapshot.clone(), deadline)))
+        .map(|_| tokio::spawn(client(url.to_string(), snapshot.clone(), deadline)))
         .collect();
     let mut latencies = Vec::new();
     let mut errors = 0;
@@ -120,13 +168,10 @@ async fn serve_and_load(
         latencies.extend(l);
         errors += e;
     }
-    let wall = started.elapsed().as_secs_f64();
-    let _ = stop.send(());
-    server.await?.map_err(|e| anyhow::anyhow!("{e}"))?;
     Ok(Load {
         latencies,
         errors,
-        wall,
+        wall: started.elapsed().as_secs_f64(),
     })
 }
 
@@ -156,9 +201,11 @@ async fn client(url: String, snapshot: WorldSnapshot, deadline: Instant) -> (Vec
     (lat, errors)
 }
 
-/// One table row: throughput, latency percentiles, failures, the median
-/// request over the same work in-process, and peak memory.
-fn print_row(size: usize, clients: u32, load: Load, local_p50: f64) {
+/// One row, a table line or a JSON object: throughput, latency percentiles,
+/// failures, and for an in-process server the median request over the same
+/// work in-process and peak memory.
+fn print_row(size: usize, args: &LoadArgs, load: Load, local_p50: Option<f64>) {
+    let clients = args.clients;
     let Load {
         latencies: mut sorted,
         errors,
@@ -171,13 +218,30 @@ fn print_row(size: usize, clients: u32, load: Load, local_p50: f64) {
             .copied()
             .unwrap_or(f64::NAN)
     };
+    let ratio = local_p50.map(|l| pct(0.5) / l);
+    let peak = local_p50.and_then(|_| peak_mib());
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "cells": size * size, "side": size, "sensors": args.sensors, "clients": clients,
+                "server": args.server.as_deref().unwrap_or("in-process"),
+                "seconds": wall, "ok": sorted.len(), "errors": errors,
+                "requests_per_s": sorted.len() as f64 / wall,
+                "p50_ms": pct(0.5) * 1e3, "p99_ms": pct(0.99) * 1e3,
+                "grpc_over_in_process": ratio, "peak_mib": peak,
+            })
+        );
+        return;
+    }
+    let or_dash = |v: Option<String>| v.unwrap_or_else(|| "–".to_string());
     println!(
-        "| {size}² | {clients} | {:.1} | {:.1} | {:.1} | {errors} | {:.2}× | {:.0} |",
+        "| {size}² | {clients} | {:.1} | {:.1} | {:.1} | {errors} | {} | {} |",
         sorted.len() as f64 / wall,
         pct(0.5) * 1e3,
         pct(0.99) * 1e3,
-        pct(0.5) / local_p50,
-        peak_mib().unwrap_or(f64::NAN)
+        or_dash(ratio.map(|r| format!("{r:.2}×"))),
+        or_dash(peak.map(|p| format!("{p:.0}")))
     );
 }
 
