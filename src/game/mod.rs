@@ -33,6 +33,7 @@ mod capture;
 mod deploy;
 mod run;
 pub mod sensor;
+mod state;
 pub mod target;
 mod targets;
 mod team;
@@ -40,5 +41,6 @@ mod team;
 mod third_kind;
 pub mod trace;
 
-pub use run::{FinalState, Game, GameError, SensorView, TargetView};
+pub use run::{Game, GameError};
+pub use state::{FinalState, SensorView, TargetView};
 pub use trace::{Record, Summary};

@@ -7,18 +7,19 @@
 
 use super::capture::captures;
 use super::deploy::Deployments;
-use super::sensor::{SensorAutomaton, SensorMode, Task};
-use super::target::{TargetAutomaton, TargetMode, TargetState};
+use super::sensor::SensorAutomaton;
+use super::state::{FinalState, SensorView, TargetView};
+use super::target::{TargetAutomaton, TargetMode};
 use super::targets::{draw_targets, step_targets, TargetAgent};
 use super::team::Team;
-use super::trace::{AgentState, GridInfo, Record, SensorInfo, Summary, TRACE_VERSION};
+use super::trace::{AgentState, Record, SensorInfo, Summary};
 use crate::fields::ctarget::TrackCone;
 use crate::fields::{FieldBackend, FieldSet};
 use crate::grid::CellGrid;
 use crate::hybrid::Execution;
 use crate::plan::task::TaskKind;
 use crate::plan::{LocalPlanner, PlanError, Planner, Situation};
-use crate::world::{Observation, Scenario, SensorKind, SensorStrategy};
+use crate::world::{Observation, Scenario, SensorStrategy};
 use glam::Vec2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -36,47 +37,6 @@ pub enum GameError {
     /// Writing the trace failed.
     #[error("writing the trace: {0}")]
     Trace(#[from] std::io::Error),
-}
-
-/// What a sensor looks like from outside.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SensorView {
-    /// Platform kind.
-    pub kind: SensorKind,
-    /// Disc centre (x, y), m.
-    pub position: Vec2,
-    /// Sensing radius, m.
-    pub radius: f32,
-    /// Mode of its automaton.
-    pub mode: SensorMode,
-    /// The deployment it is on, if any.
-    pub task: Task,
-}
-
-/// What a target looks like from outside.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TargetView {
-    /// Target id (order of arrival, from 0).
-    pub id: u64,
-    /// Mode of its automaton.
-    pub mode: TargetMode,
-    /// State (position, velocity, entry heading).
-    pub state: TargetState,
-    /// Positions sampled along the way.
-    pub trail: Vec<Vec2>,
-}
-
-/// The state at the end of a run, for rendering.
-#[derive(Debug, Clone)]
-pub struct FinalState {
-    /// Every sensor, by id.
-    pub sensors: Vec<SensorView>,
-    /// Targets that entered.
-    pub targets: Vec<TargetView>,
-    /// Cones of the known partially-observed tracks.
-    pub cones: Vec<TrackCone>,
-    /// The latest fields, if any were computed.
-    pub fields: Option<FieldSet>,
 }
 
 /// One game run.
@@ -184,40 +144,23 @@ impl<'a> Game<'a> {
     }
 
     fn header(&self, seed: u64) -> Record {
-        let world = &self.scenario.world;
-        let poly =
-            |p: &crate::world::Polygon| p.vertices().iter().map(|v| [v.x, v.y]).collect::<Vec<_>>();
         let sensors = self.team.agents.iter().enumerate();
-        Record::Header {
-            version: TRACE_VERSION,
+        let sensors = sensors
+            .map(|(id, s)| SensorInfo {
+                id,
+                kind: s.automaton.kind.name(),
+                radius: s.radius,
+                speed: s.speed,
+                position: s.run.state.position.to_array(),
+            })
+            .collect();
+        Record::header(
+            self.scenario,
+            &self.grid,
             seed,
-            dt: self.scenario.game.dt,
-            duration: self.scenario.game.duration,
-            k: self.scenario.coverage.k,
-            strategy: self.summary.strategy.clone(),
-            area: poly(&world.area),
-            obstacles: world.obstacles.iter().map(poly).collect(),
-            zones: world.zones.iter().map(poly).collect(),
-            sensors: sensors
-                .map(|(id, s)| SensorInfo {
-                    id,
-                    kind: s.automaton.kind.name(),
-                    radius: s.radius,
-                    speed: s.speed,
-                    position: s.run.state.position.to_array(),
-                })
-                .collect(),
-            grid: GridInfo {
-                nx: self.grid.shape.nx,
-                ny: self.grid.shape.ny,
-                cell: self.grid.shape.cell,
-                origin: self.grid.shape.origin.to_array(),
-            },
-            capture_radius: self.scenario.plan.pursuit.capture_radius,
-            epsilon: self.scenario.coverage.epsilon,
-            ctarget_apex_half_width: self.scenario.coverage.cone.apex_half_width,
-            ctarget_half_angle: self.scenario.coverage.cone.half_angle,
-        }
+            &self.summary.strategy,
+            sensors,
+        )
     }
 
     /// Current time.

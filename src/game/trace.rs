@@ -8,7 +8,8 @@
 
 use super::sensor::SensorMode;
 use super::target::TargetMode;
-use crate::world::Observation;
+use crate::grid::CellGrid;
+use crate::world::{Observation, Polygon, Scenario};
 use serde::{Deserialize, Serialize};
 
 /// Trace format version (the header's `version`).
@@ -240,4 +241,41 @@ pub struct Summary {
     pub mean_p_track_k: f64,
     /// Mean area coverage over map refreshes.
     pub mean_area_coverage: f64,
+}
+
+impl Record {
+    /// The header of a run of `scenario` on `grid` with `seed`, its sensors
+    /// where they start.
+    pub fn header(
+        scenario: &Scenario,
+        grid: &CellGrid,
+        seed: u64,
+        strategy: &str,
+        sensors: Vec<SensorInfo>,
+    ) -> Record {
+        let world = &scenario.world;
+        let poly = |p: &Polygon| p.vertices().iter().map(|v| [v.x, v.y]).collect::<Vec<_>>();
+        Record::Header {
+            version: TRACE_VERSION,
+            seed,
+            dt: scenario.game.dt,
+            duration: scenario.game.duration,
+            k: scenario.coverage.k,
+            strategy: strategy.to_string(),
+            area: poly(&world.area),
+            obstacles: world.obstacles.iter().map(poly).collect(),
+            zones: world.zones.iter().map(poly).collect(),
+            sensors,
+            grid: GridInfo {
+                nx: grid.shape.nx,
+                ny: grid.shape.ny,
+                cell: grid.shape.cell,
+                origin: grid.shape.origin.to_array(),
+            },
+            capture_radius: scenario.plan.pursuit.capture_radius,
+            epsilon: scenario.coverage.epsilon,
+            ctarget_apex_half_width: scenario.coverage.cone.apex_half_width,
+            ctarget_half_angle: scenario.coverage.cone.half_angle,
+        }
+    }
 }
