@@ -8,12 +8,15 @@
 //! submission and one wait: the upload rides on it (queued writes are applied
 //! before the next submission), the timestamp resolve and every read-back copy
 //! are in the same command buffer, and the staging buffer is mapped once.
+//! With timestamp queries each kernel has its own compute pass, timed at its
+//! start and end; without, one pass holds every dispatch.
 //! With tiles there is one submission and one wait per tile pair, and
 //! cancellation is checked before each. Read-back lands in the output `Vec`s
 //! in one copy; no phase allocates device memory (that is `resources.rs`) or
 //! decides tile sizes (`tiling.rs`).
 
-use super::device::Gpu;
+use super::cost::Kernel;
+use super::device::{Gpu, RESOLVE_STRIDE, TICKS_BYTES};
 use super::inputs::{Inputs, Radii};
 use super::kernels::WORKGROUP_SIZE;
 use super::layout::TileRaw;
@@ -92,8 +95,8 @@ impl Call<'_> {
             let sensors = part(key.sensor_tile, n_sensors);
             let planes = part(key.plane_tile, n_planes);
             let last = g + 1 == submissions;
-            let encoder = self.encode(g == 0, sensors, planes, last);
-            self.submit_and_read(encoder, sensors, planes, last, &mut out)?;
+            let (encoder, ran) = self.encode(g == 0, sensors, planes, last);
+            self.submit_and_read(encoder, &ran, sensors, planes, last, &mut out)?;
         }
         Ok((out, (sensor_tiles, plane_tiles)))
     }
@@ -102,7 +105,14 @@ impl Call<'_> {
     /// the sensor tile's tables and gains; the plane tile's track kernel; the
     /// copies of their outputs (and, on the last, of the counters and
     /// scalars) into the staging buffer.
-    fn encode(&self, first: bool, sensors: Part, planes: Part, last: bool) -> wgpu::CommandEncoder {
+    /// Returns the encoder and the kernels it dispatches, in order.
+    fn encode(
+        &self,
+        first: bool,
+        sensors: Part,
+        planes: Part,
+        last: bool,
+    ) -> (wgpu::CommandEncoder, Vec<Kernel>) {
         let (gpu, key, b) = (self.gpu, self.res.key, &self.res.buffers);
         let (k, g) = (&gpu.kernels, &self.res.groups);
         let at = key.staging();
@@ -125,19 +135,36 @@ impl Call<'_> {
             encoder.clear_buffer(&b.hits, 0, None);
             encoder.clear_buffer(&b.ctarget, 0, None);
         }
-        {
-            let mut pass = encoder.begin_compute_pass(&gpu.pass_descriptor());
-            if first {
-                dispatch(&mut pass, &k.depth, &g.depth, key.n_theta * key.n_rho, 1);
-                dispatch(&mut pass, &k.area, &g.area, key.cells, 1);
+        let mut ran = Vec::with_capacity(Kernel::ALL.len());
+        let mut plan = |kernel, pipeline, group, invocations, z| {
+            ran.push(kernel);
+            (kernel, pipeline, group, invocations, z)
+        };
+        let mut dispatches = Vec::with_capacity(Kernel::ALL.len());
+        if first {
+            let lines = key.n_theta * key.n_rho;
+            dispatches.push(plan(Kernel::Depth, &k.depth, &g.depth, lines, 1));
+            dispatches.push(plan(Kernel::Area, &k.area, &g.area, key.cells, 1));
+        }
+        if let Some((_, len)) = sensors {
+            let rows = len * key.n_theta;
+            dispatches.push(plan(Kernel::Tables, &k.tables, &g.tables, rows, 1));
+            dispatches.push(plan(Kernel::Finalize, &k.finalize, &g.finalize, len, 1));
+            dispatches.push(plan(Kernel::Gain, &k.gain, &g.gain, key.cells, len));
+        }
+        if let Some((_, len)) = planes {
+            dispatches.push(plan(Kernel::Track, &k.track, &g.track, key.cells, len));
+        }
+        if gpu.timestamps.is_some() {
+            // One pass per kernel, timestamps at its start and end.
+            for &(kernel, pipeline, group, invocations, z) in &dispatches {
+                let mut pass = encoder.begin_compute_pass(&gpu.pass_descriptor(Some(kernel)));
+                dispatch(&mut pass, pipeline, group, invocations, z);
             }
-            if let Some((_, len)) = sensors {
-                dispatch(&mut pass, &k.tables, &g.tables, len * key.n_theta, 1);
-                dispatch(&mut pass, &k.finalize, &g.finalize, len, 1);
-                dispatch(&mut pass, &k.gain, &g.gain, key.cells, len);
-            }
-            if let Some((_, len)) = planes {
-                dispatch(&mut pass, &k.track, &g.track, key.cells, len);
+        } else {
+            let mut pass = encoder.begin_compute_pass(&gpu.pass_descriptor(None));
+            for &(_, pipeline, group, invocations, z) in &dispatches {
+                dispatch(&mut pass, pipeline, group, invocations, z);
             }
         }
         let staging = &b.staging;
@@ -178,23 +205,31 @@ impl Call<'_> {
             );
         }
         if let Some(t) = &gpu.timestamps {
-            encoder.resolve_query_set(&t.set, 0..2, &t.resolve, 0);
-            encoder.copy_buffer_to_buffer(
-                &t.resolve,
-                0,
-                staging,
-                at.timestamps_at,
-                super::device::TIMESTAMP_BYTES,
-            );
+            // Only the queries this submission wrote: kernel i's pair lands at
+            // i · RESOLVE_STRIDE, then at i · TICKS_BYTES in the staging buffer.
+            for kernel in &ran {
+                let i = kernel.index() as u64;
+                let queries = 2 * i as u32..2 * i as u32 + 2;
+                encoder.resolve_query_set(&t.set, queries, &t.resolve, i * RESOLVE_STRIDE);
+                encoder.copy_buffer_to_buffer(
+                    &t.resolve,
+                    i * RESOLVE_STRIDE,
+                    staging,
+                    at.timestamps_at + i * TICKS_BYTES,
+                    TICKS_BYTES,
+                );
+            }
         }
-        encoder
+        (encoder, ran)
     }
 
     /// Submits, waits once (the map of the staging buffer completes with the
-    /// submission) and appends this submission's outputs to `out`.
+    /// submission) and appends this submission's outputs to `out`, and the
+    /// device times of the kernels it `ran` to the timings.
     fn submit_and_read(
         &mut self,
         encoder: wgpu::CommandEncoder,
+        ran: &[Kernel],
         sensors: Part,
         planes: Part,
         last: bool,
@@ -254,16 +289,17 @@ impl Call<'_> {
                 out.p_track_k = scalars[0] as f64;
             }
             if let Some(t) = &gpu.timestamps {
-                let from = at.timestamps_at as usize;
-                let mut ticks = Vec::<u64>::new();
-                extend_pod(
-                    &mut ticks,
-                    &view[from..from + super::device::TIMESTAMP_BYTES as usize],
-                );
-                let nanos = ticks[1].saturating_sub(ticks[0]) as f64 * t.period as f64;
-                let total = self.timings.device_compute.unwrap_or_default()
-                    + Duration::from_nanos(nanos as u64);
-                self.timings.device_compute = Some(total);
+                let mut kernels = (self.timings.kernels)
+                    .unwrap_or(Kernel::ALL.map(|kernel| (kernel, Duration::ZERO)));
+                for kernel in ran {
+                    let from = (at.timestamps_at + kernel.index() as u64 * TICKS_BYTES) as usize;
+                    let mut ticks = Vec::<u64>::new();
+                    extend_pod(&mut ticks, &view[from..from + TICKS_BYTES as usize]);
+                    let nanos = ticks[1].saturating_sub(ticks[0]) as f64 * t.period as f64;
+                    kernels[kernel.index()].1 += Duration::from_nanos(nanos as u64);
+                }
+                self.timings.kernels = Some(kernels);
+                self.timings.device_compute = Some(kernels.iter().map(|(_, d)| *d).sum());
             }
         }
         staging.unmap();

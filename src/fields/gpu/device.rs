@@ -4,6 +4,7 @@
 //! Everything here lives as long as the backend and does not depend on the
 //! problem size; the sized buffers are `resources.rs`, a call's work `call.rs`.
 
+use super::cost::Kernel;
 use super::kernels::Kernels;
 use super::GpuOptions;
 use crate::fields::FieldError;
@@ -35,18 +36,29 @@ fn instance() -> wgpu::Instance {
     wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
 }
 
-/// Timestamp queries around each compute pass (adapter feature TIMESTAMP_QUERY).
+/// Timestamp queries around each kernel's compute pass (adapter feature
+/// TIMESTAMP_QUERY): kernel `i` of [`Kernel::ALL`] writes queries `2i` (start)
+/// and `2i + 1` (end).
 pub(super) struct Timestamps {
-    /// Two queries: the start and the end of a pass.
+    /// Two queries per kernel: the start and the end of its pass.
     pub set: wgpu::QuerySet,
-    /// Where the two u64 ticks are resolved before read-back.
+    /// Where each kernel's two u64 ticks are resolved before read-back, at
+    /// [`RESOLVE_STRIDE`] bytes per kernel (the resolve offset's alignment).
     pub resolve: wgpu::Buffer,
     /// Nanoseconds per tick.
     pub period: f32,
 }
 
-/// The bytes of the two ticks in [`Timestamps::resolve`].
-pub(super) const TIMESTAMP_BYTES: u64 = 2 * std::mem::size_of::<u64>() as u64;
+/// The bytes of one kernel's two ticks.
+pub(super) const TICKS_BYTES: u64 = 2 * std::mem::size_of::<u64>() as u64;
+
+/// The bytes of every kernel's ticks in the staging buffer, kernel `i` at
+/// `i · TICKS_BYTES`.
+pub(super) const TIMESTAMP_BYTES: u64 = Kernel::ALL.len() as u64 * TICKS_BYTES;
+
+/// Bytes between kernels in [`Timestamps::resolve`]: a query resolve must
+/// land on this alignment.
+pub(super) const RESOLVE_STRIDE: u64 = wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT;
 
 /// The open device and what goes with it for the backend's lifetime.
 pub(super) struct Gpu {
@@ -86,11 +98,11 @@ impl Gpu {
             set: device.create_query_set(&wgpu::QuerySetDescriptor {
                 label: Some("pass timestamps"),
                 ty: wgpu::QueryType::Timestamp,
-                count: 2,
+                count: 2 * Kernel::ALL.len() as u32,
             }),
             resolve: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("timestamp resolve"),
-                size: TIMESTAMP_BYTES,
+                size: Kernel::ALL.len() as u64 * RESOLVE_STRIDE,
                 usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             }),
@@ -141,18 +153,21 @@ impl Gpu {
         }
     }
 
-    /// A compute pass with timestamp writes around it, when the adapter has them.
-    pub fn pass_descriptor(&self) -> wgpu::ComputePassDescriptor<'_> {
+    /// The compute pass of `kernel` alone, with timestamp writes at its
+    /// start and end, when the adapter has them; `None` is a pass of several
+    /// kernels without timestamps.
+    pub fn pass_descriptor(&self, kernel: Option<Kernel>) -> wgpu::ComputePassDescriptor<'_> {
+        let writes = self.timestamps.as_ref().zip(kernel).map(|(t, kernel)| {
+            let i = kernel.index() as u32;
+            wgpu::ComputePassTimestampWrites {
+                query_set: &t.set,
+                beginning_of_pass_write_index: Some(2 * i),
+                end_of_pass_write_index: Some(2 * i + 1),
+            }
+        });
         wgpu::ComputePassDescriptor {
-            label: None,
-            timestamp_writes: self
-                .timestamps
-                .as_ref()
-                .map(|t| wgpu::ComputePassTimestampWrites {
-                    query_set: &t.set,
-                    beginning_of_pass_write_index: Some(0),
-                    end_of_pass_write_index: Some(1),
-                }),
+            label: kernel.map(Kernel::name),
+            timestamp_writes: writes,
         }
     }
 }

@@ -34,10 +34,12 @@
 //! mirrors), `inputs` (packing a problem), `tiling` (capacities and tile sizes
 //! under the binding limit), `resources` (sized buffers, bind groups, the
 //! staging layout), `call` (one evaluation, submission by submission),
-//! `expand` (planes to outputs on the host). This file holds the backend type
+//! `expand` (planes to outputs on the host), `cost` (a model of each
+//! kernel's bytes and lookups, for `bench fields`). This file holds the backend type
 //! and the order of the phases.
 
 mod call;
+pub mod cost;
 mod device;
 mod expand;
 mod inputs;
@@ -48,6 +50,7 @@ pub mod layout;
 mod resources;
 mod tiling;
 
+pub use cost::Kernel;
 pub use device::{adapters, is_software};
 pub use resources::UploadReport;
 
@@ -91,8 +94,12 @@ pub struct GpuTimings {
     /// transfer included).
     pub compute: Duration,
     /// Kernel time measured on the device with timestamp queries, when the
-    /// adapter supports them.
+    /// adapter supports them: the sum of [`GpuTimings::kernels`].
     pub device_compute: Option<Duration>,
+    /// Each kernel's device time, in [`Kernel::ALL`] order, summed over the
+    /// tiles, when the adapter supports timestamp queries (each kernel then
+    /// runs in its own compute pass with a timestamp at its start and end).
+    pub kernels: Option<[(Kernel, Duration); Kernel::ALL.len()]>,
     /// Copying out of the mapped staging buffer and expanding the
     /// (track, radius) planes into the per-(track, sensor) outputs.
     pub readback: Duration,
