@@ -7,6 +7,12 @@
 //! queries when the adapter has them) and read-back, and every row after the first backend of a
 //! case gives its speed-up over that first one, measured side by side.
 //!
+//! Under a GPU row, one line per kernel: its device time (timestamps), the
+//! bytes and lookups `fields::gpu::cost` models for the case (a model, no
+//! cache reuse) and the achieved GB/s and lookups/s, so a single run shows
+//! which kernel is far from the device's memory bandwidth. Under a CPU row,
+//! its rate of the same gain lookups over the whole call.
+//!
 //! The other benchmarks live beside it: `bench load` (the gRPC service under
 //! load) in `load.rs`, `bench deploy` (an investigation decision) in
 //! `deploy.rs`.
@@ -17,6 +23,7 @@ mod load;
 mod parity;
 
 use marcopolo::fields::cpu::CpuBackend;
+use marcopolo::fields::gpu::cost::{self, Kernel, KernelCost, Sizes};
 use marcopolo::fields::gpu::{GpuBackend, GpuOptions, GpuTimings};
 use marcopolo::fields::{FieldBackend, FieldProblem};
 use marcopolo::grid::CellGrid;
@@ -153,6 +160,7 @@ fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
             let grid = CellGrid::new(&scenario);
             let mut problem = FieldProblem::new(&scenario, &grid);
             problem.tracks = synthetic_tracks(side, args.tracks);
+            let model = cost::cost(&Sizes::of(&problem));
             let mut reference = None;
             for timed in &mut backends {
                 let (seconds, split) = time_fields(timed, &problem, timing.repeats)?;
@@ -164,6 +172,7 @@ fn fields(args: FieldsArgs) -> anyhow::Result<ExitCode> {
                     seconds,
                     speedup: *reference.get_or_insert(seconds) / seconds,
                     split,
+                    model,
                 };
                 row.print(timing);
             }
@@ -226,17 +235,82 @@ struct FieldsRow {
     speedup: f64,
     /// The GPU phases of the fastest call.
     split: Option<GpuTimings>,
+    /// The modelled work of each GPU kernel for this case (`fields::gpu::cost`).
+    model: [KernelCost; Kernel::ALL.len()],
+}
+
+/// One kernel's modelled work beside its measured device time.
+struct KernelRate {
+    cost: KernelCost,
+    /// Device seconds, when the adapter has timestamps.
+    seconds: Option<f64>,
+}
+
+impl KernelRate {
+    /// Achieved rate of `amount` per second, when timed and not zero.
+    fn per_s(&self, amount: u64) -> Option<f64> {
+        self.seconds.filter(|&t| t > 0.0).map(|t| amount as f64 / t)
+    }
+
+    fn gb_per_s(&self) -> Option<f64> {
+        self.per_s(self.cost.bytes()).map(|r| r / 1e9)
+    }
+
+    fn work_per_s(&self) -> Option<f64> {
+        self.per_s(self.cost.work)
+    }
 }
 
 impl FieldsRow {
-    /// Prints the row as a JSON object or a table line.
+    /// The GPU kernels' modelled work with their device times (GPU rows only).
+    fn kernel_rates(&self) -> Option<Vec<KernelRate>> {
+        let split = self.split?;
+        Some(
+            (self.model.iter())
+                .map(|&cost| KernelRate {
+                    cost,
+                    seconds: split
+                        .kernels
+                        .map(|k| k[cost.kernel.index()].1.as_secs_f64()),
+                })
+                .collect(),
+        )
+    }
+
+    /// The gain kernel's prefix lookups for this case, the CPU backend's
+    /// equivalent work too (one window sum per (sensor, cell, θ)).
+    fn gain_lookups(&self) -> u64 {
+        self.model[Kernel::Gain.index()].work
+    }
+
+    /// Prints the row as a JSON object or a table line; a GPU row's kernel
+    /// lines (or a CPU row's gain-lookup rate) follow the table line.
     fn print(&self, timing: &TimingArgs) {
         let (size, n, best, speedup) = (self.side, self.sensors, self.seconds, self.speedup);
         let tracks = self.tracks;
         let (n_theta, n_rho, name) = (timing.n_theta, timing.n_rho, &self.backend);
         let evals = (size * size * n) as f64 * n_theta as f64;
         let rate = evals / best / 1e6;
+        let kernels = self.kernel_rates();
+        let cpu = self.split.is_none().then(|| {
+            let lookups = self.gain_lookups();
+            (lookups, lookups as f64 / best)
+        });
         if timing.json {
+            let kernel_json = |rates: &Vec<KernelRate>| -> Vec<serde_json::Value> {
+                (rates.iter())
+                    .map(|k| {
+                        serde_json::json!({
+                            "name": k.cost.kernel.name(), "seconds": k.seconds,
+                            "threads": k.cost.threads,
+                            "bytes_read": k.cost.bytes_read,
+                            "bytes_written": k.cost.bytes_written,
+                            "lookups": k.cost.work, "lookup_unit": k.cost.kernel.work_unit(),
+                            "gb_per_s": k.gb_per_s(), "lookups_per_s": k.work_per_s(),
+                        })
+                    })
+                    .collect()
+            };
             let split = self.split.map(|s| {
                 serde_json::json!({
                     "upload_s": s.upload.as_secs_f64(),
@@ -245,14 +319,18 @@ impl FieldsRow {
                     "readback_s": s.readback.as_secs_f64(),
                     "readback_bytes": s.readback_bytes,
                     "tiles": [s.tiles.0, s.tiles.1],
+                    "kernels": kernels.as_ref().map(kernel_json),
                 })
+            });
+            let cpu = cpu.map(|(lookups, rate)| {
+                serde_json::json!({ "gain_lookups": lookups, "gain_lookups_per_s": rate })
             });
             println!(
                 "{}",
                 serde_json::json!({
                     "cells": size * size, "side": size, "sensors": n, "tracks": tracks,
                     "backend": name, "seconds": best, "meval_per_s": rate,
-                    "speedup_vs_first": speedup, "gpu": split,
+                    "speedup_vs_first": speedup, "gpu": split, "cpu": cpu,
                     "n_theta": n_theta, "n_rho": n_rho,
                 })
             );
@@ -275,8 +353,56 @@ impl FieldsRow {
                 "| {size}² | {n} | {tracks} | {name} | {:.1} | {rate:.0} | {speedup:.2}× | {split} | {read} |",
                 best * 1e3
             );
+            if let Some((lookups, rate)) = cpu {
+                println!(
+                    "    cpu gain: {} prefix lookups (the GPU gain kernel's) over the whole call at {}/s",
+                    si(lookups as f64),
+                    si(rate)
+                );
+            }
+            for k in kernels.iter().flatten() {
+                println!("{}", kernel_line(k));
+            }
         }
     }
+}
+
+/// One kernel's line under a GPU row: device time, modelled bytes (read +
+/// written, no cache reuse) and work, and the achieved rates.
+fn kernel_line(k: &KernelRate) -> String {
+    let (c, dash) = (&k.cost, || "–".to_string());
+    let time = k
+        .seconds
+        .map_or_else(dash, |t| format!("{:.3} ms", t * 1e3));
+    let gb = k.gb_per_s().map_or_else(dash, |r| format!("{r:.2} GB/s"));
+    let work = k.work_per_s().map_or_else(dash, |r| format!("{}/s", si(r)));
+    format!(
+        "    gpu {:<8} {time:>11}  {:>8}B ({}B read + {}B written)  {gb:>12}  {} {} at {work}",
+        c.kernel.name(),
+        si(c.bytes() as f64),
+        si(c.bytes_read as f64),
+        si(c.bytes_written as f64),
+        si(c.work as f64),
+        c.kernel.work_unit(),
+    )
+}
+
+/// `x` with three significant digits and an SI prefix: `6.04 G`, `512 k`.
+fn si(x: f64) -> String {
+    let prefixes = [(1e12, "T"), (1e9, "G"), (1e6, "M"), (1e3, "k")];
+    let (scale, prefix) = (prefixes.iter())
+        .find(|(scale, _)| x.abs() >= *scale)
+        .copied()
+        .unwrap_or((1.0, ""));
+    let v = x / scale;
+    let digits = if v.abs() >= 100.0 {
+        0
+    } else if v.abs() >= 10.0 {
+        1
+    } else {
+        2
+    };
+    format!("{v:.digits$} {prefix}")
 }
 
 /// `n` seeded track cones in a `side` × `side` world: apexes in its middle
