@@ -254,11 +254,22 @@ fn tiled_run_agrees_with_the_cpu() {
         "the test world must have tracks"
     );
     let (cpu, g) = fields(&s, &mut tiled);
-    let (sensor_tiles, pair_tiles) = tiled.last_timings().tiles;
+    let timings = tiled.last_timings();
+    let (sensor_tiles, pair_tiles) = timings.tiles;
     assert!(
         sensor_tiles > 1 && pair_tiles > 1,
         "tiles: {sensor_tiles} and {pair_tiles}"
     );
+    // Per-kernel device times exist exactly with timestamps, every kernel
+    // ran (summed over the tiles), and device_compute is their sum.
+    assert_eq!(timings.kernels.is_some(), tiled.has_timestamps());
+    if let Some(kernels) = timings.kernels {
+        let sum: std::time::Duration = kernels.iter().map(|(_, d)| *d).sum();
+        assert_eq!(timings.device_compute, Some(sum));
+        for (kernel, d) in kernels {
+            assert!(!d.is_zero(), "{} has no device time", kernel.name());
+        }
+    }
     compare("tiled", &cpu, &g);
 }
 
