@@ -113,19 +113,13 @@ impl Call<'_> {
         planes: Part,
         last: bool,
     ) -> (wgpu::CommandEncoder, Vec<Kernel>) {
-        let (gpu, key, b) = (self.gpu, self.res.key, &self.res.buffers);
-        let (k, g) = (&gpu.kernels, &self.res.groups);
-        let at = key.staging();
-        let cells = key.cells as u64;
-        if let Some((offset, len)) = sensors {
-            let tile = TileRaw::new(offset, len);
-            gpu.queue
-                .write_buffer(&b.sensor_tile, 0, bytemuck::bytes_of(&tile));
-        }
-        if let Some((offset, len)) = planes {
-            let tile = TileRaw::new(offset, len);
-            gpu.queue
-                .write_buffer(&b.plane_tile, 0, bytemuck::bytes_of(&tile));
+        let (gpu, b) = (self.gpu, &self.res.buffers);
+        for (part, tile_buffer) in [(sensors, &b.sensor_tile), (planes, &b.plane_tile)] {
+            if let Some((offset, len)) = part {
+                let tile = TileRaw::new(offset, len);
+                gpu.queue
+                    .write_buffer(tile_buffer, 0, bytemuck::bytes_of(&tile));
+            }
         }
         let mut encoder = gpu.device.create_command_encoder(&Default::default());
         if first {
@@ -135,92 +129,101 @@ impl Call<'_> {
             encoder.clear_buffer(&b.hits, 0, None);
             encoder.clear_buffer(&b.ctarget, 0, None);
         }
-        let mut ran = Vec::with_capacity(Kernel::ALL.len());
-        let mut plan = |kernel, pipeline, group, invocations, z| {
-            ran.push(kernel);
-            (kernel, pipeline, group, invocations, z)
-        };
-        let mut dispatches = Vec::with_capacity(Kernel::ALL.len());
+        let dispatches = self.dispatches(first, sensors, planes);
+        self.encode_passes(&mut encoder, &dispatches);
+        self.encode_copies(&mut encoder, sensors, planes, last);
+        let ran: Vec<Kernel> = dispatches.iter().map(|d| d.0).collect();
+        self.encode_timestamps(&mut encoder, &ran);
+        (encoder, ran)
+    }
+
+    /// The kernels one submission runs, in order, with their pipelines,
+    /// bind groups and sizes (invocations along x, tile length along z).
+    fn dispatches(&self, first: bool, sensors: Part, planes: Part) -> Vec<Dispatch<'_>> {
+        let (key, k, g) = (self.res.key, &self.gpu.kernels, &self.res.groups);
+        let mut out: Vec<Dispatch<'_>> = Vec::with_capacity(Kernel::ALL.len());
         if first {
             let lines = key.n_theta * key.n_rho;
-            dispatches.push(plan(Kernel::Depth, &k.depth, &g.depth, lines, 1));
-            dispatches.push(plan(Kernel::Area, &k.area, &g.area, key.cells, 1));
+            out.push((Kernel::Depth, &k.depth, &g.depth, lines, 1));
+            out.push((Kernel::Area, &k.area, &g.area, key.cells, 1));
         }
         if let Some((_, len)) = sensors {
             let rows = len * key.n_theta;
-            dispatches.push(plan(Kernel::Tables, &k.tables, &g.tables, rows, 1));
-            dispatches.push(plan(Kernel::Finalize, &k.finalize, &g.finalize, len, 1));
-            dispatches.push(plan(Kernel::Gain, &k.gain, &g.gain, key.cells, len));
+            out.push((Kernel::Tables, &k.tables, &g.tables, rows, 1));
+            out.push((Kernel::Finalize, &k.finalize, &g.finalize, len, 1));
+            out.push((Kernel::Gain, &k.gain, &g.gain, key.cells, len));
         }
         if let Some((_, len)) = planes {
-            dispatches.push(plan(Kernel::Track, &k.track, &g.track, key.cells, len));
+            out.push((Kernel::Track, &k.track, &g.track, key.cells, len));
         }
+        out
+    }
+
+    /// With timestamps, one pass per kernel (timestamps at its start and
+    /// end); without, all in one pass.
+    fn encode_passes(&self, encoder: &mut wgpu::CommandEncoder, dispatches: &[Dispatch<'_>]) {
+        let gpu = self.gpu;
         if gpu.timestamps.is_some() {
-            // One pass per kernel, timestamps at its start and end.
-            for &(kernel, pipeline, group, invocations, z) in &dispatches {
+            for &(kernel, pipeline, group, invocations, z) in dispatches {
                 let mut pass = encoder.begin_compute_pass(&gpu.pass_descriptor(Some(kernel)));
                 dispatch(&mut pass, pipeline, group, invocations, z);
             }
         } else {
             let mut pass = encoder.begin_compute_pass(&gpu.pass_descriptor(None));
-            for &(_, pipeline, group, invocations, z) in &dispatches {
+            for &(_, pipeline, group, invocations, z) in dispatches {
                 dispatch(&mut pass, pipeline, group, invocations, z);
             }
         }
-        let staging = &b.staging;
+    }
+
+    /// The copies of this submission's outputs into the staging buffer (and,
+    /// on the last, of the counters and scalars).
+    fn encode_copies(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        sensors: Part,
+        planes: Part,
+        last: bool,
+    ) {
+        let (key, b) = (self.res.key, &self.res.buffers);
+        let (at, staging, cells) = (key.staging(), &b.staging, key.cells as u64);
+        let mut copy = |from: &wgpu::Buffer, to: u64, size: u64| {
+            encoder.copy_buffer_to_buffer(from, 0, staging, to, size);
+        };
         if let Some((_, len)) = sensors {
-            encoder.copy_buffer_to_buffer(&b.gain, 0, staging, 0, bytes::<f32>(len as u64 * cells));
+            copy(&b.gain, 0, bytes::<f32>(len as u64 * cells));
         }
         if let Some((_, len)) = planes {
             let (hits, bits) = (key.hit_words() as u64, key.words() as u64);
-            encoder.copy_buffer_to_buffer(
-                &b.hits,
-                0,
-                staging,
-                at.hits_at,
-                bytes::<u32>(len as u64 * hits),
-            );
-            encoder.copy_buffer_to_buffer(
-                &b.ctarget,
-                0,
-                staging,
-                at.ctarget_at,
-                bytes::<u32>(len as u64 * bits),
-            );
+            copy(&b.hits, at.hits_at, bytes::<u32>(len as u64 * hits));
+            copy(&b.ctarget, at.ctarget_at, bytes::<u32>(len as u64 * bits));
         }
         if last {
+            copy(&b.counters, at.counters_at, bytes::<u32>(COUNTERS));
+            copy(&b.scalars, at.scalars_at, bytes::<f32>(SCALARS));
+        }
+    }
+
+    /// Resolves only the queries this submission wrote: kernel i's pair
+    /// lands at i · RESOLVE_STRIDE, then at i · TICKS_BYTES in the staging
+    /// buffer.
+    fn encode_timestamps(&self, encoder: &mut wgpu::CommandEncoder, ran: &[Kernel]) {
+        let Some(t) = &self.gpu.timestamps else {
+            return;
+        };
+        let at = self.res.key.staging();
+        for kernel in ran {
+            let i = kernel.index() as u64;
+            let queries = 2 * i as u32..2 * i as u32 + 2;
+            encoder.resolve_query_set(&t.set, queries, &t.resolve, i * RESOLVE_STRIDE);
             encoder.copy_buffer_to_buffer(
-                &b.counters,
-                0,
-                staging,
-                at.counters_at,
-                bytes::<u32>(COUNTERS),
-            );
-            encoder.copy_buffer_to_buffer(
-                &b.scalars,
-                0,
-                staging,
-                at.scalars_at,
-                bytes::<f32>(SCALARS),
+                &t.resolve,
+                i * RESOLVE_STRIDE,
+                &self.res.buffers.staging,
+                at.timestamps_at + i * TICKS_BYTES,
+                TICKS_BYTES,
             );
         }
-        if let Some(t) = &gpu.timestamps {
-            // Only the queries this submission wrote: kernel i's pair lands at
-            // i · RESOLVE_STRIDE, then at i · TICKS_BYTES in the staging buffer.
-            for kernel in &ran {
-                let i = kernel.index() as u64;
-                let queries = 2 * i as u32..2 * i as u32 + 2;
-                encoder.resolve_query_set(&t.set, queries, &t.resolve, i * RESOLVE_STRIDE);
-                encoder.copy_buffer_to_buffer(
-                    &t.resolve,
-                    i * RESOLVE_STRIDE,
-                    staging,
-                    at.timestamps_at + i * TICKS_BYTES,
-                    TICKS_BYTES,
-                );
-            }
-        }
-        (encoder, ran)
     }
 
     /// Submits, waits once (the map of the staging buffer completes with the
@@ -321,6 +324,16 @@ fn extend_pod<T: bytemuck::Pod>(out: &mut Vec<T>, bytes: &[u8]) {
 
 /// Dispatches enough workgroups for `invocations` in x (spread over y past
 /// the 65 535 groups one dimension allows; `flat_index` in common.wgsl undoes
+/// One kernel to dispatch: its pipeline, bind group, invocations along x and
+/// the tile length along z.
+type Dispatch<'a> = (
+    Kernel,
+    &'a wgpu::ComputePipeline,
+    &'a wgpu::BindGroup,
+    u32,
+    u32,
+);
+
 /// it) and `z` slices.
 fn dispatch(
     pass: &mut wgpu::ComputePass<'_>,
