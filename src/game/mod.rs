@@ -14,8 +14,13 @@
 //! The game keeps the books; every field, route and deployment decision comes
 //! from a [`Planner`](crate::plan::Planner):
 //! [`LocalPlanner`](crate::plan::LocalPlanner) in this process, or the
-//! service's `RemotePlanner` over gRPC, with the same results (`run.rs` is the
-//! loop, `deploy.rs` the glue to the planner, `targets.rs` the targets).
+//! service's `RemotePlanner` over gRPC, with the same results.
+//!
+//! Each part steps its own state and returns what happened: `targets.rs`
+//! (drawing and moving targets), `team.rs` (the sensors and the shared track
+//! database), `deploy.rs` (who is on which target), `capture.rs` (who
+//! captures); `run.rs` is the loop that applies it all in SPEC §7's order and
+//! writes the trace (`trace.rs`); `state.rs` is the game seen from outside.
 //!
 //! Modelling choices where SPEC is silent (documented in the README too):
 //! detections travel over G_c and are held by a sensor with no neighbour
