@@ -50,7 +50,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
         marcopolo::render::check_extension(path)?;
     }
     let seed = args.seed.unwrap_or(scenario.game.seed);
-    let planner = open_planner(&args, &scenario)?;
+    let planner = open_planner(&args)?;
     let backend_name = planner.name().to_string();
     let mut trace_file = create_trace(args.trace.as_deref())?;
     // Without --trace, --view keeps the trace in memory.
@@ -82,9 +82,9 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
 
 /// The planner everything the game computes comes from: in this process on
 /// `--backend`, or on the `--server`.
-fn open_planner(args: &SimArgs, scenario: &Scenario) -> anyhow::Result<Box<dyn Planner>> {
+fn open_planner(args: &SimArgs) -> anyhow::Result<Box<dyn Planner>> {
     Ok(match &args.server {
-        Some(url) => Box::new(marcopolo::service::RemotePlanner::connect(url, scenario)?),
+        Some(url) => Box::new(marcopolo::service::RemotePlanner::connect(url)?),
         None => Box::new(LocalPlanner::new(args.backend.open()?)),
     })
 }

@@ -67,7 +67,7 @@ pub struct ConeShape {
     pub radius: f32,
     /// Hypothesis ray offsets N_s across the apex.
     pub n_offsets: u32,
-    /// N_δ.
+    /// Hypothesis angles N_δ across the cone, per offset.
     pub n_angles: u32,
 }
 

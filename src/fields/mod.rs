@@ -32,7 +32,10 @@ pub struct SensorDisc {
     pub kind: SensorKind,
 }
 
-/// Everything a backend needs, as plain data.
+/// Everything a backend needs, as plain data. [`FieldProblem::new`] and
+/// [`FieldProblem::for_world`] build it from a scenario or a world; they are
+/// defined in `plan/problem.rs`, above this module, so that `fields` knows
+/// nothing of the world.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FieldProblem {
     /// Grid geometry.

@@ -9,7 +9,7 @@
 use super::deploy::Deployments;
 use super::targets::TargetAgent;
 use super::team::{SensorAgent, Team};
-use crate::world::{CaptureRule, Scenario};
+use crate::world::{CaptureRule, Observation, Scenario};
 
 /// One capture this step.
 pub(super) struct Capture {
@@ -30,7 +30,7 @@ pub(super) fn captures(
 ) -> Vec<Capture> {
     let radius = scenario.plan.pursuit.capture_radius;
     let rule = scenario.plan.pursuit.capture;
-    let k = scenario.coverage.k as usize;
+    let k = scenario.coverage.k;
     let mut out = Vec::new();
     for (index, target) in targets.iter().enumerate() {
         if !target.is_moving() || target.captured_by.is_some() {
@@ -41,7 +41,7 @@ pub(super) fn captures(
             && team
                 .known
                 .get(&id)
-                .is_none_or(|track| track.distinct_sensors() < k)
+                .is_none_or(|track| track.observation(k) < Observation::Full)
         {
             continue;
         }

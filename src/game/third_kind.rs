@@ -34,23 +34,32 @@ fn a_mast_runs_through_the_file_the_masks_and_the_game() {
         grid.free_mask(SensorKind::Uav)
     );
 
-    scenario.game.duration = 600.0;
-    let mut trace = Vec::new();
-    let mut backend = CpuBackend::new();
-    let game = Game::new(&scenario, &mut backend, 3, Some(&mut trace)).unwrap();
-    let (summary, _) = game.run().unwrap();
-    assert!(summary.detections > 0, "the team detected something");
-    let records: Vec<serde_json::Value> = String::from_utf8(trace)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
-    assert_eq!(records[0]["sensors"][mast]["kind"], "mast");
-    for r in &records {
-        let by_mast = r["sensor"] == mast;
-        assert!(
-            !(by_mast && (r["type"] == "capture" || r["task"] == "pursue")),
-            "a mast cannot capture, so it never pursues or captures: {r}"
-        );
+    scenario.game.duration = 1200.0;
+    // Over a few seeds the mast must have seen targets that others pursued,
+    // so the rule below is put to the test, and it must hold in every run.
+    let mut tested = false;
+    for seed in 1..=6 {
+        let mut trace = Vec::new();
+        let mut backend = CpuBackend::new();
+        let game = Game::new(&scenario, &mut backend, seed, Some(&mut trace)).unwrap();
+        let (summary, _) = game.run().unwrap();
+        let records: Vec<serde_json::Value> = String::from_utf8(trace)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        assert_eq!(records[0]["sensors"][mast]["kind"], "mast");
+        for r in &records {
+            let by_mast = r["sensor"] == mast;
+            assert!(
+                !(by_mast && (r["type"] == "capture" || r["task"] == "pursue")),
+                "a mast cannot capture, so it never pursues or captures: {r}"
+            );
+        }
+        let mast_saw = records
+            .iter()
+            .any(|r| r["type"] == "detection" && r["sensor"] == mast);
+        tested |= mast_saw && summary.pursuits > 0;
     }
+    assert!(tested, "no run had both a mast detection and a pursuit");
 }

@@ -67,7 +67,7 @@ pub trait HybridAutomaton {
 pub struct Interval<M> {
     /// The mode during the interval.
     pub mode: M,
-    /// τ_i.
+    /// τ_i: when the interval starts, s.
     pub start: f64,
     /// τ'_i (the current time while the interval is open).
     pub end: f64,

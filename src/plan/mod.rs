@@ -88,7 +88,8 @@ pub enum PlanError {
     Remote {
         /// The server's address.
         server: String,
-        /// The gRPC status code, in words.
+        /// The gRPC status code's name (`Unavailable` when no connection
+        /// was made, `InvalidArgument`, …).
         code: String,
         /// The server's message, or why the connection failed.
         message: String,

@@ -22,7 +22,7 @@ const MIN_GAIN: f32 = 1e-7;
 /// P_S^k and area coverage of a placement.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlacementScore {
-    /// P_S^k.
+    /// Track coverage P_S^k: the share of lines k sensors see.
     pub p_track_k: f64,
     /// Area coverage.
     pub area_coverage: f64,
@@ -76,18 +76,22 @@ pub fn place(
             time: 0.0,
             stamp: None,
         };
-        planner.fields(&trial).cloned()
+        planner.fields(&trial).map(|_| ())
     };
-    let first = evaluate(&world, planner)?;
-    let before = PlacementScore::of(&first);
-    let mut current = first;
+    // The planner keeps the fields of the last trial world; reading them
+    // there copies nothing (a field set is sensors × cells floats).
+    fn current(planner: &dyn Planner) -> &FieldSet {
+        (planner.latest_fields()).expect("a planner keeps the fields its last call returned")
+    }
+    evaluate(&world, planner)?;
+    let before = PlacementScore::of(current(planner));
     let mut moves = Vec::new();
     let mut rounds = 0;
     while rounds < max_rounds {
         rounds += 1;
         let mut moved = false;
         for j in 0..world.sensors.len() {
-            let Some(cell) = best_cell(&grid, &world, j, &current, a_min) else {
+            let Some(cell) = best_cell(&grid, &world, j, current(planner), a_min) else {
                 continue;
             };
             let to = grid.shape.centre_of(cell);
@@ -99,17 +103,17 @@ pub fn place(
                 sensor: j,
                 from,
                 to,
-                gain: current.gain_of(j)[cell],
+                gain: current(planner).gain_of(j)[cell],
             });
             world.sensors[j].position = to;
-            current = evaluate(&world, planner)?;
+            evaluate(&world, planner)?;
             moved = true;
         }
         if !moved {
             break;
         }
     }
-    let after = PlacementScore::of(&current);
+    let after = PlacementScore::of(current(planner));
     Ok(PlacementReport {
         before,
         after,

@@ -3,7 +3,8 @@
 //! one), the chosen sensor's A* path, and what it does after the path (the
 //! sweep inside the C-target, or the pursuit strategy's waypoints).
 //!
-//! [`plan_task`] is the one place that decides: the game's local planner and
+//! [`TaskKind::needed`] is the one rule for which task a track needs;
+//! [`plan_task`] plans who takes it and how. The game's local planner and
 //! the service's `Deploy` RPC both call it, so a game driven through the
 //! service makes the very same decisions. It is not the game's bookkeeping
 //! (who is busy, task timeouts): see [`crate::game`].

@@ -296,7 +296,8 @@ fn sensor_file(sensor: &proto::Sensor, i: usize) -> Result<SensorFile, SnapshotE
     let Some(kind) = SensorKind::from_proto(sensor.kind) else {
         let names: Vec<String> = SensorKind::ALL
             .iter()
-            .map(|k| format!("SENSOR_KIND_{}", k.name().to_uppercase()))
+            .filter_map(|k| proto::SensorKind::try_from(k.spec().proto).ok())
+            .map(|k| k.as_str_name().to_string())
             .collect();
         return Err(invalid(
             &format!("sensors[{i}].kind"),

@@ -1,7 +1,7 @@
 //! The gRPC boundary (package `marcopolo.v1`, `proto/marcopolo/v1/`): world
 //! snapshots in, fields, A* paths and deployments out, for clients in any
-//! language; and [`RemotePlanner`], a field backend and game planner that
-//! asks such a server (what `sim --server` runs on).
+//! language; and [`RemotePlanner`], a [`Planner`](crate::plan::Planner) (not
+//! a field backend) that asks such a server: what `sim --server` runs on.
 //!
 //! `convert` turns snapshots into validated scenarios (and back); `server`
 //! implements the service; [`serve`] runs it with health, reflection and

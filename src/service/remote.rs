@@ -12,7 +12,6 @@ use super::proto::{self, field_service_client::FieldServiceClient};
 use crate::fields::FieldSet;
 use crate::plan::task::{Assignment, TaskKind};
 use crate::plan::{FieldCache, PlanError, Planner, Situation};
-use crate::world::Scenario;
 use glam::Vec2;
 use tonic::transport::Channel;
 
@@ -20,15 +19,15 @@ use tonic::transport::Channel;
 pub struct RemotePlanner {
     runtime: tokio::runtime::Runtime,
     client: FieldServiceClient<Channel>,
-    scenario: Scenario,
     address: String,
     cache: FieldCache,
 }
 
 impl RemotePlanner {
-    /// Connects to `address` (e.g. `http://127.0.0.1:50051`); `scenario`
+    /// Connects to `address` (e.g. `http://127.0.0.1:50051`); every request
+    /// carries the situation's scenario (grid, coverage and reward settings).
     /// supplies the grid, coverage and reward settings of every snapshot.
-    pub fn connect(address: &str, scenario: &Scenario) -> Result<RemotePlanner, PlanError> {
+    pub fn connect(address: &str) -> Result<RemotePlanner, PlanError> {
         let failed = |code: &str, message: String| PlanError::Remote {
             server: address.to_string(),
             code: code.to_string(),
@@ -37,22 +36,21 @@ impl RemotePlanner {
         let runtime = tokio::runtime::Builder::new_current_thread()
             .enable_all()
             .build()
-            .map_err(|e| failed("client error", format!("tokio runtime: {e}")))?;
+            .map_err(|e| failed("Internal", format!("tokio runtime: {e}")))?;
         let endpoint = Channel::from_shared(address.to_string())
-            .map_err(|e| failed("invalid address", e.to_string()))?
+            .map_err(|e| failed("InvalidArgument", format!("not a server address: {e}")))?
             .tcp_nodelay(true)
             .initial_stream_window_size(Some(8 << 20))
             .initial_connection_window_size(Some(16 << 20));
         let channel = runtime
             .block_on(endpoint.connect())
-            .map_err(|e| failed("unreachable", format!("cannot connect: {e}")))?;
+            .map_err(|e| failed("Unavailable", format!("cannot connect: {e}")))?;
         let client = FieldServiceClient::new(channel)
             .max_decoding_message_size(usize::MAX)
             .max_encoding_message_size(usize::MAX);
         Ok(RemotePlanner {
             runtime,
             client,
-            scenario: scenario.clone(),
             address: address.to_string(),
             cache: FieldCache::default(),
         })
@@ -85,7 +83,7 @@ fn call_server<T>(
         .map(tonic::Response::into_inner)
         .map_err(|s| PlanError::Remote {
             server: address.to_string(),
-            code: s.code().to_string(),
+            code: format!("{:?}", s.code()),
             message: s.message().to_string(),
         })
 }
@@ -127,7 +125,7 @@ impl Planner for RemotePlanner {
 
     fn fields(&mut self, s: &Situation<'_>) -> Result<&FieldSet, PlanError> {
         let (runtime, client, address) = (&self.runtime, &mut self.client, &self.address);
-        let scenario = &self.scenario;
+        let scenario = s.scenario;
         let (_, fields) = self.cache.get(s, |_| {
             // Fields do not depend on the time; `snapshot_of` raises 0 to the
             // last detection, which the server requires.
@@ -216,11 +214,10 @@ mod tests {
             .expect("a loopback port")
             .port();
         let address = format!("http://127.0.0.1:{port}");
-        let scenario = crate::world::synthetic::square_world(16, 2, 8, 8, 1);
-        match RemotePlanner::connect(&address, &scenario) {
+        match RemotePlanner::connect(&address) {
             Err(PlanError::Remote { server, code, .. }) => {
                 assert_eq!(server, address);
-                assert_eq!(code, "unreachable");
+                assert_eq!(code, "Unavailable");
             }
             Err(other) => panic!("expected a remote error, got {other}"),
             Ok(_) => panic!("connected to a closed port"),

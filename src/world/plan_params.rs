@@ -54,16 +54,6 @@ pub enum CaptureRule {
     Observed,
 }
 
-impl CaptureRule {
-    /// `"any"` or `"observed"`, as in scenario files.
-    pub fn name(self) -> &'static str {
-        match self {
-            CaptureRule::Any => "any",
-            CaptureRule::Observed => "observed",
-        }
-    }
-}
-
 /// Pursuit parameters (`[pursuit]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PursuitParams {

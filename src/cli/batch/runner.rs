@@ -93,7 +93,7 @@ pub(crate) fn run_games_each(
 
 /// One game planned on the marcopolo server at `url`, over its own connection.
 fn play_served(scenario: &Scenario, seed: u64, url: &str) -> anyhow::Result<Summary> {
-    let planner = marcopolo::service::RemotePlanner::connect(url, scenario)?;
+    let planner = marcopolo::service::RemotePlanner::connect(url)?;
     Ok(Game::with_planner(scenario, Box::new(planner), seed, None)?
         .run()?
         .0)

@@ -117,13 +117,13 @@ impl Kernel {
 pub struct Sizes {
     /// Grid cells.
     pub cells: u64,
-    /// Sensors.
+    /// Sensors (discs) in the problem.
     pub sensors: u64,
     /// Line-space angles N_θ.
     pub n_theta: u64,
     /// Line-space offsets N_ρ.
     pub n_rho: u64,
-    /// Tracks.
+    /// Tracks with a cone (each gives P_R and C-target planes).
     pub tracks: u64,
     /// Distinct sensor radii.
     pub radii: u64,
@@ -175,10 +175,10 @@ impl KernelCost {
 }
 
 /// Bytes of the WGSL structs and words the kernels load (layout.rs mirrors).
-const LINE: u64 = 16;
-const SENSOR: u64 = 16;
-const RADIUS: u64 = 8;
-const TRACK: u64 = 32;
+const LINE: u64 = std::mem::size_of::<super::layout::LineRaw>() as u64;
+const SENSOR: u64 = std::mem::size_of::<super::layout::SensorRaw>() as u64;
+const RADIUS: u64 = std::mem::size_of::<super::layout::RadiusRaw>() as u64;
+const TRACK: u64 = std::mem::size_of::<super::layout::TrackRaw>() as u64;
 const WORD: u64 = 4;
 const DIRECTION: u64 = 8;
 

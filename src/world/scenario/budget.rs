@@ -7,7 +7,7 @@
 //! cell count of a bounding box: the service's request caps use it too.
 
 use super::super::error::ScenarioError;
-use super::super::World;
+use super::super::{SensorKind, World};
 use super::params::{CoverageParams, GridParams};
 use super::Scenario;
 
@@ -20,9 +20,9 @@ const MIB: f64 = 1024.0 * 1024.0;
 const BYTES_PER_CELL_SENSOR: f64 = 5.0;
 /// Bytes per cell, track and sensor: P_R (f32) and the C-target bit (u8).
 const BYTES_PER_CELL_TRACK_SENSOR: f64 = 5.0;
-/// Bytes per cell of the masks: two free masks (UGV, UAV) and the target
+/// Bytes per cell of the masks: one free mask per sensor kind and the target
 /// mask, u8 each.
-const BYTES_PER_CELL_MASKS: f64 = 3.0;
+const BYTES_PER_CELL_MASKS: f64 = (SensorKind::COUNT + 1) as f64;
 /// Bytes per cell of the CPU backend's per-band accumulators, which are
 /// bounded by one f32 per cell.
 const BYTES_PER_CELL_SCRATCH: f64 = 4.0;

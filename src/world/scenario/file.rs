@@ -49,7 +49,7 @@ pub(crate) struct PolygonFile {
     pub(crate) polygon: Vec<[f64; 2]>,
 }
 
-/// `[grid]`.
+/// The `[grid]` section as written in the file.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct GridFile {
