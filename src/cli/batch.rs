@@ -197,8 +197,7 @@ fn resume_from(args: &BatchArgs, stamp: &Stamp) -> anyhow::Result<(Appender, BTr
 }
 
 pub fn run_batch(args: BatchArgs) -> anyhow::Result<ExitCode> {
-    let scenario = Scenario::load(&args.scenario)
-        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    let scenario = crate::cli::load_scenario(&args.scenario)?;
     let seeds = shard_seeds(&args, &scenario)?;
     check_runner(&args)?;
     let stamp = Stamp::of(&scenario);

@@ -31,8 +31,7 @@ pub struct CoverageArgs {
 }
 
 pub fn run(args: CoverageArgs) -> anyhow::Result<ExitCode> {
-    let scenario = Scenario::load(&args.scenario)
-        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    let scenario = crate::cli::load_scenario(&args.scenario)?;
     let started = Instant::now();
     let grid = CellGrid::new(&scenario);
     let problem = FieldProblem::new(&scenario, &grid);

@@ -80,6 +80,13 @@ impl BackendArg {
     }
 }
 
+/// Loads and validates a scenario file; an error names the file once.
+pub(crate) fn load_scenario(path: &std::path::Path) -> anyhow::Result<marcopolo::world::Scenario> {
+    use anyhow::Context;
+    marcopolo::world::Scenario::load(path)
+        .with_context(|| format!("invalid scenario {}", path.display()))
+}
+
 /// Runs the parsed command.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {

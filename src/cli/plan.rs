@@ -8,7 +8,6 @@ use marcopolo::plan::deploy::PlanContext;
 use marcopolo::plan::placement::place;
 use marcopolo::plan::LocalPlanner;
 use marcopolo::plan::{GridSearch, SearchOutcome};
-use marcopolo::world::Scenario;
 use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -67,12 +66,8 @@ fn parse_point(text: &str) -> Result<glam::Vec2, String> {
     Ok(glam::Vec2::new(x, y))
 }
 
-fn load(path: &std::path::Path) -> anyhow::Result<Scenario> {
-    Scenario::load(path).with_context(|| format!("invalid scenario {}", path.display()))
-}
-
 pub fn run_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
-    let scenario = load(&args.scenario)?;
+    let scenario = crate::cli::load_scenario(&args.scenario)?;
     let n = scenario.world.sensors.len();
     let sensor = *scenario.world.sensors.get(args.sensor).ok_or_else(|| {
         anyhow::anyhow!(
@@ -139,7 +134,7 @@ pub fn run_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
 }
 
 pub fn run_place(args: PlaceArgs) -> anyhow::Result<ExitCode> {
-    let scenario = load(&args.scenario)?;
+    let scenario = crate::cli::load_scenario(&args.scenario)?;
     let mut planner = LocalPlanner::new(args.backend.open()?);
     let report = place(&scenario, &mut planner, args.rounds as usize)?;
     if let Some(out) = &args.out {

@@ -4,7 +4,6 @@
 use super::BackendArg;
 use anyhow::Context;
 use marcopolo::service::{serve, snapshot_of, Limits, ServiceConfig};
-use marcopolo::world::Scenario;
 use prost::Message;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -101,8 +100,7 @@ pub fn run_serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
 }
 
 pub fn run_snapshot(args: SnapshotArgs) -> anyhow::Result<ExitCode> {
-    let scenario = Scenario::load(&args.scenario)
-        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    let scenario = crate::cli::load_scenario(&args.scenario)?;
     let snapshot = snapshot_of(&scenario, &scenario.world, 0.0);
     std::fs::write(&args.out, snapshot.encode_to_vec())
         .with_context(|| format!("cannot write {}", args.out.display()))?;

@@ -5,7 +5,6 @@ use anyhow::Context;
 use marcopolo::game::{Game, Summary};
 use marcopolo::plan::{LocalPlanner, Planner};
 use marcopolo::render::{render_file, FieldOverlay};
-use marcopolo::world::Scenario;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -44,8 +43,7 @@ pub struct SimArgs {
 }
 
 pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
-    let scenario = Scenario::load(&args.scenario)
-        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    let scenario = crate::cli::load_scenario(&args.scenario)?;
     if let Some(path) = &args.render {
         marcopolo::render::check_extension(path)?;
     }

@@ -175,13 +175,7 @@ pub fn scenario_from_snapshot(
 /// Not before what the snapshot already knows: feasibility (a sensor's
 /// travel time against the target's) counts from `time`.
 fn check_time(time: f64, scenario: &Scenario) -> Result<(), SnapshotError> {
-    let last = scenario
-        .world
-        .tracks
-        .iter()
-        .filter_map(|track| track.detections.last().map(|d| (track.target, d.t)))
-        .max_by(|a, b| a.1.total_cmp(&b.1));
-    match last {
+    match last_detection(&scenario.world) {
         Some((target, at)) if time < at => Err(invalid(
             "time",
             format!(
@@ -392,12 +386,13 @@ fn investigation_file(inv: &proto::Investigation) -> InvestigationFile {
 }
 
 /// The latest detection time of `world`'s tracks (`None` without one).
-fn last_detection(world: &World) -> Option<f64> {
+/// The target and time of the world's latest detection, if any.
+fn last_detection(world: &World) -> Option<(u64, f64)> {
     world
         .tracks
         .iter()
-        .filter_map(|t| t.detections.last().map(|d| d.t))
-        .max_by(f64::total_cmp)
+        .filter_map(|track| track.detections.last().map(|d| (track.target, d.t)))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
 }
 
 fn to_point(p: glam::Vec2) -> proto::Point {
@@ -418,7 +413,7 @@ fn to_polygon(p: &crate::world::Polygon) -> proto::Polygon {
 /// service refuses a snapshot whose time comes earlier). So `0.0` means "as
 /// of the tracks".
 pub fn snapshot_of(scenario: &Scenario, world: &World, time: f64) -> proto::WorldSnapshot {
-    let time = last_detection(world).map_or(time, |last| time.max(last));
+    let time = last_detection(world).map_or(time, |(_, last)| time.max(last));
     let w = &scenario.plan.reward;
     let (pursuit, investigation) = (scenario.plan.pursuit, scenario.plan.investigation);
     proto::WorldSnapshot {

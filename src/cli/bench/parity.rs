@@ -8,12 +8,10 @@
 //! over the tolerance; it is not a benchmark of speed (both times are printed
 //! only to show what ran).
 
-use anyhow::Context;
 use marcopolo::fields::cpu::CpuBackend;
 use marcopolo::fields::gpu::{GpuBackend, GpuOptions};
 use marcopolo::fields::{FieldBackend, FieldProblem, FieldSet};
 use marcopolo::grid::CellGrid;
-use marcopolo::world::Scenario;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -91,8 +89,7 @@ pub fn run(args: ParityArgs) -> anyhow::Result<ExitCode> {
     if !(args.tolerance.is_finite() && args.tolerance >= 0.0) {
         anyhow::bail!("--tolerance: {} is not a difference >= 0", args.tolerance);
     }
-    let scenario = Scenario::load(&args.scenario)
-        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    let scenario = crate::cli::load_scenario(&args.scenario)?;
     let grid = CellGrid::new(&scenario);
     let problem = FieldProblem::new(&scenario, &grid);
     let started = Instant::now();
