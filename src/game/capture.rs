@@ -4,9 +4,16 @@
 //! (`"observed"`). The capture is the target's own pursuer's when it is
 //! within reach, otherwise the lowest id's within reach.
 //!
+//! Without target ids (`[sensing] association = "gated_nearest"`) the team
+//! cannot tell whose pursuer a UGV is: a UGV pursuing any track is preferred,
+//! its capture counts as a pursuer's and ends that pursuit, and
+//! `"observed"` lets only pursuers capture (a pursuit is only ever launched
+//! on a track known from k distinct sensors).
+//!
 //! This decides who captures; the loop books it (modes, tasks, records).
 
 use super::deploy::Deployments;
+use super::sensor::Task;
 use super::targets::TargetAgent;
 use super::team::{SensorAgent, Team};
 use crate::world::{CaptureRule, Observation, Scenario};
@@ -17,8 +24,11 @@ pub(super) struct Capture {
     pub(super) index: usize,
     /// The capturing sensor.
     pub(super) sensor: usize,
-    /// Whether it was the target's own pursuer.
+    /// Whether it was the target's own pursuer (without ids: a pursuer).
     pub(super) by_pursuer: bool,
+    /// The track whose tasks the capture ends: the target's own with ids,
+    /// the capturing pursuer's without.
+    pub(super) track: Option<u64>,
 }
 
 /// The captures the current positions make.
@@ -31,6 +41,9 @@ pub(super) fn captures(
     let radius = scenario.plan.pursuit.capture_radius;
     let rule = scenario.plan.pursuit.capture;
     let k = scenario.coverage.k;
+    if !team.sensing.knows_ids() {
+        return captures_without_ids(scenario, targets, team);
+    }
     let mut out = Vec::new();
     for (index, target) in targets.iter().enumerate() {
         if !target.is_moving() || target.captured_by.is_some() {
@@ -57,6 +70,45 @@ pub(super) fn captures(
                 index,
                 sensor,
                 by_pursuer: pursuer.is_some(),
+                track: Some(id),
+            });
+        }
+    }
+    out
+}
+
+/// Captures when the team has no target ids.
+fn captures_without_ids(scenario: &Scenario, targets: &[TargetAgent], team: &Team) -> Vec<Capture> {
+    let radius = scenario.plan.pursuit.capture_radius;
+    let only_pursuers = scenario.plan.pursuit.capture == CaptureRule::Observed;
+    let pursued = |s: &SensorAgent| match s.task {
+        Task::Pursue { target } => Some(target),
+        _ => None,
+    };
+    let mut out = Vec::new();
+    for (index, target) in targets.iter().enumerate() {
+        if !target.is_moving() || target.captured_by.is_some() {
+            continue;
+        }
+        let p = target.run.state.position;
+        let can_capture = |s: &SensorAgent| {
+            s.automaton.kind.can_capture() && s.run.state.position.distance(p) <= radius
+        };
+        let pursuer = team
+            .agents
+            .iter()
+            .position(|s| can_capture(s) && pursued(s).is_some());
+        let capturer = match pursuer {
+            Some(j) => Some(j),
+            None if only_pursuers => None,
+            None => team.agents.iter().position(can_capture),
+        };
+        if let Some(sensor) = capturer {
+            out.push(Capture {
+                index,
+                sensor,
+                by_pursuer: pursuer.is_some(),
+                track: pursuer.and_then(|j| pursued(&team.agents[j])),
             });
         }
     }

@@ -12,13 +12,17 @@ use super::team::Team;
 use super::trace::Record;
 use crate::plan::task::{Assignment, TaskKind};
 use crate::world::Scenario;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
-/// Who is on which target.
+/// Who is on which track (a track's id is its target's when ids are
+/// known).
 #[derive(Default)]
 pub(super) struct Deployments {
     investigator: BTreeMap<u64, usize>,
     pursuer: BTreeMap<u64, usize>,
+    /// Tracks whose pursuer captured a target, when ids are unknown: the
+    /// team takes the track's target for caught.
+    caught: BTreeSet<u64>,
 }
 
 impl Deployments {
@@ -33,13 +37,15 @@ impl Deployments {
     }
 
     /// Ends the tasks whose target has left the game or whose time ran out.
+    /// Without ids the team cannot see a target leave: only time ends them.
     pub(super) fn expire(&mut self, team: &mut Team, targets: &[TargetAgent], now: f64) {
+        let knows_ids = team.sensing.knows_ids();
         for j in 0..team.agents.len() {
             let target = match team.agents[j].task {
                 Task::Idle => continue,
                 Task::Investigate { target } | Task::Pursue { target } => target,
             };
-            let gone = targets.iter().any(|t| t.id == target && t.is_gone());
+            let gone = knows_ids && targets.iter().any(|t| t.id == target && t.is_gone());
             if gone || now > team.agents[j].task_until {
                 team.set_idle(j);
                 self.investigator.retain(|_, s| *s != j);
@@ -50,6 +56,9 @@ impl Deployments {
 
     /// Ends every task on `target` (it was captured or escaped).
     pub(super) fn release(&mut self, team: &mut Team, target: u64) {
+        if !team.sensing.knows_ids() {
+            self.caught.insert(target);
+        }
         for j in [
             self.investigator.remove(&target),
             self.pursuer.remove(&target),
@@ -71,9 +80,14 @@ impl Deployments {
         target: u64,
         k: u32,
     ) -> Option<Vec<bool>> {
-        let in_play = targets
-            .iter()
-            .any(|t| t.id == target && t.is_moving() && t.captured_by.is_none());
+        let knows_ids = team.sensing.knows_ids();
+        let in_play = if knows_ids {
+            targets
+                .iter()
+                .any(|t| t.id == target && t.is_moving() && t.captured_by.is_none())
+        } else {
+            !self.caught.contains(&target)
+        };
         let track = team.known.get(&target)?;
         if !in_play || track.line().is_none() {
             return None;
@@ -89,11 +103,12 @@ impl Deployments {
             TaskKind::Investigate if !pursued && !self.investigator.contains_key(&target) => {
                 // A sensor holding an undelivered detection of this target
                 // detected it too, even if the team does not know yet: it
-                // may not investigate it.
+                // may not investigate it. (Without ids nobody can tell.)
+                let holds = |(source, _): &(Option<u64>, _)| knows_ids && *source == Some(target);
                 Some(
                     team.agents
                         .iter()
-                        .map(|s| s.task != Task::Idle || s.outbox.iter().any(|(t, _)| *t == target))
+                        .map(|s| s.task != Task::Idle || s.outbox.iter().any(holds))
                         .collect(),
                 )
             }

@@ -18,7 +18,8 @@
 //!
 //! Each part steps its own state and returns what happened: `targets.rs`
 //! (drawing and moving targets), `team.rs` (the sensors and the shared track
-//! database), `deploy.rs` (who is on which target), `capture.rs` (who
+//! database), `sensing.rs` (missed detections, false alarms, how detections
+//! are filed into tracks, and the books that score it), `deploy.rs` (who is on which target), `capture.rs` (who
 //! captures); `run.rs` is the loop that applies it all in SPEC §7's order and
 //! writes the trace (`trace.rs`); `state.rs` is the game seen from outside.
 //!
@@ -37,6 +38,7 @@
 mod capture;
 mod deploy;
 mod run;
+pub mod sensing;
 pub mod sensor;
 mod state;
 pub mod target;
@@ -48,4 +50,4 @@ pub mod trace;
 
 pub use run::{Game, GameError};
 pub use state::{FinalState, SensorView, TargetView};
-pub use trace::{Record, Summary};
+pub use trace::{Record, SensingStats, Summary};

@@ -23,7 +23,7 @@ use crate::world::{Observation, Scenario, SensorStrategy};
 use glam::Vec2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 
 /// Why a game could not run.
@@ -288,6 +288,9 @@ impl<'a> Game<'a> {
         summary.targets_detected = per_target.len() as u32;
         summary.targets_partially_observed = reached(Observation::Partial);
         summary.targets_fully_observed = reached(Observation::Full);
+        if !self.team.sensing.is_perfect() {
+            summary.sensing = Some(self.team.sensing.stats());
+        }
     }
 
     /// One step of Figure 3 (SPEC §7): targets, then sensors (map refresh,
@@ -312,7 +315,7 @@ impl<'a> Game<'a> {
             .expire(&mut self.team, &self.targets, self.t);
         self.move_sensors(dt)?;
         self.detect()?;
-        let delivered = self.team.communicate(self.scenario);
+        let delivered = self.deliver()?;
         self.capture()?;
         if self.scenario.game.strategy == SensorStrategy::Reward {
             for target in delivered {
@@ -351,7 +354,10 @@ impl<'a> Game<'a> {
                     t: self.t,
                     target: id,
                 })?;
-                self.deployments.release(&mut self.team, id);
+                // Only a team that knows ids can tell its target left.
+                if self.team.sensing.knows_ids() {
+                    self.deployments.release(&mut self.team, id);
+                }
                 Ok(())
             }
             _ => Ok(()),
@@ -482,19 +488,31 @@ impl<'a> Game<'a> {
             .team
             .detect(self.scenario, &self.targets, self.t, &mut self.rng);
         let k = self.scenario.coverage.k;
+        let knows_ids = self.team.sensing.knows_ids();
         for s in sightings {
+            let Some(target) = s.target else {
+                self.emit(&Record::FalseAlarm {
+                    t: self.t,
+                    sensor: s.sensor,
+                    position: s.position.to_array(),
+                })?;
+                continue;
+            };
             self.summary.detections += 1;
             // SPEC §6: an investigation succeeds when the investigating
             // sensor itself makes the k-th distinct detection in time (tasks
-            // past their timeout were ended before this).
-            if self.deployments.investigator(s.target) == Some(s.sensor) && s.distinct == k as usize
+            // past their timeout were ended before this). Without ids, that
+            // is known only on delivery (`deliver`).
+            if knows_ids
+                && self.deployments.investigator(target) == Some(s.sensor)
+                && s.distinct == k as usize
             {
                 self.summary.investigations_succeeded += 1;
             }
             self.emit(&Record::Detection {
                 t: self.t,
                 sensor: s.sensor,
-                target: s.target,
+                target,
                 position: s.position.to_array(),
                 distinct: s.distinct,
                 observation: Observation::of(s.distinct, k),
@@ -523,9 +541,40 @@ impl<'a> Game<'a> {
                 time_to_capture,
                 by_pursuer: c.by_pursuer,
             })?;
-            self.deployments.release(&mut self.team, id);
+            if let Some(track) = c.track {
+                self.deployments.release(&mut self.team, track);
+            }
         }
         Ok(())
+    }
+
+    /// Communication: detections delivered and filed into tracks, their
+    /// records with imperfect sensors, and (without ids) investigations that
+    /// succeed by a delivery. Returns the tracks that changed.
+    fn deliver(&mut self) -> Result<BTreeSet<u64>, GameError> {
+        let (changed, deliveries) = self.team.communicate(self.scenario);
+        if self.team.sensing.is_perfect() {
+            return Ok(changed);
+        }
+        let k = self.scenario.coverage.k as usize;
+        for d in deliveries {
+            let track = d.filed.track;
+            if !self.team.sensing.knows_ids()
+                && self.deployments.investigator(track) == Some(d.sensor)
+                && self.team.known[&track].distinct_sensors() == k
+            {
+                self.summary.investigations_succeeded += 1;
+            }
+            self.emit(&Record::Associate {
+                t: self.t,
+                sensor: d.sensor,
+                detected_at: d.detected_at,
+                track,
+                started: d.filed.started,
+                source: d.source,
+            })?;
+        }
+        Ok(changed)
     }
 
     /// Deploys a sensor for `target` if its track now needs a task nobody
@@ -545,6 +594,9 @@ impl<'a> Game<'a> {
             TaskKind::Pursue => self.summary.pursuits += 1,
             TaskKind::Investigate => self.summary.investigations += 1,
         }
+        self.team
+            .sensing
+            .count_deployment(target, a.kind == TaskKind::Pursue);
         let record = self
             .deployments
             .book(&mut self.team, self.scenario, target, &a, self.t);

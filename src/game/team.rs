@@ -6,6 +6,7 @@
 //!
 //! Nothing here plans: routes and deployments come from the game's planner.
 
+use super::sensing::{Filed, Sensing};
 use super::sensor::{SensorAutomaton, SensorInput, SensorMode, SensorState, Task};
 use super::targets::TargetAgent;
 use crate::grid::CellGrid;
@@ -34,8 +35,9 @@ pub(super) struct SensorAgent {
     pub(super) task: Task,
     /// When the task times out, s (infinite when idle).
     pub(super) task_until: f64,
-    /// Detections not yet delivered over G_c.
-    pub(super) outbox: Vec<(u64, Detection)>,
+    /// Detections not yet delivered over G_c, with their true source
+    /// (`None`: a false alarm), which only the books read.
+    pub(super) outbox: Vec<(Option<u64>, Detection)>,
 }
 
 impl SensorAgent {
@@ -48,25 +50,41 @@ impl SensorAgent {
     }
 }
 
-/// A first-entry detection made this step.
+/// A detection made this step: a first-entry detection of a target, or a
+/// false alarm (`target` is `None`).
 pub(super) struct Sighting {
     pub(super) sensor: usize,
-    pub(super) target: u64,
+    pub(super) target: Option<u64>,
     /// The measured position (truth plus noise σ_z).
     pub(super) position: Vec2,
-    /// Distinct sensors that have now detected the target.
+    /// Distinct sensors that have now detected the target (0 for a false
+    /// alarm).
     pub(super) distinct: usize,
+}
+
+/// A detection delivered to the team's database this step.
+pub(super) struct Delivery {
+    pub(super) sensor: usize,
+    /// When it was made, s.
+    pub(super) detected_at: f64,
+    /// Its true source (`None`: a false alarm), for the books.
+    pub(super) source: Option<u64>,
+    /// Where it was filed.
+    pub(super) filed: Filed,
 }
 
 /// The sensors and the team's knowledge.
 pub(super) struct Team {
     pub(super) agents: Vec<SensorAgent>,
-    /// The team's shared track database, by target id.
+    /// The team's shared track database, by track id (the target's id
+    /// when ids are known).
     pub(super) known: BTreeMap<u64, Track>,
     /// Bumped whenever `known` changes (part of the field cache's stamp).
     knowledge_version: u64,
     /// (sensor, target) pairs that have detected.
     pub(super) detected: BTreeSet<(usize, u64)>,
+    /// The sensor model and its books.
+    pub(super) sensing: Sensing,
 }
 
 impl Team {
@@ -101,6 +119,7 @@ impl Team {
             known: BTreeMap::new(),
             knowledge_version: 0,
             detected: BTreeSet::new(),
+            sensing: Sensing::new(scenario),
         }
     }
 
@@ -164,17 +183,26 @@ impl Team {
         (!free.is_empty()).then(|| grid.shape.centre_of(free[rng.random_range(0..free.len())]))
     }
 
-    /// Terminal homing: a pursuer that senses its target heads straight for it.
+    /// Terminal homing: a pursuer that senses its target heads straight for
+    /// it. Without ids it cannot tell its target from another, so it heads
+    /// for the nearest target it senses.
     pub(super) fn home_in(&mut self, j: usize, targets: &[TargetAgent]) {
+        let knows_ids = self.sensing.knows_ids();
         let sensor = &mut self.agents[j];
         let Task::Pursue { target } = sensor.task else {
             return;
         };
         let here = sensor.run.state.position;
-        let seen = targets.iter().find(|t| {
-            t.id == target && t.is_moving() && t.run.state.position.distance(here) <= sensor.radius
+        let sensed = targets.iter().filter(|t| {
+            t.is_moving()
+                && (!knows_ids || t.id == target)
+                && t.run.state.position.distance(here) <= sensor.radius
         });
-        if let Some(t) = seen {
+        let nearest = sensed.min_by(|a, b| {
+            let d = |t: &TargetAgent| t.run.state.position.distance(here);
+            d(a).total_cmp(&d(b))
+        });
+        if let Some(t) = nearest {
             sensor.route = VecDeque::from([t.run.state.position]);
         }
     }
@@ -272,8 +300,10 @@ impl Team {
         })
     }
 
-    /// First-entry detections along the sensing graph G_s, with noise σ_z:
-    /// each lands in its sensor's outbox and is returned.
+    /// Detections along the sensing graph G_s, with noise σ_z: first-entry
+    /// detections (each entry detected with probability `p_detect`), then
+    /// each sensor's false alarms. Each lands in its sensor's outbox and is
+    /// returned.
     pub(super) fn detect(
         &mut self,
         scenario: &Scenario,
@@ -293,22 +323,42 @@ impl Team {
         for j in 0..self.agents.len() {
             for &seen in &network.sensing.out[j] {
                 let (id, truth) = active[seen];
-                if !self.detected.insert((j, id)) {
+                if self.detected.contains(&(j, id)) || !self.sensing.detects(j, id, rng) {
                     continue;
                 }
+                self.detected.insert((j, id));
                 let measured = truth + Vec2::new(noise.sample(rng), noise.sample(rng));
                 let detection = Detection {
                     t,
                     position: measured,
                     sensor: j,
                 };
-                self.agents[j].outbox.push((id, detection));
+                self.agents[j].outbox.push((Some(id), detection));
                 let distinct = self.detected.iter().filter(|(_, tid)| *tid == id).count();
                 sightings.push(Sighting {
                     sensor: j,
-                    target: id,
+                    target: Some(id),
                     position: measured,
                     distinct,
+                });
+            }
+        }
+        self.sensing.end_step();
+        for j in 0..self.agents.len() {
+            let (centre, radius) = (self.agents[j].run.state.position, self.agents[j].radius);
+            for truth in self.sensing.false_alarms(centre, radius, rng) {
+                let measured = truth + Vec2::new(noise.sample(rng), noise.sample(rng));
+                let detection = Detection {
+                    t,
+                    position: measured,
+                    sensor: j,
+                };
+                self.agents[j].outbox.push((None, detection));
+                sightings.push(Sighting {
+                    sensor: j,
+                    target: None,
+                    position: measured,
+                    distinct: 0,
                 });
             }
         }
@@ -316,12 +366,14 @@ impl Team {
     }
 
     /// Event-triggered communication over G_c: a sensor with a neighbour (or
-    /// alone in the team) delivers its detections. Returns the targets whose
-    /// shared track changed.
-    pub(super) fn communicate(&mut self, scenario: &Scenario) -> BTreeSet<u64> {
+    /// alone in the team) delivers its detections, each filed into a track
+    /// by the sensor model. Returns the tracks that changed and the
+    /// deliveries.
+    pub(super) fn communicate(&mut self, scenario: &Scenario) -> (BTreeSet<u64>, Vec<Delivery>) {
         let mut changed = BTreeSet::new();
+        let mut deliveries = Vec::new();
         if self.agents.iter().all(|s| s.outbox.is_empty()) {
-            return changed;
+            return (changed, deliveries);
         }
         let network = self.network(scenario, &[]);
         for j in 0..self.agents.len() {
@@ -329,19 +381,20 @@ impl Team {
             if !connected || self.agents[j].outbox.is_empty() {
                 continue;
             }
-            for (target, detection) in std::mem::take(&mut self.agents[j].outbox) {
-                let track = self.known.entry(target).or_insert_with(|| Track {
-                    target,
-                    detections: Vec::new(),
+            for (source, detection) in std::mem::take(&mut self.agents[j].outbox) {
+                let filed = self.sensing.file(&mut self.known, source, detection);
+                changed.insert(filed.track);
+                deliveries.push(Delivery {
+                    sensor: j,
+                    detected_at: detection.t,
+                    source,
+                    filed,
                 });
-                let at = track.detections.partition_point(|d| d.t <= detection.t);
-                track.detections.insert(at, detection);
-                changed.insert(target);
             }
         }
         if !changed.is_empty() {
             self.knowledge_version += 1;
         }
-        changed
+        (changed, deliveries)
     }
 }

@@ -2,7 +2,7 @@
 //!
 //! A trace starts with a `header` record describing the world, then one
 //! record per event (`enter`, `detection`, `mode`, `deploy`, `capture`,
-//! `escape`), periodic `state` and `coverage` records, and ends with the
+//! `escape`; with imperfect sensors also `false_alarm` and `associate`), periodic `state` and `coverage` records, and ends with the
 //! `summary`. Every record is one JSON object with a `type` field and a time
 //! `t` (s), so a viewer or a notebook can read it line by line.
 
@@ -105,6 +105,32 @@ pub enum Record {
         /// What that count makes of the target ([`Observation::of`]): the
         /// replay draws the C-targets of `partial` ones.
         observation: Observation,
+    },
+    /// A false detection (imperfect sensors only): nothing was there.
+    FalseAlarm {
+        /// Game time, s.
+        t: f64,
+        /// The sensor that raised it.
+        sensor: usize,
+        /// Reported position.
+        position: [f32; 2],
+    },
+    /// A detection delivered to the team's database and filed into a track
+    /// (imperfect sensors only).
+    Associate {
+        /// Game time of the delivery, s.
+        t: f64,
+        /// The detecting sensor.
+        sensor: usize,
+        /// Time of the detection, s.
+        detected_at: f64,
+        /// The track it was filed into.
+        track: u64,
+        /// Whether it started that track.
+        started: bool,
+        /// The target it really came from (null: a false alarm); for
+        /// scoring, never read by the game.
+        source: Option<u64>,
     },
     /// A mode switch of a sensor or target.
     Mode {
@@ -241,6 +267,37 @@ pub struct Summary {
     pub mean_p_track_k: f64,
     /// Mean area coverage over map refreshes.
     pub mean_area_coverage: f64,
+    /// Imperfect sensors' books: present only when `[sensing]` is not the
+    /// default (perfect detection, no false alarms, known ids).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensing: Option<SensingStats>,
+}
+
+/// What imperfect sensors did to a run (`[sensing]`), scored with the
+/// truth the team never sees. A track is *false* when more than half its
+/// detections are false alarms; otherwise it belongs to the target most of
+/// its detections came from.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct SensingStats {
+    /// Entries of a target into a disc that had not yet detected it, each a
+    /// chance to detect (counted only when `p_detect` < 1).
+    pub entries: u32,
+    /// Of those, entries not detected.
+    pub missed_entries: u32,
+    /// False detections raised.
+    pub false_alarms: u32,
+    /// Tracks the team started.
+    pub tracks_started: u32,
+    /// Of those, false tracks (at the end of the run).
+    pub false_tracks: u32,
+    /// Investigations launched on a track false at that moment.
+    pub investigations_of_false_tracks: u32,
+    /// Pursuits launched on a track false at that moment.
+    pub pursuits_of_false_tracks: u32,
+    /// Detections in a track that is not their source's (a real detection
+    /// in another target's or a false track, a false alarm in a real one),
+    /// at the end of the run.
+    pub misassociated_detections: u32,
 }
 
 impl Record {

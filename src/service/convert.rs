@@ -238,6 +238,7 @@ fn scenario_file(
         },
         game: Default::default(),
         noise: Default::default(),
+        sensing: Default::default(),
     })
 }
 

@@ -6,6 +6,7 @@
 //! service's snapshot conversion) validate. Grids and fields are built from it
 //! elsewhere (`grid`, `fields`).
 
+pub mod association;
 mod entry;
 mod error;
 mod game_params;
@@ -13,6 +14,7 @@ pub mod heading;
 mod plan_params;
 mod polygon;
 mod scenario;
+mod sensing;
 mod sensor;
 pub mod synthetic;
 mod track;
@@ -30,7 +32,9 @@ pub use scenario::{
     DEFAULT_MAX_MEMORY_MIB, MAX_COORDINATE,
 };
 // The file format's structs, for the service's snapshot conversion.
+pub use association::{Association, AssociationGate};
 pub(crate) use scenario::{file as scenario_file, grid_cells};
+pub use sensing::{AssociationMode, SensingParams, MAX_FALSE_ALARM_RATE};
 pub use sensor::{KindSpec, Sensor, SensorKind};
 pub use track::{Detection, Observation, Track, TrackLine};
 

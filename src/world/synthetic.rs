@@ -43,6 +43,7 @@ pub fn square_world(cells: usize, sensors: usize, n_theta: u32, n_rho: u32, seed
         targets: TargetParams::default(),
         game: GameParams::default(),
         noise: NoiseParams::default(),
+        sensing: Default::default(),
     }
 }
 

@@ -8,6 +8,7 @@
 
 pub(crate) use super::super::game_params::{GameFile, NoiseFile, TargetsFile};
 pub(crate) use super::super::plan_params::{InvestigationFile, PursuitFile, RewardFile};
+pub(crate) use super::super::sensing::SensingFile;
 use super::super::sensor::SensorKind;
 use super::budget::DEFAULT_MAX_MEMORY_MIB;
 use serde::Deserialize;
@@ -39,6 +40,8 @@ pub(crate) struct ScenarioFile {
     pub(crate) game: GameFile,
     #[serde(default)]
     pub(crate) noise: NoiseFile,
+    #[serde(default)]
+    pub(crate) sensing: SensingFile,
 }
 
 /// `[area]`, `[[obstacles]]`, `[[comm_zones]]`: vertices `[x, y]` in the

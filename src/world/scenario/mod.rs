@@ -28,7 +28,7 @@ use super::sensor::Sensor;
 use super::track::{Detection, Track};
 use super::validate::{finite, point, positive};
 use super::World;
-use super::{GameParams, NoiseParams, TargetParams};
+use super::{GameParams, NoiseParams, SensingParams, TargetParams};
 use file::{PolygonFile, ScenarioFile, SensorFile, TrackFile};
 use std::path::Path;
 
@@ -58,6 +58,9 @@ pub struct Scenario {
     pub game: GameParams,
     /// Noise levels (`[noise]`).
     pub noise: NoiseParams,
+    /// The sensor model: detection probability, false alarms, association
+    /// (`[sensing]`).
+    pub sensing: SensingParams,
 }
 
 impl Scenario {
@@ -100,6 +103,7 @@ impl ScenarioFile {
         let plan = plan_params::validate(&self.reward, &self.pursuit, &self.investigation)?;
         let (mut targets, game, noise) =
             game_params::validate(&self.targets, &self.game, &self.noise)?;
+        let sensing = self.sensing.validate()?;
         targets.entry = entry(&world, targets.count)?;
         budget::check_grid_budget(&world, &grid, self.grid.cell)?;
         budget::check_line_budget(&coverage, world.sensors.len(), &grid)?;
@@ -111,6 +115,7 @@ impl ScenarioFile {
             targets,
             game,
             noise,
+            sensing,
         })
     }
 
