@@ -10,7 +10,9 @@ mod runner;
 
 pub use report::run_report;
 
-pub(super) use metrics::{estimate, Metric, METRICS, NOTE_INTERVALS, NOTE_MEANS, NOTE_SHARES};
+pub(super) use metrics::{
+    estimate, Metric, METRICS, NOTE_INTERVALS, NOTE_MEANS, NOTE_SHARES, SENSING_METRICS,
+};
 pub(super) use runner::run_games;
 
 use super::BackendArg;

@@ -470,7 +470,7 @@ fn to_sensor(s: &Sensor) -> proto::Sensor {
     }
 }
 
-fn to_track(t: &Track) -> proto::Track {
+pub(super) fn to_track(t: &Track) -> proto::Track {
     proto::Track {
         target: t.target,
         detections: t

@@ -7,11 +7,13 @@
 //! implements the service; [`serve`] runs it with health, reflection and
 //! graceful shutdown.
 
+mod associate;
 mod convert;
 mod linger;
 mod remote;
 mod server;
 
+pub use associate::MAX_ASSOCIATION_DETECTIONS;
 pub use convert::{scenario_from_snapshot, snapshot_of, Limits, SnapshotError};
 pub use remote::RemotePlanner;
 pub use server::{FieldServer, ServiceConfig};

@@ -147,6 +147,25 @@ impl FieldServer {
         method: &'static str,
         work: impl FnOnce(&mut dyn FieldBackend, &Cancel) -> Result<T, ServiceError> + Send + 'static,
     ) -> Result<T, Status> {
+        self.run_on(method, self.shared.clone(), work).await
+    }
+
+    /// [`FieldServer::run`] for work that evaluates no field: it never
+    /// waits for a shared GPU, and gets a (stateless) CPU backend.
+    async fn run_without_fields<T: Send + 'static>(
+        &self,
+        method: &'static str,
+        work: impl FnOnce() -> Result<T, ServiceError> + Send + 'static,
+    ) -> Result<T, Status> {
+        self.run_on(method, None, move |_, _| work()).await
+    }
+
+    async fn run_on<T: Send + 'static>(
+        &self,
+        method: &'static str,
+        shared: Option<Arc<Mutex<Box<dyn FieldBackend + Send>>>>,
+        work: impl FnOnce(&mut dyn FieldBackend, &Cancel) -> Result<T, ServiceError> + Send + 'static,
+    ) -> Result<T, Status> {
         let id = self.next_id.fetch_add(1, Ordering::Relaxed);
         let started = std::time::Instant::now();
         let permit = self
@@ -157,7 +176,6 @@ impl FieldServer {
             .map_err(|_| Status::unavailable("shutting down"))?;
         let cancel = Cancel::new();
         let _cancel_on_drop = CancelOnDrop(cancel.clone());
-        let shared = self.shared.clone();
         let result = tokio::task::spawn_blocking(move || {
             let _permit = permit;
             let result = match shared {
@@ -307,6 +325,19 @@ impl FieldService for FieldServer {
         let reply = self
             .run("Deploy", move |backend, cancel| {
                 deploy(&req, &snap, &limits, backend, cancel)
+            })
+            .await?;
+        Ok(Response::new(reply))
+    }
+
+    async fn associate(
+        &self,
+        request: Request<proto::AssociateRequest>,
+    ) -> Result<Response<proto::AssociateResponse>, Status> {
+        let req = request.into_inner();
+        let reply = self
+            .run_without_fields("Associate", move || {
+                super::associate::associate(&req).map_err(ServiceError::Snapshot)
             })
             .await?;
         Ok(Response::new(reply))

@@ -147,6 +147,76 @@ pub(crate) const METRICS: &[Metric] = &[
     },
 ];
 
+/// The books of imperfect sensors (`[sensing]`): a run of perfect sensors
+/// has none, and tables show these only where some run has them.
+pub(crate) const SENSING_METRICS: &[Metric] = &[
+    Metric {
+        key: "false_alarms",
+        name: "false alarms",
+        share: false,
+        decimals: 2,
+        value: |s| s.sensing.as_ref().map(|b| b.false_alarms as f64),
+    },
+    Metric {
+        key: "false_tracks",
+        name: "false tracks",
+        share: false,
+        decimals: 2,
+        value: |s| s.sensing.as_ref().map(|b| b.false_tracks as f64),
+    },
+    Metric {
+        key: "investigations_of_false_tracks",
+        name: "investigations of false tracks",
+        share: false,
+        decimals: 2,
+        value: |s| {
+            s.sensing
+                .as_ref()
+                .map(|b| b.investigations_of_false_tracks as f64)
+        },
+    },
+    Metric {
+        key: "pursuits_of_false_tracks",
+        name: "pursuits of false tracks",
+        share: false,
+        decimals: 2,
+        value: |s| {
+            s.sensing
+                .as_ref()
+                .map(|b| b.pursuits_of_false_tracks as f64)
+        },
+    },
+    Metric {
+        key: "false_pursuit_share",
+        name: "false pursuit share",
+        share: true,
+        decimals: 3,
+        value: |s| {
+            let books = s.sensing.as_ref()?;
+            share(books.pursuits_of_false_tracks, s.pursuits)
+        },
+    },
+    Metric {
+        key: "misassociated_detections",
+        name: "misassociated detections",
+        share: false,
+        decimals: 2,
+        value: |s| {
+            s.sensing
+                .as_ref()
+                .map(|b| b.misassociated_detections as f64)
+        },
+    },
+];
+
+/// The metrics a table of `runs` shows: [`METRICS`], and
+/// [`SENSING_METRICS`] where some run has sensing books.
+pub(crate) fn metrics_for(runs: &[Summary]) -> Vec<&'static Metric> {
+    let books = runs.iter().any(|s| s.sensing.is_some());
+    let sensing = if books { SENSING_METRICS } else { &[] };
+    METRICS.iter().chain(sensing).collect()
+}
+
 /// The estimate of a metric's present values, `None` when no run has one.
 pub(crate) fn estimate(values: &[Option<f64>], what: &str) -> anyhow::Result<Option<Estimate>> {
     Estimate::of_present(values).with_context(|| what.to_string())
@@ -155,6 +225,6 @@ pub(crate) fn estimate(values: &[Option<f64>], what: &str) -> anyhow::Result<Opt
 /// What the tables of `report` and `compare` say about how they count.
 pub(crate) const NOTE_INTERVALS: &str = "Intervals: 95% of the mean, Student's t with n - 1 degrees of freedom over per-run values; n = 1 has none.";
 /// See [`NOTE_INTERVALS`].
-pub(crate) const NOTE_SHARES: &str = "Shares are of the targets that entered (investigation success: of the investigations launched); a run with none gives no value.";
+pub(crate) const NOTE_SHARES: &str = "Shares are of the targets that entered (investigation success: of the investigations launched; false pursuit share: of the pursuits launched); a run with none gives no value.";
 /// See [`NOTE_INTERVALS`].
 pub(crate) const NOTE_MEANS: &str = "Time to capture and distance per sensor: the mean over runs of each run's mean (its captures, its sensors), not pooled; a run without captures gives no time.";

@@ -1,7 +1,9 @@
 //! `marcopolo report`: statistics and a figure over batch outputs, refusing
 //! inputs that mix scenarios or repeat a seed unless told `--allow-mixed`.
 
-use super::metrics::{estimate, share, Metric, METRICS, NOTE_INTERVALS, NOTE_MEANS, NOTE_SHARES};
+use super::metrics::{
+    estimate, metrics_for, share, Metric, NOTE_INTERVALS, NOTE_MEANS, NOTE_SHARES,
+};
 use super::output::{self, Stamp};
 use super::ReportArgs;
 use anyhow::bail;
@@ -110,8 +112,8 @@ pub fn run_report(args: ReportArgs) -> anyhow::Result<ExitCode> {
         marcopolo::render::check_extension(path)?;
     }
     let runs = read_summaries(&args.files, args.allow_mixed)?;
-    let rows: Vec<(&Metric, Option<Estimate>)> = METRICS
-        .iter()
+    let rows: Vec<(&Metric, Option<Estimate>)> = metrics_for(&runs)
+        .into_iter()
         .map(|m| {
             let values: Vec<Option<f64>> = runs.iter().map(m.value).collect();
             Ok((m, estimate(&values, m.name)?))

@@ -3,7 +3,9 @@
 //! Markdown tables or as one JSON object.
 
 use super::variants::{json_value, label, Variant};
-use crate::cli::batch::{self, Metric, METRICS, NOTE_INTERVALS, NOTE_MEANS, NOTE_SHARES};
+use crate::cli::batch::{
+    self, Metric, METRICS, NOTE_INTERVALS, NOTE_MEANS, NOTE_SHARES, SENSING_METRICS,
+};
 use anyhow::Context;
 use marcopolo::game::Summary;
 use marcopolo::stats::{paired_difference_present, Estimate};
@@ -23,6 +25,16 @@ const COMPARED: [&str; 9] = [
     "distance_per_sensor",
 ];
 
+/// The sensing books compared, after those, where some run has them.
+const SENSING_COMPARED: [&str; 6] = [
+    "pursuits",
+    "pursuits_of_false_tracks",
+    "false_pursuit_share",
+    "investigations_of_false_tracks",
+    "false_tracks",
+    "misassociated_detections",
+];
+
 /// Footnote on the paired differences.
 const NOTE_PAIRED: &str = "Differences: variant - baseline per seed, with a paired 95% interval (Student's t on the differences); a seed counts only where both runs have a value: for time to capture, where both captured something; for shares, where targets entered in both (investigation success: where both launched one). * marks an interval that excludes 0.";
 
@@ -39,9 +51,13 @@ pub(super) struct Table {
 
 /// The estimates and paired differences of `runs[variant][seed]`.
 pub(super) fn table(runs: &[Vec<Summary>]) -> anyhow::Result<Table> {
+    let books = runs.iter().flatten().any(|s| s.sensing.is_some());
+    let compared =
+        |key: &str| COMPARED.contains(&key) || (books && SENSING_COMPARED.contains(&key));
     let metrics: Vec<&'static Metric> = METRICS
         .iter()
-        .filter(|m| COMPARED.contains(&m.key))
+        .chain(SENSING_METRICS)
+        .filter(|m| compared(m.key))
         .collect();
     // values[variant][metric][seed]
     let values: Vec<Vec<Vec<Option<f64>>>> = runs
