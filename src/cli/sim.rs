@@ -120,7 +120,7 @@ fn print_json(summary: &Summary, wall: f64, backend_name: &str) -> anyhow::Resul
     Ok(())
 }
 
-/// The summary in four lines of text.
+/// The summary in four lines of text (five with imperfect sensors).
 fn print_text(scenario: &Path, seed: u64, summary: &Summary, wall: f64, backend_name: &str) {
     println!(
         "{}: seed {seed}, {:.0} s simulated in {:.2} s ({:.0}× real time, backend {})",
@@ -148,5 +148,19 @@ fn print_text(scenario: &Path, seed: u64, summary: &Summary, wall: f64, backend_
     match summary.mean_capture_time {
         Some(m) => println!("mean time from entry to capture: {m:.1} s"),
         None => println!("no captures"),
+    }
+    if let Some(b) = &summary.sensing {
+        println!(
+            "sensing: {} false alarms, {} of {} disc entries missed; {} tracks ({} false), \
+             {} misassociated detections; on false tracks {} investigations, {} pursuits",
+            b.false_alarms,
+            b.missed_entries,
+            b.entries,
+            b.tracks_started,
+            b.false_tracks,
+            b.misassociated_detections,
+            b.investigations_of_false_tracks,
+            b.pursuits_of_false_tracks
+        );
     }
 }
