@@ -329,3 +329,68 @@ fn report_uses_student_t_over_per_run_means() {
     assert!(v["metrics"]["capture rate"]["ci_high"].is_null());
     assert_eq!(v["metrics"]["capture rate"]["n"], 1);
 }
+
+#[test]
+fn imperfect_sensors_add_their_books_to_compare_and_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = short_scenario(dir.path());
+    let v = compare_json(&[
+        &scenario,
+        "--vary",
+        "sensing.false_alarm_rate=0,60",
+        "--vary",
+        "sensing.association=gated_nearest",
+        "--runs",
+        "3",
+    ]);
+    let keys: Vec<&str> = v["metrics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["key"].as_str().unwrap())
+        .collect();
+    for key in [
+        "pursuits",
+        "pursuits_of_false_tracks",
+        "false_pursuit_share",
+        "investigations_of_false_tracks",
+        "false_tracks",
+        "misassociated_detections",
+    ] {
+        assert!(keys.contains(&key), "{key} not in {keys:?}");
+    }
+    let variants = v["variants"].as_array().unwrap();
+    let false_tracks = |i: usize| {
+        variants[i]["metrics"]["false_tracks"]["mean"]
+            .as_f64()
+            .unwrap()
+    };
+    assert_eq!(false_tracks(0), 0.0, "no false alarms, no false tracks");
+    // 60 an hour per sensor, 10 sensors, 300 s: about 50 alarms a run.
+    assert!(false_tracks(1) > 1.0, "{}", false_tracks(1));
+    // A batch of such runs: report shows the books too.
+    let text = std::fs::read_to_string(&scenario).unwrap()
+        + "\n[sensing]\nfalse_alarm_rate = 60.0\nassociation = \"gated_nearest\"\n";
+    let noisy = dir.path().join("noisy.toml");
+    std::fs::write(&noisy, text).unwrap();
+    let runs = dir.path().join("runs.jsonl");
+    let runs = runs.to_str().unwrap();
+    marcopolo_ok(&[
+        "batch",
+        noisy.to_str().unwrap(),
+        "--runs",
+        "2",
+        "--out",
+        runs,
+    ]);
+    let r: Value =
+        serde_json::from_slice(&marcopolo_ok(&["report", runs, "--json"]).stdout).unwrap();
+    assert!(
+        r["metrics"]["false tracks"]["mean"].as_f64().unwrap() > 0.0,
+        "{r}"
+    );
+    assert!(
+        r["metrics"].get("misassociated detections").is_some(),
+        "{r}"
+    );
+}
