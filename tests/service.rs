@@ -731,7 +731,7 @@ async fn reflection_lists_the_services_and_describes_field_service() {
         .find(|s| s.name() == "FieldService")
         .unwrap();
     let methods: Vec<&str> = service.method.iter().map(|m| m.name()).collect();
-    assert_eq!(methods, ["ComputeFields", "PlanPath", "Deploy"]);
+    assert_eq!(methods, ["ComputeFields", "PlanPath", "Deploy", "Associate"]);
     let (_, files): (Vec<String>, Vec<Vec<u8>>) = ask!(
         v1alpha,
         V1a::FileContainingSymbol("marcopolo.v1.WorldSnapshot".into())
