@@ -1,8 +1,9 @@
 //! `marcopolo batch` (Monte Carlo runs over seeds, sharded, resumable) and
 //! `marcopolo report` (statistics and a figure over batch outputs, in
-//! `report.rs`); the output file itself is `output.rs`, the seeded runner
+//! `report.rs` and `figure.rs`); the output file itself is `output.rs`, the seeded runner
 //! that `compare` shares is `runner.rs`, the per-run metrics `metrics.rs`.
 
+mod figure;
 mod metrics;
 mod output;
 mod report;
@@ -69,6 +70,13 @@ pub struct ReportArgs {
     /// Draw capture rate and time to capture as PNG (or .svg).
     #[arg(long, value_name = "FILE")]
     pub png: Option<PathBuf>,
+    /// The same figure as SVG (text as text).
+    #[arg(long, value_name = "FILE.svg")]
+    pub svg: Option<PathBuf>,
+    /// The scenario the runs played, to name it in the figure's title (its
+    /// hash must be the runs'); without it the title names the hash.
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
     /// Print the table as JSON.
     #[arg(long)]
     pub json: bool,

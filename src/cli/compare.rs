@@ -44,7 +44,7 @@ pub struct CompareArgs {
     /// Print one JSON object instead of the tables.
     #[arg(long)]
     pub json: bool,
-    /// Draw the shares per variant with 95% error bars as PNG.
+    /// Draw every compared metric per variant with 95% error bars as PNG.
     #[arg(long, value_name = "FILE.png")]
     pub png: Option<PathBuf>,
     /// The same chart as SVG.
@@ -90,7 +90,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<ExitCode> {
     } else {
         table::print_tables(&args.scenario, &fixed, &variants, (a, b), &table);
     }
-    write_charts(&args, &variants, &table)?;
+    write_charts(&args, seeds.len(), &variants, &table)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -142,17 +142,19 @@ fn run_variants(
 /// The chart as `--svg` and as `--png`, where asked.
 fn write_charts(
     args: &CompareArgs,
+    seeds: usize,
     variants: &[Variant],
     table: &table::Table,
 ) -> anyhow::Result<()> {
     if args.png.is_some() || args.svg.is_some() {
-        let svg = chart::chart(variants, table);
-        if let Some(p) = &args.svg {
-            std::fs::write(p, &svg).with_context(|| format!("cannot write {}", p.display()))?;
-        }
-        if let Some(p) = &args.png {
-            std::fs::write(p, marcopolo::render::png(&svg, 1200)?)
-                .with_context(|| format!("cannot write {}", p.display()))?;
+        let name = args
+            .scenario
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| args.scenario.display().to_string());
+        let svg = chart::chart(&name, seeds, variants, table)?;
+        for path in args.svg.iter().chain(&args.png) {
+            super::plot::write(path, &svg, 1500)?;
         }
     }
     Ok(())

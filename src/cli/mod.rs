@@ -8,6 +8,7 @@ mod bench;
 mod compare;
 mod coverage;
 mod plan;
+mod plot;
 mod serve;
 mod sim;
 mod view;

@@ -1,5 +1,7 @@
 //! Pictures of a game's final state in the style of the paper's Figure 2:
-//! SVG written directly, PNG rasterised from it with resvg.
+//! SVG written directly, PNG rasterised from it with resvg and the embedded
+//! font (`font.rs`), so both show the same text. The charts of `report` and
+//! `compare` go through the same rasteriser.
 //!
 //! Area outlined, obstacles black, comm-poor zones shaded red, UGVs red
 //! squares, UAVs purple squares, pursuers green, sensing circles, targets blue
@@ -11,6 +13,7 @@
 //! the world and game layers, `heat.rs` the field heat map; this file the
 //! file output and the rasterising.
 
+pub mod font;
 mod heat;
 mod layers;
 mod svg;
@@ -78,9 +81,15 @@ pub fn render_file(
     Ok(())
 }
 
-/// Rasterises SVG text to PNG bytes, `width` pixels wide.
+/// Rasterises SVG text to PNG bytes, `width` pixels wide, its text set in
+/// the embedded font whatever family it names.
 pub fn png(svg: &str, width: u32) -> Result<Vec<u8>, RenderError> {
-    let tree = resvg::usvg::Tree::from_str(svg, &resvg::usvg::Options::default())
+    let options = resvg::usvg::Options {
+        font_family: font::FAMILY.to_string(),
+        fontdb: font::database(),
+        ..resvg::usvg::Options::default()
+    };
+    let tree = resvg::usvg::Tree::from_str(svg, &options)
         .map_err(|e| RenderError::Raster(e.to_string()))?;
     let size = tree.size();
     let scale = width as f32 / size.width();

@@ -1,10 +1,12 @@
-//! `marcopolo report`: statistics and a figure over batch outputs, refusing
-//! inputs that mix scenarios or repeat a seed unless told `--allow-mixed`.
+//! `marcopolo report`: statistics and a figure (`figure.rs`) over batch
+//! outputs, refusing inputs that mix scenarios or repeat a seed unless told
+//! `--allow-mixed`.
 
+use super::figure::figure;
 use super::metrics::{estimate, share, Metric, METRICS, NOTE_INTERVALS, NOTE_MEANS, NOTE_SHARES};
 use super::output::{self, Stamp};
 use super::ReportArgs;
-use anyhow::bail;
+use anyhow::{bail, Context};
 use marcopolo::game::Summary;
 use marcopolo::stats::Estimate;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
@@ -12,10 +14,13 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// The summaries of every file, refusing (unless `allow_mixed`) inputs that
-/// mix scenarios or versions, or hold a seed twice for one scenario. Lines
-/// without a stamp are one "unknown scenario".
-fn read_summaries(files: &[PathBuf], allow_mixed: bool) -> anyhow::Result<Vec<Summary>> {
+/// The summaries of every file and the stamps they carry, refusing (unless
+/// `allow_mixed`) inputs that mix scenarios or versions, or hold a seed
+/// twice for one scenario. Lines without a stamp are one "unknown scenario".
+fn read_summaries(
+    files: &[PathBuf],
+    allow_mixed: bool,
+) -> anyhow::Result<(Vec<Summary>, BTreeSet<Option<Stamp>>)> {
     let mut all = Vec::new();
     // Which files hold each stamp, and where each (stamp, seed) was first seen.
     let mut stamps: BTreeMap<Option<Stamp>, BTreeSet<String>> = BTreeMap::new();
@@ -87,7 +92,52 @@ fn read_summaries(files: &[PathBuf], allow_mixed: bool) -> anyhow::Result<Vec<Su
     } else if let Some(r) = repeated {
         bail!("the inputs repeat runs: {r}; a seed should be counted once (pass --allow-mixed to count it again)");
     }
-    Ok(all)
+    Ok((all, stamps.into_keys().collect()))
+}
+
+/// How the figure's title names the scenario: the `--scenario` file's name,
+/// once its hash is checked against every line's; else the lines' hash.
+fn scenario_name(args: &ReportArgs, stamps: &BTreeSet<Option<Stamp>>) -> anyhow::Result<String> {
+    let hashes: BTreeSet<&str> = stamps
+        .iter()
+        .flatten()
+        .map(|s| s.scenario_hash.as_str())
+        .collect();
+    let Some(path) = &args.scenario else {
+        let files: Vec<String> = args
+            .files
+            .iter()
+            .map(|f| {
+                f.file_name()
+                    .unwrap_or(f.as_os_str())
+                    .to_string_lossy()
+                    .into_owned()
+            })
+            .collect();
+        let which = match hashes.len() {
+            0 => "unknown scenario".to_string(),
+            1 => format!("scenario {}", hashes.iter().next().unwrap_or(&"")),
+            n => format!("{n} scenarios"),
+        };
+        return Ok(format!("{} ({which})", files.join(", ")));
+    };
+    let scenario = crate::cli::load_scenario(path).context("--scenario")?;
+    let hash = output::scenario_hash(&scenario);
+    if hashes.len() != 1 || !hashes.contains(hash.as_str()) || stamps.contains(&None) {
+        bail!(
+            "--scenario {}: its hash is {hash}, but the runs are of {}; name the scenario they ran",
+            path.display(),
+            stamps
+                .iter()
+                .map(output::describe)
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| path.display().to_string()))
 }
 
 /// A report row as JSON: the estimate's keys, and `std`, `ci_low` and
@@ -107,9 +157,18 @@ fn report_json(e: Option<Estimate>) -> serde_json::Value {
 
 pub fn run_report(args: ReportArgs) -> anyhow::Result<ExitCode> {
     if let Some(path) = &args.png {
-        marcopolo::render::check_extension(path)?;
+        marcopolo::render::check_extension(path).context("--png")?;
     }
-    let runs = read_summaries(&args.files, args.allow_mixed)?;
+    if let Some(path) = &args.svg {
+        if !path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
+        {
+            bail!("--svg {}: the file must end in .svg", path.display());
+        }
+    }
+    let (runs, stamps) = read_summaries(&args.files, args.allow_mixed)?;
+    let name = scenario_name(&args, &stamps)?;
     let rows: Vec<(&Metric, Option<Estimate>)> = METRICS
         .iter()
         .map(|m| {
@@ -152,7 +211,7 @@ pub fn run_report(args: ReportArgs) -> anyhow::Result<ExitCode> {
             println!("{note}");
         }
     }
-    if let Some(path) = &args.png {
+    if args.png.is_some() || args.svg.is_some() {
         let rates: Vec<f64> = runs
             .iter()
             .filter_map(|s| share(s.targets_captured, s.targets_entered))
@@ -161,61 +220,10 @@ pub fn run_report(args: ReportArgs) -> anyhow::Result<ExitCode> {
             .iter()
             .flat_map(|s| s.capture_times.iter().copied())
             .collect();
-        let svg = figure(&rates, &times);
-        if path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("png"))
-        {
-            std::fs::write(path, marcopolo::render::png(&svg, 1000)?)?;
-        } else {
-            std::fs::write(path, svg)?;
+        let svg = figure(&name, runs.len(), &rates, &times)?;
+        for path in args.png.iter().chain(&args.svg) {
+            crate::cli::plot::write(path, &svg, 1200)?;
         }
     }
     Ok(ExitCode::SUCCESS)
-}
-
-/// Two histograms side by side: capture rate per run, and time to capture.
-fn figure(rates: &[f64], times: &[f64]) -> String {
-    let mut out = String::from(
-        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 200 80" width="1000" height="400"><rect width="200" height="80" fill="white"/>"#,
-    );
-    let mut panel = |x0: f64, values: &[f64], lo: f64, hi: f64, colour: &str| {
-        let bins = 10;
-        let mut counts = vec![0usize; bins];
-        for &v in values {
-            let b = (((v - lo) / (hi - lo).max(1e-9)) * bins as f64)
-                .floor()
-                .clamp(0.0, (bins - 1) as f64) as usize;
-            counts[b] += 1;
-        }
-        let top = *counts.iter().max().unwrap_or(&1).max(&1) as f64;
-        let _ = write!(
-            out,
-            r#"<line x1="{x0}" y1="70" x2="{}" y2="70" stroke="black" stroke-width="0.4"/>"#,
-            x0 + 80.0
-        );
-        let _ = write!(
-            out,
-            r#"<line x1="{x0}" y1="10" x2="{x0}" y2="70" stroke="black" stroke-width="0.4"/>"#
-        );
-        for (i, &c) in counts.iter().enumerate() {
-            let h = 60.0 * c as f64 / top;
-            let _ = write!(
-                out,
-                r#"<rect x="{:.2}" y="{:.2}" width="7.6" height="{h:.2}" fill="{colour}"/>"#,
-                x0 + 0.2 + i as f64 * 8.0,
-                70.0 - h
-            );
-        }
-    };
-    panel(10.0, rates, 0.0, 1.0, "seagreen");
-    let t_max = times.iter().copied().fold(1.0f64, f64::max);
-    panel(110.0, times, 0.0, t_max, "steelblue");
-    out.push_str(r#"<text x="10" y="78" font-size="4">capture rate per run (0 to 1)</text>"#);
-    let _ = write!(
-        out,
-        r#"<text x="110" y="78" font-size="4">time to capture (0 to {t_max:.0} s)</text>"#
-    );
-    out.push_str("</svg>\n");
-    out
 }

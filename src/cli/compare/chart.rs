@@ -1,149 +1,157 @@
-//! The chart of a `compare`: the shares per variant as grouped bars with
-//! their 95% intervals, as SVG text (`--svg`, and rendered for `--png`).
+//! The chart of a `compare`: one panel per compared metric (capture rate
+//! first), one bar per variant with its 95% interval as an error bar, each
+//! panel with its own axis and unit; the title names the scenario, the
+//! variants and the seeds, and a legend under the panels names the variants.
+//! SVG text (`--svg`), rasterised for `--png`.
 
 use super::table::Table;
 use super::variants::Variant;
-use std::fmt::Write as _;
-
-/// Escapes text for SVG.
-fn xml(text: &str) -> String {
-    text.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
+use crate::cli::plot::{self, Area, CAPTION, FONT, LABEL, TICK, TITLE};
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// Colours of the variants, in order (repeating after ten).
-const COLOURS: [&str; 10] = [
-    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
-    "#bcbd22", "#17becf",
+const COLOURS: [RGBColor; 10] = [
+    RGBColor(0x1f, 0x77, 0xb4),
+    RGBColor(0xff, 0x7f, 0x0e),
+    RGBColor(0x2c, 0xa0, 0x2c),
+    RGBColor(0xd6, 0x27, 0x28),
+    RGBColor(0x94, 0x67, 0xbd),
+    RGBColor(0x8c, 0x56, 0x4b),
+    RGBColor(0xe3, 0x77, 0xc2),
+    RGBColor(0x7f, 0x7f, 0x7f),
+    RGBColor(0xbc, 0xbd, 0x22),
+    RGBColor(0x17, 0xbe, 0xcf),
 ];
 
-/// Edges of the plot area in SVG units (the canvas is 1000 wide; `TOP` and
-/// `BOTTOM` are the heights of shares 1 and 0).
-const LEFT: f64 = 60.0;
-/// See [`LEFT`].
-const RIGHT: f64 = 980.0;
-/// See [`LEFT`].
-const TOP: f64 = 50.0;
-/// See [`LEFT`].
-const BOTTOM: f64 = 370.0;
+/// Panels per row, the chart's width, a panel row's height, and one legend
+/// line's height (pixels).
+const COLUMNS: usize = 3;
+/// See [`COLUMNS`].
+const WIDTH: u32 = 1500;
+/// See [`COLUMNS`].
+const ROW: u32 = 330;
+/// See [`COLUMNS`].
+const LEGEND_LINE: u32 = 24;
 
-/// The height on the canvas of a share, clamped to [0, 1].
-fn y(v: f64) -> f64 {
-    BOTTOM - (BOTTOM - TOP) * v.clamp(0.0, 1.0)
-}
-
-/// The shares as grouped bars (one group per metric, one bar per variant)
-/// with 95% error bars and a legend, as SVG text.
-pub(super) fn chart(variants: &[Variant], t: &Table) -> String {
-    let shares: Vec<usize> = (0..t.metrics.len())
-        .filter(|&j| t.metrics[j].share)
-        .collect();
-    // Room under the axis for the metric names and one legend row per variant.
-    let height = BOTTOM + 50.0 + 18.0 * variants.len() as f64 + 10.0;
-    let mut out = String::new();
-    canvas(&mut out, height);
-    axes(&mut out);
-    let group = (RIGHT - LEFT) / shares.len().max(1) as f64;
-    let bar = group * 0.8 / variants.len().max(1) as f64;
-    for (g, &j) in shares.iter().enumerate() {
-        let x0 = LEFT + g as f64 * group + group * 0.1;
-        bar_group(&mut out, t, j, x0, group, bar);
+/// The y axis's description of a metric, by its key: what the number is a
+/// share of, or its unit.
+fn y_desc(key: &str, share: bool) -> &'static str {
+    match key {
+        "investigation_success" => "share of investigations",
+        "time_to_capture" => "time (s)",
+        "distance_per_sensor" => "distance (m)",
+        "investigations" => "per run",
+        _ if share => "share of targets entered",
+        _ => "per run",
     }
-    legend(&mut out, variants);
-    out.push_str("</svg>\n");
-    out
 }
 
-/// The opening tag, a white background and the title.
-fn canvas(out: &mut String, height: f64) {
-    let _ = write!(
-        out,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 1000 {height}" width="1000" height="{height}" font-family="sans-serif">"#
-    );
-    let _ = write!(
-        out,
-        r#"<rect width="1000" height="{height}" fill="white"/>"#
-    );
-    let _ = write!(
-        out,
-        r#"<text x="500" y="25" font-size="18" text-anchor="middle">Shares per variant, mean with 95% interval (same seeds)</text>"#
-    );
-}
-
-/// Grid lines with their labels at every quarter, and the two axes.
-fn axes(out: &mut String) {
-    let (left, right, top, bottom) = (LEFT, RIGHT, TOP, BOTTOM);
-    for tick in [0.0, 0.25, 0.5, 0.75, 1.0] {
-        let ty = y(tick);
-        let _ = write!(
-            out,
-            r##"<line x1="{left}" y1="{ty:.1}" x2="{right}" y2="{ty:.1}" stroke="#dddddd" stroke-width="1"/><text x="{}" y="{:.1}" font-size="12" text-anchor="end">{tick}</text>"##,
-            left - 6.0,
-            ty + 4.0
+/// The chart as SVG text: `scenario` names the scenario, `seeds` how many
+/// seeds every variant ran.
+pub(super) fn chart(
+    scenario: &str,
+    seeds: usize,
+    variants: &[Variant],
+    t: &Table,
+) -> anyhow::Result<String> {
+    let rows = t.metrics.len().div_ceil(COLUMNS).max(1) as u32;
+    let legend = 16 + LEGEND_LINE * variants.len() as u32;
+    let height = 40 + ROW * rows + legend;
+    plot::svg_chart((WIDTH, height), |root| {
+        let title = format!(
+            "{scenario}: {} variants × {seeds} seeds (the same for all), mean with 95% interval",
+            variants.len()
         );
-    }
-    let _ = write!(
-        out,
-        r#"<line x1="{left}" y1="{bottom}" x2="{right}" y2="{bottom}" stroke="black" stroke-width="1.5"/><line x1="{left}" y1="{top}" x2="{left}" y2="{bottom}" stroke="black" stroke-width="1.5"/>"#
-    );
+        let body = root.titled(&title, (FONT, TITLE))?;
+        let (grid, key) = body.split_vertically(ROW * rows);
+        let panels = grid.split_evenly((rows as usize, COLUMNS));
+        for (j, area) in panels.iter().enumerate().take(t.metrics.len()) {
+            panel(area, t, j, variants.len())?;
+        }
+        key_of(&key, variants)
+    })
 }
 
-/// Metric `j`'s group from `x0`: a bar per variant that has a value, with
-/// its error bar where it has an interval, and the metric's name below.
-fn bar_group(out: &mut String, t: &Table, j: usize, x0: f64, group: f64, bar: f64) {
-    for (i, row) in t.estimates.iter().enumerate() {
-        let Some(e) = &row[j] else { continue };
-        let x = x0 + i as f64 * bar;
+/// Metric `j`'s panel: a bar per variant with a value, its error bar where
+/// it has an interval, the variants' numbers under the bars.
+fn panel(area: &Area<'_>, t: &Table, j: usize, n: usize) -> anyhow::Result<()> {
+    let metric = t.metrics[j];
+    let rows: Vec<_> = t.estimates.iter().map(|row| row[j]).collect();
+    let top = rows
+        .iter()
+        .flatten()
+        .map(|e| e.hi.unwrap_or(e.mean).max(e.mean))
+        .fold(0.0, f64::max);
+    let y_max = if metric.share {
+        1.0
+    } else {
+        let step = plot::nice_step(top, 5);
+        ((top / step).floor() + 1.0) * step
+    };
+    let decimals = plot::decimals_of(plot::nice_step(y_max, 5));
+    let mut chart = ChartBuilder::on(area)
+        .caption(metric.name, (FONT, CAPTION))
+        .margin(10)
+        .x_label_area_size(34)
+        .y_label_area_size(70)
+        .build_cartesian_2d(-0.5..n as f64 - 0.5, 0.0..y_max)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .light_line_style(TRANSPARENT)
+        .x_labels(n + 2)
+        .y_labels(6)
+        .x_label_formatter(&|v| variant_number(*v, n))
+        .y_label_formatter(&|v| plot::tick(*v, decimals))
+        .y_desc(y_desc(metric.key, metric.share))
+        .label_style((FONT, TICK))
+        .axis_desc_style((FONT, LABEL))
+        .draw()?;
+    for (i, e) in rows.iter().enumerate() {
+        let Some(e) = e else { continue };
+        let x = i as f64;
         let colour = COLOURS[i % COLOURS.len()];
-        let _ = write!(
-            out,
-            r#"<rect x="{x:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="{colour}"/>"#,
-            y(e.mean),
-            bar * 0.9,
-            BOTTOM - y(e.mean)
-        );
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(x - 0.35, 0.0), (x + 0.35, e.mean.clamp(0.0, y_max))],
+            colour.filled(),
+        )))?;
         if let (Some(lo), Some(hi)) = (e.lo, e.hi) {
-            error_bar(out, x + bar * 0.45, (y(lo), y(hi)), (bar * 0.2).min(6.0));
+            // The interval as computed; only its drawing stops at the axis.
+            let (lo, hi) = (lo.clamp(0.0, y_max), hi.clamp(0.0, y_max));
+            let cap = 0.12;
+            let style = BLACK.stroke_width(2);
+            chart.draw_series([
+                PathElement::new(vec![(x, lo), (x, hi)], style),
+                PathElement::new(vec![(x - cap, lo), (x + cap, lo)], style),
+                PathElement::new(vec![(x - cap, hi), (x + cap, hi)], style),
+            ])?;
         }
     }
-    let _ = write!(
-        out,
-        r#"<text x="{:.1}" y="{}" font-size="13" text-anchor="middle">{}</text>"#,
-        x0 + group * 0.4,
-        BOTTOM + 20.0,
-        xml(t.metrics[j].name)
-    );
+    Ok(())
 }
 
-/// A vertical line at `cx` between the heights `ylo` and `yhi`, with caps
-/// `cap` wide on either side.
-fn error_bar(out: &mut String, cx: f64, (ylo, yhi): (f64, f64), cap: f64) {
-    let _ = write!(
-        out,
-        r#"<path d="M{cx:.1} {ylo:.1}V{yhi:.1}M{:.1} {ylo:.1}H{:.1}M{:.1} {yhi:.1}H{:.1}" stroke="black" stroke-width="1.2" fill="none"/>"#,
-        cx - cap,
-        cx + cap,
-        cx - cap,
-        cx + cap
-    );
-}
-
-/// One row per variant under the axis: its colour and its label.
-fn legend(out: &mut String, variants: &[Variant]) {
-    let left = LEFT;
-    for (i, v) in variants.iter().enumerate() {
-        let ly = BOTTOM + 45.0 + 18.0 * i as f64;
-        let colour = COLOURS[i % COLOURS.len()];
-        let base = if i == 0 { " (baseline)" } else { "" };
-        let _ = write!(
-            out,
-            r#"<rect x="{left}" y="{:.1}" width="12" height="12" fill="{colour}"/><text x="{}" y="{:.1}" font-size="13">{}{base}</text>"#,
-            ly - 10.0,
-            left + 18.0,
-            ly,
-            xml(&v.label)
-        );
+/// The tick label at `v` on a panel's x axis: the variant's number where
+/// `v` is one, nothing between.
+fn variant_number(v: f64, n: usize) -> String {
+    let i = v.round();
+    if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < n {
+        format!("{}", i as usize)
+    } else {
+        String::new()
     }
+}
+
+/// The legend: each variant's colour, number and label.
+fn key_of(area: &Area<'_>, variants: &[Variant]) -> anyhow::Result<()> {
+    let style = TextStyle::from((FONT, LABEL).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+    for (i, v) in variants.iter().enumerate() {
+        let y = 8 + (LEGEND_LINE * i as u32 + LEGEND_LINE / 2) as i32;
+        let colour = COLOURS[i % COLOURS.len()];
+        area.draw(&Rectangle::new([(80, y - 8), (96, y + 8)], colour.filled()))?;
+        let base = if i == 0 { " (baseline)" } else { "" };
+        let text = format!("variant {i}: {}{base}", v.label);
+        area.draw(&Text::new(text, (106, y), style.clone()))?;
+    }
+    Ok(())
 }
