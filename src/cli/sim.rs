@@ -67,7 +67,12 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
         write_view(view, args.trace.as_deref(), in_memory)?;
     }
     if let Some(path) = &args.render {
-        render_file(path, &scenario, &final_state, args.render_field)
+        let title = args
+            .scenario
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| args.scenario.display().to_string());
+        render_file(path, &scenario, &final_state, args.render_field, &title)
             .with_context(|| format!("cannot render {}", path.display()))?;
     }
     if args.json {

@@ -150,6 +150,24 @@ impl FieldSet {
         &self.p_r[at..at + n]
     }
 
+    /// Per cell, the largest gain over sensors (NaN where no sensor's kind
+    /// may stand there): what the heat maps of gain show.
+    pub fn best_gain(&self) -> Vec<f32> {
+        (0..self.cells())
+            .map(|c| best((0..self.n_sensors).map(|j| self.gain_of(j)[c])))
+            .collect()
+    }
+
+    /// Per cell, the largest P_R over tracks and sensors (NaN where none has
+    /// a value, every cell when no track is partially observed).
+    pub fn best_p_r(&self) -> Vec<f32> {
+        let n = self.cells();
+        // `[track][sensor][cell]`: the (track, sensor) planes are n apart.
+        (0..n)
+            .map(|c| best((0..self.n_tracks * self.n_sensors).map(|tj| self.p_r[tj * n + c])))
+            .collect()
+    }
+
     /// C-target mask of track t for sensor j.
     pub fn ctarget_of(&self, track: usize, sensor: usize) -> &[u8] {
         let n = self.cells();
@@ -263,3 +281,8 @@ macro_rules! forward_backend {
     )*};
 }
 forward_backend!(Box<B>, &mut B);
+
+/// The largest non-NaN value (NaN if none).
+fn best(values: impl Iterator<Item = f32>) -> f32 {
+    values.filter(|v| !v.is_nan()).fold(f32::NAN, f32::max)
+}

@@ -238,7 +238,16 @@ impl<'a> Game<'a> {
             .filter_map(|t| TrackCone::from_track(t, k))
             .filter(|c| c.partial)
             .collect();
+        let detections = self
+            .team
+            .known
+            .values()
+            .flat_map(|t| t.detections.iter().map(|d| d.position))
+            .collect();
         let final_state = FinalState {
+            seed: self.summary.seed,
+            time: self.t,
+            detections,
             sensors: self.sensors(),
             targets: self
                 .targets()

@@ -42,10 +42,16 @@ pub struct TargetView {
 /// The state at the end of a run, for rendering.
 #[derive(Debug, Clone)]
 pub struct FinalState {
+    /// The seed the run was played with.
+    pub seed: u64,
+    /// Game time at the end, s.
+    pub time: f64,
     /// Every sensor, by id.
     pub sensors: Vec<SensorView>,
     /// Targets that entered.
     pub targets: Vec<TargetView>,
+    /// Measured positions of the detections in the team's track database.
+    pub detections: Vec<Vec2>,
     /// Cones of the known partially-observed tracks.
     pub cones: Vec<TrackCone>,
     /// The latest fields, if any were computed.

@@ -1,21 +1,26 @@
-//! Pictures of a game's final state in the style of the paper's Figure 2:
-//! SVG written directly, PNG rasterised from it with resvg and the embedded
-//! font (`font.rs`), so both show the same text. The charts of `report` and
-//! `compare` go through the same rasteriser.
+//! Pictures of a game's final state in the style of the paper's Figure 2,
+//! each readable on its own: a title line with the seed and the game time,
+//! a legend, a scale bar in metres, and under a heat map its colour scale.
+//! SVG written directly; PNG rasterised from that same SVG with resvg and the
+//! embedded font (`font.rs`), so both show the same text. The charts of
+//! `report` and `compare` go through the same rasteriser.
 //!
 //! Area outlined, obstacles black, comm-poor zones shaded red, UGVs red
 //! squares, UAVs purple squares, pursuers green, sensing circles, targets blue
-//! with their trajectories, C-targets shaded blue; optionally a heat map of
-//! the best gain or the best P_R under it all.
-
+//! with their trajectories, detections as crosses, captures ringed green,
+//! C-targets shaded blue (cones and trails clipped to S); optionally a heat
+//! map of the best gain or the best P_R under it all.
 //!
-//! `svg.rs` is the picture's frame and the order of its layers, `layers.rs`
-//! the world and game layers, `heat.rs` the field heat map; this file the
-//! file output and the rasterising.
+//! `svg.rs` is the picture's frame, layout and layer order, `layers.rs` the
+//! world and game layers, `clip.rs` the clipping to S, `heat.rs` the field
+//! heat map, `legend.rs` the title, scale bar and legend; this file the file
+//! output and the rasterising.
 
+mod clip;
 pub mod font;
 mod heat;
 mod layers;
+mod legend;
 mod svg;
 
 pub use svg::svg;
@@ -30,6 +35,7 @@ pub enum FieldOverlay {
     /// The best gain over sensors, per cell.
     Gain,
     /// The best P_R over tracks and sensors, per cell.
+    #[value(name = "p_r", alias = "pr")]
     PR,
 }
 
@@ -61,28 +67,30 @@ pub fn check_extension(path: &Path) -> Result<(), RenderError> {
     }
 }
 
-/// Writes the final state as SVG or PNG, by extension.
+/// Writes the final state as SVG or PNG (at the SVG's size), by extension;
+/// `title` names what is drawn (the scenario).
 pub fn render_file(
     path: &Path,
     scenario: &Scenario,
     state: &FinalState,
     overlay: Option<FieldOverlay>,
+    title: &str,
 ) -> Result<(), RenderError> {
     check_extension(path)?;
-    let svg = svg(scenario, state, overlay);
+    let svg = svg(scenario, state, overlay, title);
     if path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("png"))
     {
-        std::fs::write(path, png(&svg, 1000)?)?;
+        std::fs::write(path, png(&svg, 0)?)?;
     } else {
         std::fs::write(path, svg)?;
     }
     Ok(())
 }
 
-/// Rasterises SVG text to PNG bytes, `width` pixels wide, its text set in
-/// the embedded font whatever family it names.
+/// Rasterises SVG text to PNG bytes, `width` pixels wide (0: the SVG's own
+/// width), its text set in the embedded font whatever family it names.
 pub fn png(svg: &str, width: u32) -> Result<Vec<u8>, RenderError> {
     let options = resvg::usvg::Options {
         font_family: font::FAMILY.to_string(),
@@ -92,7 +100,12 @@ pub fn png(svg: &str, width: u32) -> Result<Vec<u8>, RenderError> {
     let tree = resvg::usvg::Tree::from_str(svg, &options)
         .map_err(|e| RenderError::Raster(e.to_string()))?;
     let size = tree.size();
-    let scale = width as f32 / size.width();
+    let scale = if width == 0 {
+        1.0
+    } else {
+        width as f32 / size.width()
+    };
+    let width = (size.width() * scale).ceil() as u32;
     let height = (size.height() * scale).ceil() as u32;
     let mut pixmap = resvg::tiny_skia::Pixmap::new(width, height.max(1))
         .ok_or_else(|| RenderError::Raster("empty picture".into()))?;
@@ -105,4 +118,19 @@ pub fn png(svg: &str, width: u32) -> Result<Vec<u8>, RenderError> {
     pixmap
         .encode_png()
         .map_err(|e| RenderError::Raster(e.to_string()))
+}
+
+/// A value as the legends print it: three significant digits, no exponent
+/// for the ranges fields have.
+fn number(v: f32) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = (2 - v.abs().log10().floor() as i32).clamp(0, 8) as usize;
+    let text = format!("{v:.digits$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
 }

@@ -1,52 +1,76 @@
-//! The SVG picture's frame: world coordinates to SVG coordinates, the line
-//! width, and the order in which the layers are drawn (later ones on top).
+//! The SVG picture's frame: its layout in pixels (a title line on top, the
+//! map, a legend on its right, the scale bar under it), world coordinates
+//! to pixels, and the order in which the layers are drawn (later ones on
+//! top).
 
-use super::{heat, layers, FieldOverlay};
+use super::clip::Area;
+use super::{heat, layers, legend, FieldOverlay};
 use crate::game::FinalState;
 use crate::world::{Scenario, World};
 use glam::Vec2;
 use std::fmt::Write as _;
 
+/// The map's larger side, px.
+const MAP: f32 = 900.0;
+/// White space around the map, px.
+pub(super) const PAD: f32 = 18.0;
+/// The title line's height, px.
+const TITLE: f32 = 44.0;
+/// The band under the map holding the scale bar, px.
+const FOOT: f32 = 52.0;
+/// The legend's width, px.
+pub(super) const LEGEND: f32 = 270.0;
+
 /// The picture being written: its text so far and the mapping from world
-/// coordinates (y up) to SVG user units (y down), both in world units.
+/// coordinates (m, y up) to pixels (y down).
 pub(super) struct Canvas {
     /// The area's bounding box, lower-left corner.
     pub(super) min: Vec2,
     /// The area's bounding box, upper-right corner.
     pub(super) max: Vec2,
-    /// White space around the area, 3% of its larger side.
-    margin: f32,
-    /// Picture width, margins included.
+    /// Pixels per metre.
+    pub(super) scale: f32,
+    /// The map's top-left corner, px.
+    pub(super) origin: (f32, f32),
+    /// Picture width and height, px.
     pub(super) w: f32,
-    /// Picture height, margins included.
+    /// See [`Canvas::w`].
     pub(super) h: f32,
-    /// Line width: 0.2% of the picture's larger side.
+    /// The width of most lines, px.
     pub(super) stroke: f32,
     /// The SVG text written so far.
     pub(super) out: String,
 }
 
 impl Canvas {
-    fn new(world: &World) -> Canvas {
+    fn new(world: &World, legend_height: f32) -> Canvas {
         let (min, max) = world.area.bounds();
-        let margin = 0.03 * (max - min).max_element();
-        let (w, h) = (max.x - min.x + 2.0 * margin, max.y - min.y + 2.0 * margin);
+        let size = max - min;
+        let scale = MAP / size.max_element().max(f32::MIN_POSITIVE);
+        let (map_w, map_h) = (size.x * scale, size.y * scale);
         Canvas {
             min,
             max,
-            margin,
-            w,
-            h,
-            stroke: 0.002 * w.max(h),
+            scale,
+            origin: (PAD, TITLE),
+            w: PAD + map_w + 2.0 * PAD + LEGEND,
+            h: TITLE + map_h.max(legend_height) + FOOT,
+            stroke: 1.3,
             out: String::new(),
         }
     }
 
-    /// A world point in SVG coordinates.
+    /// The map's width and height, px.
+    pub(super) fn map_size(&self) -> (f32, f32) {
+        let size = (self.max - self.min) * self.scale;
+        (size.x, size.y)
+    }
+
+    /// A world point in pixels.
     pub(super) fn map(&self, p: Vec2) -> (f32, f32) {
         (
-            p.x - self.min.x + self.margin,
-            self.max.y - p.y + self.margin,
+            self.origin.0 + (p.x - self.min.x) * self.scale,
+            self.origin.1 + (self.max.y - p.y) * self.scale,
         )
     }
 
@@ -61,41 +85,84 @@ impl Canvas {
             .join(" ")
     }
 
-    /// Half the side of a sensor's or a target's marker.
-    pub(super) fn marker(&self) -> f32 {
-        0.012 * self.w.max(self.h)
+    /// World polylines as SVG path data, `M x,y L x,y …` each, closed with
+    /// `Z` if `closed`.
+    pub(super) fn path(&self, lines: &[Vec<Vec2>], closed: bool) -> String {
+        let mut d = String::new();
+        for line in lines {
+            for (i, &p) in line.iter().enumerate() {
+                let (x, y) = self.map(p);
+                let _ = write!(d, "{}{x:.2},{y:.2} ", if i == 0 { 'M' } else { 'L' });
+            }
+            if closed {
+                d.push_str("Z ");
+            }
+        }
+        d.trim_end().to_string()
     }
 
-    /// The `<svg>` element, five pixels per world unit, on white.
+    /// Half the side of a sensor's or a target's marker, px.
+    pub(super) fn marker(&self) -> f32 {
+        6.0
+    }
+
+    /// The `<svg>` element on white, and the clip that keeps the map's
+    /// layers (sensing circles reach past S) out of the legend and title.
     fn open(&mut self) {
         let (w, h) = (self.w, self.h);
+        let (mw, mh) = self.map_size();
         let _ = writeln!(
             self.out,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w:.2} {h:.2}" width="{:.0}" height="{:.0}">"#,
-            w * 5.0,
-            h * 5.0
+            r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w:.0} {h:.0}" width="{w:.0}" height="{h:.0}" font-family="{}, sans-serif">"#,
+            super::font::FAMILY
         );
         let _ = writeln!(
             self.out,
-            r#"<rect x="0" y="0" width="{w:.2}" height="{h:.2}" fill="white"/>"#
+            r#"<defs><clipPath id="map"><rect x="0" y="{:.2}" width="{:.2}" height="{:.2}"/></clipPath></defs>"#,
+            self.origin.1 - PAD,
+            self.origin.0 + mw + PAD,
+            mh + 2.0 * PAD
+        );
+        let _ = writeln!(
+            self.out,
+            r#"<rect x="0" y="0" width="{w:.0}" height="{h:.0}" fill="white"/>"#
         );
     }
 }
 
-/// The picture as SVG text. World y points up; SVG y points down.
-pub fn svg(scenario: &Scenario, state: &FinalState, overlay: Option<FieldOverlay>) -> String {
+/// The picture as SVG text. `title` names what is drawn (the scenario); the
+/// title line adds the seed and the game time.
+pub fn svg(
+    scenario: &Scenario,
+    state: &FinalState,
+    overlay: Option<FieldOverlay>,
+    title: &str,
+) -> String {
     let world = &scenario.world;
-    let mut canvas = Canvas::new(world);
+    let area = Area::new(&world.area);
+    let kinds = legend::kinds(&state.sensors);
+    let mut canvas = Canvas::new(world, legend::height(kinds.len(), overlay.is_some()));
     canvas.open();
-    if let (Some(kind), Some(fields)) = (overlay, &state.fields) {
-        heat::draw(&mut canvas, scenario, fields, kind);
-    }
+    canvas.out.push_str("<g clip-path=\"url(#map)\">\n");
+    let scale = overlay.map(|kind| {
+        let range = state
+            .fields
+            .as_ref()
+            .and_then(|fields| heat::draw(&mut canvas, scenario, fields, kind));
+        (kind, range, state.fields.is_some())
+    });
     layers::area(&mut canvas, world);
     layers::zones(&mut canvas, world);
     layers::obstacles(&mut canvas, world);
-    layers::cones(&mut canvas, scenario, &state.cones);
+    layers::cones(&mut canvas, scenario, &area, &state.cones);
+    layers::trails(&mut canvas, &area, &state.targets);
+    layers::detections(&mut canvas, &state.detections);
     layers::targets(&mut canvas, &state.targets);
     layers::sensors(&mut canvas, &state.sensors);
+    canvas.out.push_str("</g>\n");
+    legend::title(&mut canvas, title, state.seed, state.time);
+    legend::scale_bar(&mut canvas);
+    legend::legend(&mut canvas, &kinds, scale);
     canvas.out.push_str("</svg>\n");
     canvas.out
 }
