@@ -9,6 +9,11 @@ use std::process::Command;
 mod cli_common;
 
 fn seeded_trace(dir: &Path) -> PathBuf {
+    seeded_trace_with(dir, &[])
+}
+
+/// The seeded 600 s game's trace, `sim` given `extra` flags too.
+fn seeded_trace_with(dir: &Path, extra: &[&str]) -> PathBuf {
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/scenarios/figure2.toml"
@@ -18,14 +23,19 @@ fn seeded_trace(dir: &Path) -> PathBuf {
     let scenario = dir.join("s.toml");
     std::fs::write(&scenario, text).unwrap();
     let trace = dir.join("trace.jsonl");
-    marcopolo_ok(&[
-        "sim",
-        scenario.to_str().unwrap(),
-        "--seed",
-        "4",
-        "--trace",
-        trace.to_str().unwrap(),
-    ]);
+    marcopolo_ok(
+        &[
+            "sim",
+            scenario.to_str().unwrap(),
+            "--seed",
+            "4",
+            "--trace",
+            trace.to_str().unwrap(),
+        ]
+        .into_iter()
+        .chain(extra.iter().copied())
+        .collect::<Vec<_>>(),
+    );
     trace
 }
 
@@ -118,7 +128,23 @@ fn expectations(recs: &[serde_json::Value]) -> serde_json::Value {
         "sensors": recs[0]["sensors"].as_array().unwrap().len(),
         "times": times,
         "cones": cones,
+        "heat": heat_expectations(recs),
     })
+}
+
+/// Two map refreshes whose gain fields differ, with their ranges (null
+/// for a trace without fields: the page must say why it has no heat map).
+fn heat_expectations(recs: &[serde_json::Value]) -> serde_json::Value {
+    let fields: Vec<&serde_json::Value> = recs.iter().filter(|r| r["type"] == "fields").collect();
+    let Some(first) = fields.first() else {
+        return serde_json::Value::Null;
+    };
+    let other = fields
+        .iter()
+        .find(|f| f["gain"]["data"] != first["gain"]["data"])
+        .expect("two map refreshes with different gain fields");
+    let at = |f: &serde_json::Value| serde_json::json!({ "t": f["t"], "lo": f["gain"]["lo"], "hi": f["gain"]["hi"] });
+    serde_json::json!([at(first), at(other)])
 }
 
 #[test]
@@ -241,6 +267,17 @@ fn browser() -> Result<(), String> {
 
 #[test]
 fn a_real_browser_shows_the_trace_plays_and_draws() {
+    in_a_browser(&[]);
+}
+
+#[test]
+fn a_real_browser_shows_the_heat_map_in_force_at_each_refresh() {
+    in_a_browser(&["--trace-fields"]);
+}
+
+/// The page of the seeded game's trace (`sim` given `extra`) checked in
+/// Chromium by `tests/browser/replay.test.mjs`, or a skip saying why not.
+fn in_a_browser(extra: &[&str]) {
     if let Err(why) = browser() {
         if std::env::var("MARCOPOLO_REQUIRE_BROWSER").as_deref() == Ok("1") {
             panic!("MARCOPOLO_REQUIRE_BROWSER=1 but {why}");
@@ -249,7 +286,7 @@ fn a_real_browser_shows_the_trace_plays_and_draws() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let trace = seeded_trace(dir.path());
+    let trace = seeded_trace_with(dir.path(), extra);
     let html = dir.path().join("replay.html");
     assert!(marcopolo(&[
         "view",
@@ -277,6 +314,63 @@ fn a_real_browser_shows_the_trace_plays_and_draws() {
     assert!(log.contains(" passed, 0 failed"), "{log}");
     assert!(std::fs::read(&shot).unwrap().starts_with(b"\x89PNG"));
     if let Ok(keep) = std::env::var("MARCOPOLO_KEEP_SCREENSHOT") {
+        let keep = match extra.is_empty() {
+            true => keep,
+            false => keep.replace(".png", "-heat.png"),
+        };
         std::fs::copy(&shot, keep).unwrap();
     }
+}
+
+#[test]
+fn trace_fields_keep_the_bundled_game_small_and_the_rest_of_the_trace_as_it_was() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = cli_common::scenario_path("figure2.toml");
+    let (plain, with) = (
+        dir.path().join("plain.jsonl"),
+        dir.path().join("with.jsonl"),
+    );
+    // Seed 5 changes its fields at the most map refreshes of seeds 1–10.
+    for (path, extra) in [(&plain, None), (&with, Some("--trace-fields"))] {
+        let mut args = vec![
+            "sim",
+            &scenario,
+            "--seed",
+            "5",
+            "--trace",
+            path.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        marcopolo_ok(&args);
+    }
+    let (plain, with) = (
+        std::fs::read_to_string(&plain).unwrap(),
+        std::fs::read_to_string(&with).unwrap(),
+    );
+    // The README states this limit for the bundled 1200 s game.
+    const LIMIT: usize = 2 << 20;
+    assert!(with.len() <= LIMIT, "{} bytes with fields", with.len());
+    let fields: Vec<&str> = with
+        .lines()
+        .filter(|l| l.contains(r#""type":"fields""#))
+        .collect();
+    assert!(fields.len() >= 2, "{} fields records", fields.len());
+    let rest: Vec<&str> = with
+        .lines()
+        .filter(|l| !l.contains(r#""type":"fields""#))
+        .collect();
+    assert_eq!(rest, plain.lines().collect::<Vec<_>>());
+    let first: serde_json::Value = serde_json::from_str(fields[0]).unwrap();
+    assert_eq!(first["encoding"], "u8-zlib-base64");
+    assert_eq!(
+        (
+            first["nx"].as_u64(),
+            first["ny"].as_u64(),
+            first["step"].as_u64()
+        ),
+        (Some(100), Some(75), Some(1))
+    );
+    let out = marcopolo(&["sim", &scenario, "--trace-fields"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--trace-fields"));
+    assert_eq!(out.status.code(), Some(2));
 }

@@ -37,6 +37,10 @@ pub struct SimArgs {
     /// Also write the trace as an HTML replay here (with or without --trace).
     #[arg(long, value_name = "FILE.html")]
     pub view: Option<PathBuf>,
+    /// Also write, at each map refresh, the best gain and the best P_R per
+    /// cell into the trace (8-bit, compressed), for the replay's heat map.
+    #[arg(long)]
+    pub trace_fields: bool,
     /// Overlay a heat map on the rendering.
     #[arg(long, value_enum, requires = "render")]
     pub render_field: Option<FieldOverlay>,
@@ -59,7 +63,11 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
         (None, Some(_)) => Some(&mut in_memory),
         (None, None) => None,
     };
-    let game = Game::with_planner(&scenario, planner, seed, sink)?;
+    if args.trace_fields && sink.is_none() {
+        anyhow::bail!("--trace-fields writes into the trace: it needs --trace FILE or --view FILE");
+    }
+    let mut game = Game::with_planner(&scenario, planner, seed, sink)?;
+    game.trace_fields(args.trace_fields);
     let (summary, final_state) = game.run()?;
     let wall = started.elapsed().as_secs_f64();
     drop(trace_file);

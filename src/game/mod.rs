@@ -20,7 +20,8 @@
 //! (drawing and moving targets), `team.rs` (the sensors and the shared track
 //! database), `deploy.rs` (who is on which target), `capture.rs` (who
 //! captures); `run.rs` is the loop that applies it all in SPEC §7's order and
-//! writes the trace (`trace.rs`); `state.rs` is the game seen from outside.
+//! writes the trace (`trace.rs`, with the optional field records of
+//! `trace_fields.rs`); `state.rs` is the game seen from outside.
 //!
 //! Modelling choices where SPEC is silent (documented in the README too):
 //! detections travel over G_c and are held by a sensor with no neighbour
@@ -45,6 +46,7 @@ mod team;
 #[cfg(test)]
 mod third_kind;
 pub mod trace;
+pub mod trace_fields;
 
 pub use run::{Game, GameError};
 pub use state::{FinalState, SensorView, TargetView};

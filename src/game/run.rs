@@ -59,6 +59,10 @@ pub struct Game<'a> {
     coverage_samples: Vec<(f64, f64)>,
     summary: Summary,
     trace: Option<&'a mut dyn Write>,
+    /// Whether map refreshes write `fields` records, and the last one
+    /// written (so an unchanged field set is not written again).
+    trace_fields: bool,
+    last_fields: Option<Record>,
 }
 
 impl<'a> Game<'a> {
@@ -122,6 +126,8 @@ impl<'a> Game<'a> {
             coverage_samples: Vec::new(),
             summary,
             trace,
+            trace_fields: false,
+            last_fields: None,
         };
         let header = game.header(seed);
         game.emit(&header)?;
@@ -161,6 +167,13 @@ impl<'a> Game<'a> {
             &self.summary.strategy,
             sensors,
         )
+    }
+
+    /// Also write, at each map refresh, the best gain and best P_R per cell
+    /// as a `fields` record (see [`super::trace_fields`]); off by default,
+    /// and without it the trace is what it always was.
+    pub fn trace_fields(&mut self, on: bool) {
+        self.trace_fields = on;
     }
 
     /// Current time.
@@ -434,17 +447,26 @@ impl<'a> Game<'a> {
     /// A map refresh: the fields for the current positions and knowledge
     /// (cached by the planner), sampled and recorded.
     fn refresh_map(&mut self) -> Result<(), GameError> {
-        let (p, a) = self.ask(|planner, s| {
-            planner
-                .fields(s)
-                .map(|f: &FieldSet| (f.p_track_k, f.area_coverage))
+        let (t, packed) = (self.t, self.trace_fields && self.trace.is_some());
+        let (p, a, fields) = self.ask(|planner, s| {
+            planner.fields(s).map(|f: &FieldSet| {
+                let record = packed.then(|| super::trace_fields::record(t, f));
+                (f.p_track_k, f.area_coverage, record)
+            })
         })?;
         self.coverage_samples.push((p, a));
         self.emit(&Record::Coverage {
-            t: self.t,
+            t,
             p_track_k: p,
             area_coverage: a,
-        })
+        })?;
+        if let Some(record) = fields {
+            if !same_fields(self.last_fields.as_ref(), &record) {
+                self.emit(&record)?;
+                self.last_fields = Some(record);
+            }
+        }
+        Ok(())
     }
 
     // ---- sensors ---------------------------------------------------------------
@@ -558,6 +580,19 @@ impl<'a> Game<'a> {
             .deployments
             .book(&mut self.team, self.scenario, target, &a, self.t);
         self.emit(&record)
+    }
+}
+
+/// Whether two `fields` records hold the same fields (times aside).
+fn same_fields(last: Option<&Record>, next: &Record) -> bool {
+    match (last, next) {
+        (
+            Some(Record::Fields { gain, p_r, .. }),
+            Record::Fields {
+                gain: g2, p_r: p2, ..
+            },
+        ) => gain == g2 && p_r == p2,
+        _ => false,
     }
 }
 

@@ -2,8 +2,8 @@
 //!
 //! A trace starts with a `header` record describing the world, then one
 //! record per event (`enter`, `detection`, `mode`, `deploy`, `capture`,
-//! `escape`), periodic `state` and `coverage` records, and ends with the
-//! `summary`. Every record is one JSON object with a `type` field and a time
+//! `escape`), periodic `state` and `coverage` records (and, when asked,
+//! `fields` records: `trace_fields.rs`), and ends with the `summary`. Every record is one JSON object with a `type` field and a time
 //! `t` (s), so a viewer or a notebook can read it line by line.
 
 use super::sensor::SensorMode;
@@ -175,6 +175,25 @@ pub enum Record {
         p_track_k: f64,
         /// Area coverage.
         area_coverage: f64,
+    },
+    /// The fields in force from a map refresh on (`sim --trace-fields`
+    /// only; written when they differ from the last ones written): see
+    /// [`super::trace_fields`] for the encoding.
+    Fields {
+        /// Game time of the map refresh, s.
+        t: f64,
+        /// Grid cells per sample along each axis (1: every cell).
+        step: usize,
+        /// Samples along x.
+        nx: usize,
+        /// Samples along y.
+        ny: usize,
+        /// How `data` is written: `u8-zlib-base64`.
+        encoding: &'static str,
+        /// The best gain over sensors per cell.
+        gain: super::trace_fields::PackedField,
+        /// The best P_R over tracks and sensors per cell.
+        p_r: super::trace_fields::PackedField,
     },
     /// The run's summary, last line.
     Summary(Summary),

@@ -1,6 +1,7 @@
 // Loads a replay page in Debian's headless Chromium and checks that it shows
 // the trace: agent counts and positions at given times (from the test hook),
-// that play advances the clock, and that the canvas is not blank.
+// the heat map of the fields in force (or why there is none), that play
+// advances the clock, and that the canvas is not blank.
 // Usage: node replay.test.mjs PAGE.html EXPECTED.json SCREENSHOT.png
 import { chromium } from "playwright-core";
 import { mkdtempSync } from "node:fs";
@@ -46,6 +47,39 @@ try {
   for (const at of expected.cones) {
     const shown = await page.evaluate(t => window.marcopolo.conesAt(t).map(c => c.target).sort((a, b) => a - b), at.t);
     check(JSON.stringify(shown) === JSON.stringify(at.targets), `t=${at.t}: C-targets of ${JSON.stringify(shown)}, trace says ${JSON.stringify(at.targets)}`);
+  }
+  const heatReady = await page.evaluate(() => window.marcopolo.heatReady);
+  const heatWhy = await page.evaluate(() => document.getElementById("heatWhy").textContent);
+  const heatDisabled = await page.evaluate(() => document.getElementById("heat").disabled);
+  if (expected.heat === null) {
+    check(heatDisabled && heatReady === false, "heat map switch enabled for a trace without fields");
+    check(heatWhy.includes("--trace-fields"), `the disabled heat map does not say why: ${JSON.stringify(heatWhy)}`);
+  } else {
+    check(heatReady === true && !heatDisabled, `heat map not ready (${heatWhy})`);
+    const [a, b] = expected.heat;
+    for (const at of expected.heat) {
+      const shown = await page.evaluate(t => window.marcopolo.fieldAt(t), at.t + 1);
+      check(shown && shown.t === at.t && shown.lo === at.lo && shown.hi === at.hi,
+            `t=${at.t}: heat map of ${JSON.stringify(shown)}, trace says ${JSON.stringify(at)}`);
+    }
+    // Pixels that change when the heat map is switched on at each refresh,
+    // and between the two refreshes with and without it: the fields must
+    // colour the canvas, and differently at the two refreshes (beyond what
+    // the agents' motion changes).
+    const diff = await page.evaluate(([t1, t2]) => {
+      for (const id of ["trails", "circles", "cones"]) document.getElementById(id).checked = false;
+      const c = document.getElementById("view"), g = c.getContext("2d"), heat = document.getElementById("heat");
+      const grab = (t, on) => { heat.checked = on; window.marcopolo.seek(t); return g.getImageData(0, 0, c.width, c.height).data; };
+      const count = (p, q) => { let n = 0; for (let i = 0; i < p.length; i += 4) if (p[i] !== q[i] || p[i + 1] !== q[i + 1] || p[i + 2] !== q[i + 2]) n++; return n; };
+      const on1 = grab(t1, true), on2 = grab(t2, true), off1 = grab(t1, false), off2 = grab(t2, false);
+      const scale = (heat.checked = true, window.marcopolo.seek(t2), !document.getElementById("heatScale").hidden);
+      return { heat1: count(on1, off1), heat2: count(on2, off2), on: count(on1, on2), off: count(off1, off2), scale,
+               lo: document.getElementById("heatLo").textContent };
+    }, [a.t + 1, b.t + 1]);
+    console.log("heat map pixels: " + JSON.stringify(diff));
+    check(diff.heat1 > 20000 && diff.heat2 > 20000, `the heat map barely colours the canvas: ${JSON.stringify(diff)}`);
+    check(diff.on > diff.off + 2000, `two refreshes' fields look alike: ${JSON.stringify(diff)}`);
+    check(diff.scale && diff.lo !== "", `no colour scale beside the heat map: ${JSON.stringify(diff)}`);
   }
   const before = await page.evaluate(() => window.marcopolo.clock());
   await page.click("#play");
