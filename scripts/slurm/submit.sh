@@ -66,7 +66,7 @@ for i in \$(seq 0 $((tasks - 1))); do
 done
 cat "\${shards[@]}" > "\$out/runs.jsonl.tmp"
 mv "\$out/runs.jsonl.tmp" "\$out/runs.jsonl"
-$(printf %q "$bin") report "\$out/runs.jsonl" --png "\$out/capture.png" | tee "\$out/report.txt"
+$(printf %q "$bin") report "\$out/runs.jsonl" --scenario $(printf %q "$scenario") --png "\$out/capture.png" | tee "\$out/report.txt"
 SCRIPT
 )
 report=${report%%;*}

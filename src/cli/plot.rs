@@ -74,7 +74,7 @@ pub(crate) fn write(path: &Path, svg: &str, width: u32) -> anyhow::Result<()> {
 /// The smallest step of 1, 2 or 5 × 10ⁿ that cuts `span` into at most
 /// `parts` pieces (1 for an empty span).
 pub(crate) fn nice_step(span: f64, parts: usize) -> f64 {
-    if !(span > 0.0) || !span.is_finite() {
+    if span.is_nan() || span <= 0.0 || span.is_infinite() {
         return 1.0;
     }
     let raw = span / parts.max(1) as f64;

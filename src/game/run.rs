@@ -13,6 +13,7 @@ use super::target::{TargetAutomaton, TargetMode};
 use super::targets::{draw_targets, step_targets, TargetAgent};
 use super::team::Team;
 use super::trace::{AgentState, Record, SensorInfo, Summary};
+use super::trace_fields::Snapshot;
 use crate::fields::ctarget::TrackCone;
 use crate::fields::{FieldBackend, FieldSet};
 use crate::grid::CellGrid;
@@ -59,10 +60,10 @@ pub struct Game<'a> {
     coverage_samples: Vec<(f64, f64)>,
     summary: Summary,
     trace: Option<&'a mut dyn Write>,
-    /// Whether map refreshes write `fields` records, and the last one
-    /// written (so an unchanged field set is not written again).
+    /// Whether map refreshes write `fields` records, and the fields last
+    /// written (so unchanged fields are not written again).
     trace_fields: bool,
-    last_fields: Option<Record>,
+    last_fields: Option<Snapshot>,
 }
 
 impl<'a> Game<'a> {
@@ -450,8 +451,11 @@ impl<'a> Game<'a> {
         let (t, packed) = (self.t, self.trace_fields && self.trace.is_some());
         let (p, a, fields) = self.ask(|planner, s| {
             planner.fields(s).map(|f: &FieldSet| {
-                let record = packed.then(|| super::trace_fields::record(t, f));
-                (f.p_track_k, f.area_coverage, record)
+                (
+                    f.p_track_k,
+                    f.area_coverage,
+                    packed.then(|| Snapshot::of(f)),
+                )
             })
         })?;
         self.coverage_samples.push((p, a));
@@ -460,10 +464,10 @@ impl<'a> Game<'a> {
             p_track_k: p,
             area_coverage: a,
         })?;
-        if let Some(record) = fields {
-            if !same_fields(self.last_fields.as_ref(), &record) {
-                self.emit(&record)?;
-                self.last_fields = Some(record);
+        if let Some(snapshot) = fields {
+            if self.last_fields.as_ref() != Some(&snapshot) {
+                self.emit(&snapshot.record(t))?;
+                self.last_fields = Some(snapshot);
             }
         }
         Ok(())
@@ -580,19 +584,6 @@ impl<'a> Game<'a> {
             .deployments
             .book(&mut self.team, self.scenario, target, &a, self.t);
         self.emit(&record)
-    }
-}
-
-/// Whether two `fields` records hold the same fields (times aside).
-fn same_fields(last: Option<&Record>, next: &Record) -> bool {
-    match (last, next) {
-        (
-            Some(Record::Fields { gain, p_r, .. }),
-            Record::Fields {
-                gain: g2, p_r: p2, ..
-            },
-        ) => gain == g2 && p_r == p2,
-        _ => false,
     }
 }
 

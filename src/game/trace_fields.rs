@@ -56,8 +56,55 @@ fn sample(values: &[f32], nx: usize, ny: usize, step: usize) -> (Vec<f32>, usize
     (out, sx, sy)
 }
 
-/// Quantises, compresses and encodes samples.
-fn pack(samples: &[f32]) -> PackedField {
+/// One field's samples quantised, before compression.
+#[derive(Debug, Clone, PartialEq)]
+struct Quantised {
+    range: Option<(f32, f32)>,
+    bytes: Vec<u8>,
+}
+
+/// The fields of one map refresh, sampled and quantised: cheap to compare
+/// with the last one written, so only a change is compressed and written.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    step: usize,
+    nx: usize,
+    ny: usize,
+    gain: Quantised,
+    p_r: Quantised,
+}
+
+impl Snapshot {
+    /// The best gain and the best P_R of `fields`, sampled and quantised.
+    pub fn of(fields: &FieldSet) -> Snapshot {
+        let step = step_for(fields.nx, fields.ny);
+        let (gain, nx, ny) = sample(&fields.best_gain(), fields.nx, fields.ny, step);
+        let (p_r, _, _) = sample(&fields.best_p_r(), fields.nx, fields.ny, step);
+        Snapshot {
+            step,
+            nx,
+            ny,
+            gain: quantise(&gain),
+            p_r: quantise(&p_r),
+        }
+    }
+
+    /// The `fields` record of this snapshot at time `t`.
+    pub fn record(&self, t: f64) -> Record {
+        Record::Fields {
+            t,
+            step: self.step,
+            nx: self.nx,
+            ny: self.ny,
+            encoding: ENCODING,
+            gain: pack(&self.gain),
+            p_r: pack(&self.p_r),
+        }
+    }
+}
+
+/// Quantises samples over their range.
+fn quantise(samples: &[f32]) -> Quantised {
     let (lo, hi) = samples
         .iter()
         .filter(|v| !v.is_nan())
@@ -73,37 +120,25 @@ fn pack(samples: &[f32]) -> PackedField {
             _ => 255,
         })
         .collect();
-    let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::best());
-    // Writing to a Vec cannot fail.
-    let _ = z.write_all(&bytes);
-    let compressed = z.finish().unwrap_or_default();
-    PackedField {
-        lo: range.map(|r| r.0),
-        hi: range.map(|r| r.1),
-        data: base64::engine::general_purpose::STANDARD.encode(compressed),
-    }
+    Quantised { range, bytes }
 }
 
-/// The `fields` record of `fields` at time `t`.
-pub fn record(t: f64, fields: &FieldSet) -> Record {
-    let step = step_for(fields.nx, fields.ny);
-    let (gain, nx, ny) = sample(&fields.best_gain(), fields.nx, fields.ny, step);
-    let (p_r, _, _) = sample(&fields.best_p_r(), fields.nx, fields.ny, step);
-    Record::Fields {
-        t,
-        step,
-        nx,
-        ny,
-        encoding: ENCODING,
-        gain: pack(&gain),
-        p_r: pack(&p_r),
+/// Compresses and encodes quantised samples.
+fn pack(q: &Quantised) -> PackedField {
+    let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
+    // Writing to a Vec cannot fail.
+    let _ = z.write_all(&q.bytes);
+    let compressed = z.finish().unwrap_or_default();
+    PackedField {
+        lo: q.range.map(|r| r.0),
+        hi: q.range.map(|r| r.1),
+        data: base64::engine::general_purpose::STANDARD.encode(compressed),
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use base64::Engine as _;
     use std::io::Read as _;
 
     fn unpack(p: &PackedField) -> Vec<u8> {
@@ -120,7 +155,7 @@ mod tests {
     #[test]
     fn samples_round_trip_within_a_quantum() {
         let values = [0.0, f32::NAN, 0.5, 1.0, 0.25, 0.75];
-        let p = pack(&values);
+        let p = pack(&quantise(&values));
         assert_eq!((p.lo, p.hi), (Some(0.0), Some(1.0)));
         let q = unpack(&p);
         assert_eq!(q, vec![1, 0, 128, 255, 65, 192]);
@@ -133,7 +168,7 @@ mod tests {
 
     #[test]
     fn a_field_without_values_has_no_range() {
-        let p = pack(&[f32::NAN; 4]);
+        let p = pack(&quantise(&[f32::NAN; 4]));
         assert_eq!((p.lo, p.hi), (None, None));
         assert_eq!(unpack(&p), vec![0; 4]);
     }
