@@ -66,7 +66,7 @@ pub(super) fn figure(
     let t_width = plot::nice_step(t_max, 15);
     let t_bins = Histogram::new(times, 0.0, t_width, (t_max / t_width).floor() as usize + 1);
     plot::svg_chart(SIZE, |root| {
-        let title = format!("{scenario}: {runs} runs");
+        let title = format!("{scenario}: {runs} run{}", if runs == 1 { "" } else { "s" });
         let body = root.titled(&title, (FONT, TITLE))?;
         let (left, right) = body.split_horizontally(SIZE.0 / 2);
         let rate = Panel {
@@ -131,7 +131,7 @@ fn panel(area: &Area<'_>, p: &Panel<'_>, h: &Histogram, values: &[f64]) -> anyho
     if values.is_empty() {
         let mid = ((h.lo + h.hi()) / 2.0, y_max / 2);
         let style =
-            TextStyle::from((FONT, LABEL).into_font()).pos(Pos::new(HPos::Center, VPos::Center));
+            TextStyle::from((FONT, LABEL).into_font()).pos(Pos::new(HPos::Center, VPos::Bottom));
         chart.draw_series(std::iter::once(Text::new(p.empty.to_string(), mid, style)))?;
         return Ok(());
     }
