@@ -21,7 +21,8 @@
 //! database), `sensing.rs` (missed detections, false alarms, how detections
 //! are filed into tracks, and the books that score it), `deploy.rs` (who is on which target), `capture.rs` (who
 //! captures); `run.rs` is the loop that applies it all in SPEC §7's order and
-//! writes the trace (`trace.rs`); `state.rs` is the game seen from outside.
+//! writes the trace (`trace.rs`, with the optional field records of
+//! `trace_fields.rs`); `state.rs` is the game seen from outside.
 //!
 //! Modelling choices where SPEC is silent (documented in the README too):
 //! detections travel over G_c and are held by a sensor with no neighbour
@@ -47,6 +48,7 @@ mod team;
 #[cfg(test)]
 mod third_kind;
 pub mod trace;
+pub mod trace_fields;
 
 pub use run::{Game, GameError};
 pub use state::{FinalState, SensorView, TargetView};

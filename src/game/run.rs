@@ -13,6 +13,7 @@ use super::target::{TargetAutomaton, TargetMode};
 use super::targets::{draw_targets, step_targets, TargetAgent};
 use super::team::Team;
 use super::trace::{AgentState, Record, SensorInfo, Summary};
+use super::trace_fields::Snapshot;
 use crate::fields::ctarget::TrackCone;
 use crate::fields::{FieldBackend, FieldSet};
 use crate::grid::CellGrid;
@@ -59,6 +60,10 @@ pub struct Game<'a> {
     coverage_samples: Vec<(f64, f64)>,
     summary: Summary,
     trace: Option<&'a mut dyn Write>,
+    /// Whether map refreshes write `fields` records, and the fields last
+    /// written (so unchanged fields are not written again).
+    trace_fields: bool,
+    last_fields: Option<Snapshot>,
 }
 
 impl<'a> Game<'a> {
@@ -122,6 +127,8 @@ impl<'a> Game<'a> {
             coverage_samples: Vec::new(),
             summary,
             trace,
+            trace_fields: false,
+            last_fields: None,
         };
         let header = game.header(seed);
         game.emit(&header)?;
@@ -161,6 +168,13 @@ impl<'a> Game<'a> {
             &self.summary.strategy,
             sensors,
         )
+    }
+
+    /// Also write, at each map refresh, the best gain and best P_R per cell
+    /// as a `fields` record (see [`super::trace_fields`]); off by default,
+    /// and without it the trace is what it always was.
+    pub fn trace_fields(&mut self, on: bool) {
+        self.trace_fields = on;
     }
 
     /// Current time.
@@ -238,7 +252,16 @@ impl<'a> Game<'a> {
             .filter_map(|t| TrackCone::from_track(t, k))
             .filter(|c| c.partial)
             .collect();
+        let detections = self
+            .team
+            .known
+            .values()
+            .flat_map(|t| t.detections.iter().map(|d| d.position))
+            .collect();
         let final_state = FinalState {
+            seed: self.summary.seed,
+            time: self.t,
+            detections,
             sensors: self.sensors(),
             targets: self
                 .targets()
@@ -431,17 +454,29 @@ impl<'a> Game<'a> {
     /// A map refresh: the fields for the current positions and knowledge
     /// (cached by the planner), sampled and recorded.
     fn refresh_map(&mut self) -> Result<(), GameError> {
-        let (p, a) = self.ask(|planner, s| {
-            planner
-                .fields(s)
-                .map(|f: &FieldSet| (f.p_track_k, f.area_coverage))
+        let (t, packed) = (self.t, self.trace_fields && self.trace.is_some());
+        let (p, a, fields) = self.ask(|planner, s| {
+            planner.fields(s).map(|f: &FieldSet| {
+                (
+                    f.p_track_k,
+                    f.area_coverage,
+                    packed.then(|| Snapshot::of(f)),
+                )
+            })
         })?;
         self.coverage_samples.push((p, a));
         self.emit(&Record::Coverage {
-            t: self.t,
+            t,
             p_track_k: p,
             area_coverage: a,
-        })
+        })?;
+        if let Some(snapshot) = fields {
+            if self.last_fields.as_ref() != Some(&snapshot) {
+                self.emit(&snapshot.record(t))?;
+                self.last_fields = Some(snapshot);
+            }
+        }
+        Ok(())
     }
 
     // ---- sensors ---------------------------------------------------------------
