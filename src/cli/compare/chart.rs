@@ -39,6 +39,7 @@ const LEGEND_LINE: u32 = 24;
 fn y_desc(key: &str, share: bool) -> &'static str {
     match key {
         "investigation_success" => "share of investigations",
+        "false_pursuit_share" => "share of pursuits",
         "time_to_capture" => "time (s)",
         "distance_per_sensor" => "distance (m)",
         "investigations" => "per run",
