@@ -148,6 +148,16 @@ async fn bad_association_requests_name_their_field_and_the_server_goes_on() {
             "tracks[0].detections[1].t",
         ),
         (
+            |r| r.tracks[0].detections[1].sensor = 0,
+            Code::InvalidArgument,
+            "tracks[0].detections[1].sensor",
+        ),
+        (
+            |r| r.tracks[0].target = u64::MAX,
+            Code::InvalidArgument,
+            "tracks[0].target",
+        ),
+        (
             |r| r.tracks[0].detections.clear(),
             Code::InvalidArgument,
             "tracks[0].detections",

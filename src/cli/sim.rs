@@ -163,12 +163,18 @@ fn print_text(scenario: &Path, seed: u64, summary: &Summary, wall: f64, backend_
         None => println!("no captures"),
     }
     if let Some(b) = &summary.sensing {
+        let missed = if b.entries > 0 {
+            format!(
+                ", {} of {} disc entries missed",
+                b.missed_entries, b.entries
+            )
+        } else {
+            String::new()
+        };
         println!(
-            "sensing: {} false alarms, {} of {} disc entries missed; {} tracks ({} false), \
-             {} misassociated detections; on false tracks {} investigations, {} pursuits",
+            "sensing: {} false alarms{missed}; {} tracks ({} false), {} misassociated \
+             detections; on false tracks {} investigations, {} pursuits",
             b.false_alarms,
-            b.missed_entries,
-            b.entries,
             b.tracks_started,
             b.false_tracks,
             b.misassociated_detections,

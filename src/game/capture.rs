@@ -58,9 +58,7 @@ pub(super) fn captures(
         {
             continue;
         }
-        let can_capture = |s: &SensorAgent| {
-            s.automaton.kind.can_capture() && s.run.state.position.distance(p) <= radius
-        };
+        let can_capture = |s: &SensorAgent| in_reach(s, p, radius);
         let pursuer = deployments
             .pursuer(id)
             .filter(|&j| can_capture(&team.agents[j]));
@@ -91,9 +89,7 @@ fn captures_without_ids(scenario: &Scenario, targets: &[TargetAgent], team: &Tea
             continue;
         }
         let p = target.run.state.position;
-        let can_capture = |s: &SensorAgent| {
-            s.automaton.kind.can_capture() && s.run.state.position.distance(p) <= radius
-        };
+        let can_capture = |s: &SensorAgent| in_reach(s, p, radius);
         let pursuer = team
             .agents
             .iter()
@@ -113,4 +109,9 @@ fn captures_without_ids(scenario: &Scenario, targets: &[TargetAgent], team: &Tea
         }
     }
     out
+}
+
+/// Whether sensor `s` is of a kind that captures and within `radius` of `p`.
+fn in_reach(s: &SensorAgent, p: glam::Vec2, radius: f32) -> bool {
+    s.automaton.kind.can_capture() && s.run.state.position.distance(p) <= radius
 }

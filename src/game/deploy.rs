@@ -12,7 +12,7 @@ use super::team::Team;
 use super::trace::Record;
 use crate::plan::task::{Assignment, TaskKind};
 use crate::world::Scenario;
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 
 /// Who is on which track (a track's id is its target's when ids are
 /// known).
@@ -20,9 +20,6 @@ use std::collections::{BTreeMap, BTreeSet};
 pub(super) struct Deployments {
     investigator: BTreeMap<u64, usize>,
     pursuer: BTreeMap<u64, usize>,
-    /// Tracks whose pursuer captured a target, when ids are unknown: the
-    /// team takes the track's target for caught.
-    caught: BTreeSet<u64>,
 }
 
 impl Deployments {
@@ -54,10 +51,12 @@ impl Deployments {
         }
     }
 
-    /// Ends every task on `target` (it was captured or escaped).
+    /// Ends every task on `target` (it was captured or escaped). Without
+    /// ids only a capture by its pursuer releases a track, and the team then
+    /// takes its target for caught.
     pub(super) fn release(&mut self, team: &mut Team, target: u64) {
         if !team.sensing.knows_ids() {
-            self.caught.insert(target);
+            team.sensing.close(target);
         }
         for j in [
             self.investigator.remove(&target),
@@ -86,7 +85,7 @@ impl Deployments {
                 .iter()
                 .any(|t| t.id == target && t.is_moving() && t.captured_by.is_none())
         } else {
-            !self.caught.contains(&target)
+            !team.sensing.is_closed(target)
         };
         let track = team.known.get(&target)?;
         if !in_play || track.line().is_none() {

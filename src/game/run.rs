@@ -20,7 +20,7 @@ use crate::grid::CellGrid;
 use crate::hybrid::Execution;
 use crate::plan::task::TaskKind;
 use crate::plan::{LocalPlanner, PlanError, Planner, Situation};
-use crate::world::{Observation, Scenario, SensorStrategy};
+use crate::world::{Association, Observation, Scenario, SensorStrategy};
 use glam::Vec2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -593,7 +593,7 @@ impl<'a> Game<'a> {
         }
         let k = self.scenario.coverage.k as usize;
         for d in deliveries {
-            let track = d.filed.track;
+            let track = d.filed.track();
             if !self.team.sensing.knows_ids()
                 && self.deployments.investigator(track) == Some(d.sensor)
                 && self.team.known[&track].distinct_sensors() == k
@@ -605,7 +605,7 @@ impl<'a> Game<'a> {
                 sensor: d.sensor,
                 detected_at: d.detected_at,
                 track,
-                started: d.filed.started,
+                started: matches!(d.filed, Association::Started(_)),
                 source: d.source,
             })?;
         }

@@ -26,14 +26,6 @@ use std::collections::{BTreeMap, BTreeSet};
 /// target id (targets are numbered from 0, at most 100 000 of them).
 pub const FALSE_ALARM_IDS: u64 = 1 << 32;
 
-/// Where a delivered detection went.
-pub(super) struct Filed {
-    /// The track it is now in.
-    pub(super) track: u64,
-    /// Whether it started that track.
-    pub(super) started: bool,
-}
-
 /// A track's true origin, by the majority of its detections.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Label {
@@ -55,6 +47,9 @@ pub(super) struct Sensing {
     /// The next new track's id: gated tracks from 0, false alarms under
     /// known ids from [`FALSE_ALARM_IDS`].
     next_id: u64,
+    /// Tracks the team takes for caught (their pursuer captured a target)
+    /// when it knows no ids: they take no more detections and no tasks.
+    closed: BTreeSet<u64>,
     /// Per track, how many of its detections came from each source (`None`:
     /// false alarms). For scoring only.
     sources: BTreeMap<u64, BTreeMap<Option<u64>, u32>>,
@@ -76,9 +71,21 @@ impl Sensing {
                 AssociationMode::KnownIds => FALSE_ALARM_IDS,
                 AssociationMode::GatedNearest => 0,
             },
+            closed: BTreeSet::new(),
             sources: BTreeMap::new(),
             counts: SensingStats::default(),
         }
+    }
+
+    /// The team takes `track`'s target for caught.
+    pub(super) fn close(&mut self, track: u64) {
+        self.closed.insert(track);
+    }
+
+    /// Whether the team takes `track`'s target for caught (never with ids:
+    /// the truth says who is caught).
+    pub(super) fn is_closed(&self, track: u64) -> bool {
+        self.closed.contains(&track)
     }
 
     /// Whether the team knows which target each detection came from.
@@ -151,7 +158,7 @@ impl Sensing {
         known: &mut BTreeMap<u64, Track>,
         source: Option<u64>,
         d: Detection,
-    ) -> Filed {
+    ) -> Association {
         let filed = match (self.params.association, source) {
             (AssociationMode::KnownIds, Some(target)) => insert(known, target, d),
             (AssociationMode::KnownIds, None) => {
@@ -160,22 +167,14 @@ impl Sensing {
                 insert(known, id, d)
             }
             (AssociationMode::GatedNearest, _) => {
-                match self.gate.associate(known, d, &mut self.next_id) {
-                    Association::Joined(track) => Filed {
-                        track,
-                        started: false,
-                    },
-                    Association::Started(track) => Filed {
-                        track,
-                        started: true,
-                    },
-                }
+                self.gate
+                    .associate(known, d, &mut self.next_id, &self.closed)
             }
         };
         if !self.is_perfect() {
             *self
                 .sources
-                .entry(filed.track)
+                .entry(filed.track())
                 .or_default()
                 .entry(source)
                 .or_default() += 1;
@@ -236,12 +235,17 @@ impl Sensing {
                 }
             }
         }
+        let mut tracks_of: BTreeMap<u64, u32> = BTreeMap::new();
+        for target in self.sources.values().flat_map(|c| c.keys().flatten()) {
+            *tracks_of.entry(*target).or_default() += 1;
+        }
+        stats.targets_split = tracks_of.values().filter(|&&n| n > 1).count() as u32;
         stats
     }
 }
 
 /// Files `d` into track `id`, in time order.
-fn insert(known: &mut BTreeMap<u64, Track>, id: u64, d: Detection) -> Filed {
+fn insert(known: &mut BTreeMap<u64, Track>, id: u64, d: Detection) -> Association {
     let mut started = false;
     let track = known.entry(id).or_insert_with(|| {
         started = true;
@@ -252,5 +256,69 @@ fn insert(known: &mut BTreeMap<u64, Track>, id: u64, d: Detection) -> Filed {
     });
     let at = track.detections.partition_point(|e| e.t <= d.t);
     track.detections.insert(at, d);
-    Filed { track: id, started }
+    if started {
+        Association::Started(id)
+    } else {
+        Association::Joined(id)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sensing(association: &str) -> Sensing {
+        let text = format!(
+            "[area]\npolygon = [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]]\n\
+             [grid]\ncell = 1.0\n[coverage]\nk = 2\n\
+             [[sensors]]\nkind = \"ugv\"\nposition = [5.0, 5.0]\nradius = 2.0\nspeed = 2.0\n\
+             [sensing]\nassociation = \"{association}\"\nfalse_alarm_rate = 1.0\n"
+        );
+        Sensing::new(&Scenario::from_toml_str(&text, "test").unwrap())
+    }
+
+    fn det(t: f64, x: f32) -> Detection {
+        Detection {
+            t,
+            position: Vec2::new(x, 0.0),
+            sensor: t as usize,
+        }
+    }
+
+    #[test]
+    fn a_track_is_false_only_when_more_than_half_its_detections_are() {
+        let mut s = sensing("known_ids");
+        let mut known = BTreeMap::new();
+        // Track 5: two of target 5, one false alarm filed into it by hand.
+        s.file(&mut known, Some(5), det(0.0, 1.0));
+        s.file(&mut known, Some(5), det(1.0, 2.0));
+        *s.sources.get_mut(&5).unwrap().entry(None).or_default() += 1;
+        assert_eq!(s.label(5), Some(Label::Target(5)));
+        // Half false is not false: the real target keeps the track.
+        *s.sources.get_mut(&5).unwrap().entry(None).or_default() += 1;
+        assert_eq!(s.label(5), Some(Label::Target(5)));
+        *s.sources.get_mut(&5).unwrap().entry(None).or_default() += 1;
+        assert_eq!(s.label(5), Some(Label::False));
+        // A false alarm under known ids starts a track of its own.
+        let a = s.file(&mut known, None, det(2.0, 3.0));
+        assert_eq!(a, Association::Started(FALSE_ALARM_IDS));
+        let stats = s.stats();
+        assert_eq!((stats.tracks_started, stats.false_tracks), (2, 2));
+        // Track 5 (false) holds two real detections: both misassociated.
+        assert_eq!(stats.misassociated_detections, 2);
+    }
+
+    #[test]
+    fn without_ids_a_closed_track_is_passed_over() {
+        let mut s = sensing("gated_nearest");
+        let mut known = BTreeMap::new();
+        let first = s.file(&mut known, Some(1), det(0.0, 1.0));
+        assert_eq!(first, Association::Started(0));
+        s.close(0);
+        assert!(s.is_closed(0));
+        let next = s.file(&mut known, Some(1), det(1.0, 1.5));
+        assert_eq!(next, Association::Started(1));
+        assert_eq!(s.stats().misassociated_detections, 0);
+        assert_eq!(s.stats().targets_split, 1);
+    }
 }

@@ -6,14 +6,14 @@
 //!
 //! Nothing here plans: routes and deployments come from the game's planner.
 
-use super::sensing::{Filed, Sensing};
+use super::sensing::Sensing;
 use super::sensor::{SensorAutomaton, SensorInput, SensorMode, SensorState, Task};
 use super::targets::TargetAgent;
 use crate::grid::CellGrid;
 use crate::hybrid::network::Network;
 use crate::hybrid::Execution;
 use crate::plan::Stamp;
-use crate::world::{Detection, Scenario, SensorStrategy, Track, World};
+use crate::world::{Association, Detection, Scenario, SensorStrategy, Track, World};
 use glam::Vec2;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -70,7 +70,7 @@ pub(super) struct Delivery {
     /// Its true source (`None`: a false alarm), for the books.
     pub(super) source: Option<u64>,
     /// Where it was filed.
-    pub(super) filed: Filed,
+    pub(super) filed: Association,
 }
 
 /// The sensors and the team's knowledge.
@@ -367,31 +367,39 @@ impl Team {
 
     /// Event-triggered communication over G_c: a sensor with a neighbour (or
     /// alone in the team) delivers its detections, each filed into a track
-    /// by the sensor model. Returns the tracks that changed and the
-    /// deliveries.
+    /// by the sensor model — without ids in time order (ties: lower sensor
+    /// id), as the association rule asks. Returns the tracks that changed
+    /// and the deliveries.
     pub(super) fn communicate(&mut self, scenario: &Scenario) -> (BTreeSet<u64>, Vec<Delivery>) {
         let mut changed = BTreeSet::new();
-        let mut deliveries = Vec::new();
         if self.agents.iter().all(|s| s.outbox.is_empty()) {
-            return (changed, deliveries);
+            return (changed, Vec::new());
         }
         let network = self.network(scenario, &[]);
+        let mut delivered = Vec::new();
         for j in 0..self.agents.len() {
             let connected = self.agents.len() == 1 || !network.communication.out[j].is_empty();
-            if !connected || self.agents[j].outbox.is_empty() {
-                continue;
+            if connected {
+                let outbox = std::mem::take(&mut self.agents[j].outbox);
+                delivered.extend(outbox.into_iter().map(|(source, d)| (j, source, d)));
             }
-            for (source, detection) in std::mem::take(&mut self.agents[j].outbox) {
+        }
+        if !self.sensing.knows_ids() {
+            delivered.sort_by(|a, b| a.2.t.total_cmp(&b.2.t).then(a.0.cmp(&b.0)));
+        }
+        let deliveries: Vec<Delivery> = delivered
+            .into_iter()
+            .map(|(sensor, source, detection)| {
                 let filed = self.sensing.file(&mut self.known, source, detection);
-                changed.insert(filed.track);
-                deliveries.push(Delivery {
-                    sensor: j,
+                changed.insert(filed.track());
+                Delivery {
+                    sensor,
                     detected_at: detection.t,
                     source,
                     filed,
-                });
-            }
-        }
+                }
+            })
+            .collect();
         if !changed.is_empty() {
             self.knowledge_version += 1;
         }

@@ -155,7 +155,8 @@ pub enum Record {
         task: &'static str,
         /// Chosen sensor.
         sensor: usize,
-        /// Target id.
+        /// The track's id: its target's id when ids are known, else the
+        /// id association gave it (`associate` records).
         target: u64,
         /// Path reward of the chosen sensor.
         reward: f32,
@@ -309,7 +310,9 @@ pub struct SensingStats {
     pub false_alarms: u32,
     /// Tracks the team started.
     pub tracks_started: u32,
-    /// Of those, false tracks (at the end of the run).
+    /// Of those, false tracks, by their detections at the end of the run
+    /// (a track started by a false alarm that real detections later join
+    /// may end real, and the other way round).
     pub false_tracks: u32,
     /// Investigations launched on a track false at that moment.
     pub investigations_of_false_tracks: u32,
@@ -319,6 +322,8 @@ pub struct SensingStats {
     /// in another target's or a false track, a false alarm in a real one),
     /// at the end of the run.
     pub misassociated_detections: u32,
+    /// Targets whose detections fell in more than one track (at the end).
+    pub targets_split: u32,
 }
 
 impl Record {

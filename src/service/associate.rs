@@ -147,17 +147,40 @@ fn track(t: &proto::Track, i: usize) -> Result<Track, SnapshotError> {
         .enumerate()
         .map(|(d, det)| detection(det, &format!("tracks[{i}].detections[{d}]")))
         .collect::<Result<Vec<_>, _>>()?;
+    if t.target > i64::MAX as u64 {
+        // The ids of new tracks count up from the largest, and a scenario
+        // file (TOML integers are i64) could hold no larger one.
+        return Err(invalid(
+            format!("tracks[{i}].target"),
+            format!("{} is over the largest track id, {}", t.target, i64::MAX),
+        ));
+    }
     if detections.is_empty() {
         return Err(invalid(
             format!("tracks[{i}].detections"),
             "empty: a track has at least one detection",
         ));
     }
-    if let Some(d) = detections.windows(2).position(|w| w[1].t < w[0].t) {
+    // The snapshot's rule for tracks: strictly increasing times, one
+    // detection per sensor.
+    if let Some(d) = detections.windows(2).position(|w| w[1].t <= w[0].t) {
         return Err(invalid(
             format!("tracks[{i}].detections[{}].t", d + 1),
-            "earlier than the detection before it: a track's detections are in time order",
+            "not after the detection before it: a track's detections are in strictly \
+             increasing time order",
         ));
+    }
+    for (d, det) in detections.iter().enumerate() {
+        if detections[..d].iter().any(|e| e.sensor == det.sensor) {
+            return Err(invalid(
+                format!("tracks[{i}].detections[{d}].sensor"),
+                format!(
+                    "sensor {} already detected this track's target; each sensor gives at \
+                     most one detection per target",
+                    det.sensor
+                ),
+            ));
+        }
     }
     Ok(Track {
         target: t.target,

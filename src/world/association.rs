@@ -12,9 +12,9 @@
 //!    - the track was detected within `[sensing] max_coast` seconds before
 //!      t (no limit by default);
 //!    - the target keeps traversing (the paper's constraint that a target's
-//!      velocity keeps a positive scalar product with its initial one): for
-//!      a track with a line, z is not behind its last detection along the
-//!      line's direction ŷ, (z − p_last)·ŷ ≥ −m.
+//!      velocity keeps a positive scalar product with its initial one): the
+//!      steps between the track's detections and z, in time order, lie in
+//!      one open half-plane (steps no longer than m are left out: noise).
 //! 2. **Nearest.** Of the consistent tracks, z joins the one whose
 //!    prediction is nearest: the last detection for a one-detection track,
 //!    else the line's apex moved along ŷ at the track's speed (held within
@@ -33,7 +33,7 @@
 use super::track::{Detection, Track};
 use super::Scenario;
 use glam::DVec2;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 /// The association rule's parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -99,25 +99,50 @@ impl AssociationGate {
 
     /// Whether `d` could be a detection of `track`'s target (rule 1).
     pub fn admits(&self, track: &Track, d: &Detection) -> bool {
+        let coasted_too_long = track
+            .detections
+            .last()
+            .is_some_and(|last| d.t - last.t > self.max_coast);
+        if coasted_too_long {
+            return false;
+        }
         let z = d.position.as_dvec2();
         let v_max = self.target_speed[1];
         let in_reach = track.detections.iter().all(|e| {
             e.sensor != d.sensor
                 && z.distance(e.position.as_dvec2()) <= v_max * (d.t - e.t).abs() + self.margin
         });
-        let coasted_too_long = track
-            .detections
-            .last()
-            .is_some_and(|last| d.t - last.t > self.max_coast);
-        if !in_reach || coasted_too_long {
-            return false;
+        in_reach && self.keeps_traversing(track, d)
+    }
+
+    /// The traversing constraint: every velocity has a positive scalar
+    /// product with the (unknown) first one, so every step between two
+    /// detections in time order lies in one open half-plane. Steps no longer
+    /// than the noise margin say nothing about direction and are left out.
+    fn keeps_traversing(&self, track: &Track, d: &Detection) -> bool {
+        let at = track.detections.partition_point(|e| e.t <= d.t);
+        let (before, after) = track.detections.split_at(at);
+        let points: Vec<DVec2> = before
+            .iter()
+            .chain(std::iter::once(d))
+            .chain(after)
+            .map(|e| e.position.as_dvec2())
+            .collect();
+        let mut angles: Vec<f64> = points
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .filter(|step| step.length() > self.margin)
+            .map(|step| step.y.atan2(step.x))
+            .collect();
+        if angles.len() < 2 {
+            return true;
         }
-        match (track.line(), track.detections.last()) {
-            (Some(line), Some(last)) if d.t > line.last_time => {
-                (z - last.position.as_dvec2()).dot(line.direction) >= -self.margin
-            }
-            _ => true,
-        }
+        angles.sort_by(f64::total_cmp);
+        // They fit in an open half-plane when some gap between neighbouring
+        // directions (around the circle) is wider than a half turn.
+        let wrap = angles[0] + std::f64::consts::TAU - angles[angles.len() - 1];
+        let widest = angles.windows(2).map(|w| w[1] - w[0]).fold(wrap, f64::max);
+        widest > std::f64::consts::PI
     }
 
     /// Where `track`'s target is expected at time `t` (rule 2).
@@ -131,19 +156,21 @@ impl AssociationGate {
         Some(line.origin + line.direction * speed * (t - line.last_time))
     }
 
-    /// Puts `d` into the nearest consistent track of `tracks` (by id), or
-    /// into a new one with id `*next_id` (then incremented).
+    /// Puts `d` into the nearest consistent track of `tracks` (by id) that
+    /// is not `closed`, or into a new one with id `*next_id` (then
+    /// incremented).
     pub fn associate(
         &self,
         tracks: &mut BTreeMap<u64, Track>,
         d: Detection,
         next_id: &mut u64,
+        closed: &BTreeSet<u64>,
     ) -> Association {
         let z = d.position.as_dvec2();
         // BTreeMap order and a strict `<`: ties go to the lower id.
         let mut best: Option<(f64, u64)> = None;
         for (&id, track) in tracks.iter() {
-            if !self.admits(track, &d) {
+            if closed.contains(&id) || !self.admits(track, &d) {
                 continue;
             }
             let Some(p) = self.prediction(track, d.t) else {
@@ -178,7 +205,7 @@ impl AssociationGate {
 
     /// Associates a batch: `detections` in time order (ties: lower sensor
     /// id first) into `tracks`; new tracks take ids above every existing
-    /// one. Returns the tracks by id and, per detection in the order given,
+    /// one (ids must stay below `u64::MAX`; the service refuses larger). Returns the tracks by id and, per detection in the order given,
     /// what became of it.
     pub fn associate_all(
         &self,
@@ -194,7 +221,7 @@ impl AssociationGate {
         });
         let mut outcome = vec![Association::Started(0); detections.len()];
         for i in order {
-            outcome[i] = self.associate(&mut by_id, detections[i], &mut next_id);
+            outcome[i] = self.associate(&mut by_id, detections[i], &mut next_id, &BTreeSet::new());
         }
         (by_id.into_values().collect(), outcome)
     }
@@ -259,8 +286,8 @@ mod tests {
         // from the target, which is why k detections are asked for.
         let ahead = [target[0], target[1], det(15.0, 13.0, 4.0, 2)];
         assert_eq!(tracks_of(&ahead), vec![vec![0, 1, 2]]);
-        // One behind the last detection: the target does not turn back
-        // (the traversing constraint), so it starts a track of its own.
+        // One straight behind the last detection: the target does not turn
+        // back (the traversing constraint), so it starts a track of its own.
         let behind = [target[0], target[1], det(15.0, 6.0, 0.0, 2)];
         assert_eq!(tracks_of(&behind), vec![vec![0, 1], vec![2]]);
         // One from a sensor that already saw the target starts its own too.
@@ -269,6 +296,43 @@ mod tests {
         // One out of reach starts its own.
         let far = [target[0], target[1], det(15.0, 30.0, 0.0, 2)];
         assert_eq!(tracks_of(&far), vec![vec![0, 1], vec![2]]);
+    }
+
+    #[test]
+    fn a_turn_of_120_degrees_keeps_the_track_and_a_u_turn_does_not() {
+        // East for 20 s at 1 m/s, then 120° to the left for 20 s: both legs
+        // keep a positive product with a first heading of 60°.
+        let turned = [
+            det(0.0, 0.0, 0.0, 0),
+            det(20.0, 20.0, 0.0, 1),
+            det(40.0, 10.0, 17.32, 2),
+        ];
+        assert_eq!(tracks_of(&turned), vec![vec![0, 1, 2]]);
+        // East, north, then west-south-west: no half-plane holds all three.
+        let back = [
+            det(0.0, 0.0, 0.0, 0),
+            det(20.0, 20.0, 0.0, 1),
+            det(40.0, 20.0, 20.0, 2),
+            det(60.0, 2.0, 12.0, 3),
+        ];
+        assert_eq!(tracks_of(&back), vec![vec![0, 1, 2], vec![3]]);
+    }
+
+    #[test]
+    fn a_closed_track_takes_no_more_detections() {
+        let mut tracks = BTreeMap::from([(
+            3,
+            Track {
+                target: 3,
+                detections: vec![det(0.0, 0.0, 0.0, 0)],
+            },
+        )]);
+        let (mut next, closed) = (4, BTreeSet::from([3]));
+        let d = det(1.0, 0.5, 0.0, 1);
+        let a = gate().associate(&mut tracks, d, &mut next, &closed);
+        assert_eq!(a, Association::Started(4));
+        let a = gate().associate(&mut tracks, d, &mut next, &BTreeSet::new());
+        assert_eq!(a, Association::Joined(3));
     }
 
     #[test]

@@ -72,6 +72,31 @@ impl SensingParams {
     }
 }
 
+/// The most false alarms a whole game may expect (rate × duration × sensors):
+/// each is a detection to file, and may be a track.
+pub const MAX_EXPECTED_FALSE_ALARMS: f64 = 1.0e6;
+
+impl SensingParams {
+    /// Refuses a false-alarm rate that would flood a game of `duration`
+    /// seconds with `sensors` sensors.
+    pub(crate) fn check_false_alarm_budget(
+        &self,
+        duration: f64,
+        sensors: usize,
+    ) -> Result<(), ScenarioError> {
+        let expected = self.false_alarm_rate / 3600.0 * duration * sensors as f64;
+        if expected > MAX_EXPECTED_FALSE_ALARMS {
+            return Err(ScenarioError::OutOfRange {
+                field: "sensing.false_alarm_rate".into(),
+                value: self.false_alarm_rate,
+                expected: "a rate whose expected false alarms over the game (rate × game.duration \
+                           × sensors) stay within 1e6",
+            });
+        }
+        Ok(())
+    }
+}
+
 /// `[sensing]` as written; a key left out (`None`) takes its default.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -140,6 +165,20 @@ mod tests {
         let p = SensingFile::default().validate().unwrap();
         assert_eq!(p, SensingParams::default());
         assert!(p.is_perfect());
+    }
+
+    #[test]
+    fn a_flood_of_false_alarms_is_refused() {
+        let p = SensingParams {
+            false_alarm_rate: 3600.0,
+            ..SensingParams::default()
+        };
+        assert!(p.check_false_alarm_budget(1200.0, 10).is_ok());
+        let e = p
+            .check_false_alarm_budget(1.0e5, 20)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sensing.false_alarm_rate"), "{e}");
     }
 
     #[test]

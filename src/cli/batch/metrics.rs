@@ -158,6 +158,13 @@ pub(crate) const SENSING_METRICS: &[Metric] = &[
         value: |s| s.sensing.as_ref().map(|b| b.false_alarms as f64),
     },
     Metric {
+        key: "tracks_started",
+        name: "tracks started",
+        share: false,
+        decimals: 2,
+        value: |s| s.sensing.as_ref().map(|b| b.tracks_started as f64),
+    },
+    Metric {
         key: "false_tracks",
         name: "false tracks",
         share: false,
@@ -195,6 +202,13 @@ pub(crate) const SENSING_METRICS: &[Metric] = &[
             let books = s.sensing.as_ref()?;
             share(books.pursuits_of_false_tracks, s.pursuits)
         },
+    },
+    Metric {
+        key: "targets_split",
+        name: "targets split over tracks",
+        share: false,
+        decimals: 2,
+        value: |s| s.sensing.as_ref().map(|b| b.targets_split as f64),
     },
     Metric {
         key: "misassociated_detections",

@@ -104,6 +104,7 @@ impl ScenarioFile {
         let (mut targets, game, noise) =
             game_params::validate(&self.targets, &self.game, &self.noise)?;
         let sensing = self.sensing.validate()?;
+        sensing.check_false_alarm_budget(game.duration, world.sensors.len())?;
         targets.entry = entry(&world, targets.count)?;
         budget::check_grid_budget(&world, &grid, self.grid.cell)?;
         budget::check_line_budget(&coverage, world.sensors.len(), &grid)?;
