@@ -35,7 +35,7 @@ pub use scenario::{
 pub use association::{Association, AssociationGate};
 pub(crate) use scenario::{file as scenario_file, grid_cells};
 pub use sensing::{AssociationMode, SensingParams, MAX_FALSE_ALARM_RATE};
-pub use sensor::{KindSpec, Sensor, SensorKind};
+pub use sensor::{valid_sensor_ids, KindSpec, Sensor, SensorKind};
 pub use track::{Detection, Observation, Track, TrackLine};
 
 use glam::Vec2;

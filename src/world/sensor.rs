@@ -122,6 +122,17 @@ pub struct Sensor {
     pub speed: f32,
 }
 
+/// The sensor ids a world of `count` sensors has, in words for an error
+/// message: "the valid ids are 0 to 4" (an inclusive range, so nobody has to
+/// guess whether `0..5` includes 5).
+pub fn valid_sensor_ids(count: usize) -> String {
+    match count {
+        0 => "there are no sensors".into(),
+        1 => "the only valid id is 0".into(),
+        n => format!("the valid ids are 0 to {}", n - 1),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -140,5 +151,12 @@ mod tests {
             assert_eq!(SensorKind::from_proto(kind.spec().proto), Some(kind));
         }
         assert_eq!(SensorKind::from_proto(0), None, "unspecified is no kind");
+    }
+
+    #[test]
+    fn sensor_ids_are_an_inclusive_range() {
+        assert_eq!(valid_sensor_ids(5), "the valid ids are 0 to 4");
+        assert_eq!(valid_sensor_ids(1), "the only valid id is 0");
+        assert_eq!(valid_sensor_ids(0), "there are no sensors");
     }
 }

@@ -19,6 +19,7 @@ use serde::Deserialize;
 pub(crate) struct ScenarioFile {
     pub(crate) area: PolygonFile,
     pub(crate) grid: GridFile,
+    #[serde(default)]
     pub(crate) coverage: CoverageFile,
     #[serde(default)]
     pub(crate) obstacles: Vec<PolygonFile>,
@@ -89,6 +90,23 @@ pub(crate) struct CoverageFile {
     pub(crate) heading_prior: Option<HeadingPriorFile>,
 }
 
+/// No `[coverage]` section: every key's default.
+impl Default for CoverageFile {
+    fn default() -> Self {
+        CoverageFile {
+            k: default_k(),
+            epsilon: default_epsilon(),
+            n_theta: default_n_theta(),
+            n_rho: default_n_rho(),
+            min_area_coverage: 0.0,
+            ctarget_apex_half_width: None,
+            ctarget_half_angle_deg: None,
+            hypotheses: default_hypotheses(),
+            heading_prior: None,
+        }
+    }
+}
+
 /// `[coverage.heading_prior]`, in degrees.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -97,16 +115,16 @@ pub(crate) struct HeadingPriorFile {
     pub(crate) spread_deg: f64,
 }
 
-fn default_k() -> i64 {
+pub(crate) fn default_k() -> i64 {
     3
 }
-fn default_epsilon() -> f64 {
+pub(crate) fn default_epsilon() -> f64 {
     0.2
 }
-fn default_n_theta() -> i64 {
+pub(crate) fn default_n_theta() -> i64 {
     360
 }
-fn default_n_rho() -> i64 {
+pub(crate) fn default_n_rho() -> i64 {
     1024
 }
 /// `[N_s, N_δ]`: hypothesis offsets across the apex, angles across the cone.

@@ -275,8 +275,9 @@ impl file::DetectionFile {
             return Err(ScenarioError::InvalidTrack {
                 field: format!("{field}.sensor"),
                 reason: format!(
-                    "unknown sensor id {} (the scenario has sensors 0..{})",
-                    self.sensor, n_sensors
+                    "unknown sensor id {} ({})",
+                    self.sensor,
+                    super::sensor::valid_sensor_ids(n_sensors)
                 ),
             });
         }
