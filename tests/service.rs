@@ -79,13 +79,25 @@ async fn expect_refusal(
         "message {:?} does not name {field}",
         status.message()
     );
+    let details = status.get_error_details();
     if code == Code::InvalidArgument {
-        let details = status.get_error_details();
         let bad = details.bad_request().expect("BadRequest details");
         assert!(
             bad.field_violations.iter().any(|v| v.field.contains(field)),
             "{:?}",
             bad.field_violations
+        );
+    }
+    if code == Code::ResourceExhausted {
+        // The field to change and the limit, for a client to act on.
+        let quota = details.quota_failure().expect("QuotaFailure details");
+        assert_eq!(quota.violations.len(), 1, "{quota:?}");
+        assert_eq!(quota.violations[0].subject, field);
+        assert!(
+            quota.violations[0]
+                .description
+                .contains("over the limit of"),
+            "{quota:?}"
         );
     }
     // The server keeps serving.
@@ -106,6 +118,7 @@ async fn every_bad_input_gets_its_code_and_the_field() {
             max_sensors: 20,
             max_tracks: 5,
             max_lines: 1 << 20,
+            ..Limits::default()
         },
         ..ServiceConfig::default()
     })
@@ -122,7 +135,7 @@ async fn every_bad_input_gets_its_code_and_the_field() {
         (
             |s| s.area.as_mut().unwrap().vertices[1].y = f32::INFINITY,
             Code::InvalidArgument,
-            "area.polygon[1].y",
+            "area.vertices[1].y",
         ),
         (
             |s| s.sensors[2].radius = -1.0,
@@ -137,12 +150,12 @@ async fn every_bad_input_gets_its_code_and_the_field() {
         (
             |s| s.area.as_mut().unwrap().vertices.clear(),
             Code::InvalidArgument,
-            "area.polygon",
+            "area.vertices",
         ),
         (
             |s| s.area.as_mut().unwrap().vertices.swap(1, 2),
             Code::InvalidArgument,
-            "area.polygon",
+            "area.vertices",
         ),
         (
             |s| {
@@ -151,7 +164,7 @@ async fn every_bad_input_gets_its_code_and_the_field() {
                     .insert(2, proto::Point { x: 50.0, y: 47.0 })
             },
             Code::InvalidArgument,
-            "obstacles[0].polygon",
+            "obstacles[0].vertices",
         ),
         (
             |s| s.sensors[0].position = point(-50.0, 10.0),
@@ -176,7 +189,7 @@ async fn every_bad_input_gets_its_code_and_the_field() {
         (
             |s| s.grid.as_mut().unwrap().cell = 0.01,
             Code::ResourceExhausted,
-            "grid cells",
+            "grid.cell",
         ),
         (
             |s| s.sensors.extend(std::iter::repeat_n(s.sensors[0], 20)),
@@ -189,18 +202,18 @@ async fn every_bad_input_gets_its_code_and_the_field() {
             "sensors[0].kind",
         ),
         (
-            |s| s.coverage.as_mut().unwrap().k = 0,
+            |s| s.coverage.as_mut().unwrap().k = Some(0),
             Code::InvalidArgument,
             "coverage.k",
         ),
-        (|s| s.coverage = None, Code::InvalidArgument, "coverage"),
+        (|s| s.grid = None, Code::InvalidArgument, "grid"),
         (
             |s| {
                 let cov = s.coverage.as_mut().unwrap();
-                (cov.n_theta, cov.n_rho) = (4096, 4096);
+                (cov.n_theta, cov.n_rho) = (Some(4096), Some(4096));
             },
             Code::ResourceExhausted,
-            "lines",
+            "coverage.n_theta x coverage.n_rho",
         ),
         (
             |s| s.pursuit.as_mut().unwrap().strategy = 9,
@@ -208,7 +221,7 @@ async fn every_bad_input_gets_its_code_and_the_field() {
             "pursuit.strategy",
         ),
         (
-            |s| s.investigation.as_mut().unwrap().sweep_spacing = f32::NAN,
+            |s| s.investigation.as_mut().unwrap().sweep_spacing = Some(f32::NAN),
             Code::InvalidArgument,
             "investigation.sweep_spacing",
         ),
@@ -228,12 +241,12 @@ async fn every_bad_input_gets_its_code_and_the_field() {
         (|s| s.time = 11.5, Code::InvalidArgument, "time"),
         (|s| s.time = -1.0, Code::InvalidArgument, "time"),
         (
-            |s| s.coverage.as_mut().unwrap().epsilon = 0.99999999,
+            |s| s.coverage.as_mut().unwrap().epsilon = Some(0.99999999),
             Code::InvalidArgument,
             "coverage.epsilon",
         ),
         (
-            |s| s.coverage.as_mut().unwrap().ctarget_half_angle_deg = Some(89.999999),
+            |s| s.coverage.as_mut().unwrap().ctarget_half_angle_deg = Some(89.99999999),
             Code::InvalidArgument,
             "coverage.ctarget_half_angle_deg",
         ),
@@ -241,6 +254,46 @@ async fn every_bad_input_gets_its_code_and_the_field() {
             |s| s.sensors[1].speed = 1e-40,
             Code::InvalidArgument,
             "sensors[1].speed",
+        ),
+        (
+            |s| s.sensors[4].mode = 42,
+            Code::InvalidArgument,
+            "sensors[4].mode",
+        ),
+        (
+            |s| s.coverage.as_mut().unwrap().hypothesis_angles = Some(0),
+            Code::InvalidArgument,
+            "coverage.hypothesis_angles",
+        ),
+        (
+            |s| s.grid.as_mut().unwrap().max_memory_mib = Some(0),
+            Code::InvalidArgument,
+            "grid.max_memory_mib",
+        ),
+        (
+            |s| s.grid.as_mut().unwrap().max_memory_mib = Some(1 << 20),
+            Code::ResourceExhausted,
+            "grid.max_memory_mib",
+        ),
+        (
+            |s| s.tracks.extend(std::iter::repeat_n(s.tracks[0].clone(), 5)),
+            Code::ResourceExhausted,
+            "tracks",
+        ),
+        (
+            |s| {
+                s.coverage.as_mut().unwrap().heading_prior = Some(proto::HeadingPrior {
+                    direction_deg: 30.0,
+                    spread_deg: 0.0,
+                })
+            },
+            Code::InvalidArgument,
+            "coverage.heading_prior.spread_deg",
+        ),
+        (
+            |s| s.reward.as_mut().unwrap().w_d = Some(0.0),
+            Code::InvalidArgument,
+            "reward.w_d",
         ),
     ];
     for (edit, code, field) in cases {
@@ -335,7 +388,7 @@ async fn a_refusal_names_its_field_exactly_once() {
         ),
         (
             |s| s.area.as_mut().unwrap().vertices[1].y = f32::INFINITY,
-            "area.polygon[1].y",
+            "area.vertices[1].y",
         ),
         (|s| s.grid.as_mut().unwrap().cell = 0.0, "grid.cell"),
         (|s| s.sensors[0].kind = 0, "sensors[0].kind"),
@@ -344,7 +397,7 @@ async fn a_refusal_names_its_field_exactly_once() {
             "tracks[0].detections[1].sensor",
         ),
         (
-            |s| s.investigation.as_mut().unwrap().sweep_spacing = f32::NAN,
+            |s| s.investigation.as_mut().unwrap().sweep_spacing = Some(f32::NAN),
             "investigation.sweep_spacing",
         ),
         (|s| s.time = f64::NAN, "time"),
@@ -521,7 +574,7 @@ async fn deploy_chooses_an_investigator_that_did_not_detect_the_target() {
         .await
         .unwrap()
         .into_inner();
-    assert_eq!(reply.task, "investigate");
+    assert_eq!(reply.task(), proto::Task::Investigate);
     let chosen = reply.chosen.expect("someone investigates");
     assert!(chosen != 1 && chosen != 7, "a detector was chosen");
     assert_eq!(reply.candidates.len(), 10);
@@ -576,7 +629,7 @@ async fn deploy_pursues_a_fully_observed_track_as_plan_task_does() {
         .await
         .unwrap()
         .into_inner();
-    assert_eq!(reply.task, "pursue");
+    assert_eq!(reply.task(), proto::Task::Pursue);
     // In process, on the same snapshot.
     let s = marcopolo::service::scenario_from_snapshot(&snap, &Limits::default()).unwrap();
     let grid = CellGrid::new(&s);
@@ -755,7 +808,7 @@ async fn the_server_timeout_ends_a_request_without_a_deadline_and_the_server_goe
     let mut huge = good();
     huge.grid.as_mut().unwrap().cell = 0.2;
     let cov = huge.coverage.as_mut().unwrap();
-    (cov.n_theta, cov.n_rho) = (1440, 2048);
+    (cov.n_theta, cov.n_rho) = (Some(1440), Some(2048));
     let started = std::time::Instant::now();
     let status = server
         .client

@@ -214,8 +214,8 @@ fn a_request_in_flight_when_sigterm_arrives_completes() {
     let mut snap = good();
     snap.grid.as_mut().unwrap().cell = 0.5;
     let cov = snap.coverage.as_mut().unwrap();
-    cov.n_theta = 720;
-    cov.n_rho = 2048;
+    cov.n_theta = Some(720);
+    cov.n_rho = Some(2048);
     let started = Instant::now();
     let call = runtime.spawn(async move { client.compute_fields(request(snap)).await });
     std::thread::sleep(Duration::from_millis(200));
@@ -237,8 +237,8 @@ fn huge() -> ComputeFieldsRequest {
     let mut snap = good();
     snap.grid.as_mut().unwrap().cell = 0.2;
     let cov = snap.coverage.as_mut().unwrap();
-    cov.n_theta = 720;
-    cov.n_rho = 2048;
+    cov.n_theta = Some(720);
+    cov.n_rho = Some(2048);
     request(snap)
 }
 

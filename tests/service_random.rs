@@ -18,8 +18,8 @@ fn base() -> WorldSnapshot {
     snap.time = 30.0;
     snap.grid.as_mut().unwrap().cell = 8.0;
     let cov = snap.coverage.as_mut().unwrap();
-    cov.n_theta = 24;
-    cov.n_rho = 48;
+    cov.n_theta = Some(24);
+    cov.n_rho = Some(48);
     snap
 }
 
@@ -105,10 +105,10 @@ fn apply(snap: &mut WorldSnapshot, e: &Edit) {
         }
         8 => snap.grid.as_mut().unwrap().cell = x / 10.0,
         9 => snap.grid.as_mut().unwrap().inflation = x / 10.0,
-        10 => snap.coverage.as_mut().unwrap().k = small,
-        11 => snap.coverage.as_mut().unwrap().epsilon = x / 100.0,
-        12 => snap.coverage.as_mut().unwrap().n_theta = n % 100_000,
-        13 => snap.coverage.as_mut().unwrap().n_rho = n,
+        10 => snap.coverage.as_mut().unwrap().k = Some(small),
+        11 => snap.coverage.as_mut().unwrap().epsilon = Some(x / 100.0),
+        12 => snap.coverage.as_mut().unwrap().n_theta = Some(n % 100_000),
+        13 => snap.coverage.as_mut().unwrap().n_rho = Some(n),
         14 => {
             if let Some(d) = snap
                 .tracks
@@ -149,17 +149,17 @@ fn apply(snap: &mut WorldSnapshot, e: &Edit) {
             }
         }
         19 => snap.sensors.truncate(small as usize % 3),
-        20 => snap.reward.as_mut().unwrap().w_d = x,
+        20 => snap.reward.as_mut().unwrap().w_d = Some(x),
         21 => {
             let p = snap.pursuit.as_mut().unwrap();
-            p.capture_radius = x;
+            p.capture_radius = Some(x);
             p.strategy = (n % 4) as i32;
         }
-        22 => snap.investigation.as_mut().unwrap().sweep_spacing = x / 10.0,
+        22 => snap.investigation.as_mut().unwrap().sweep_spacing = Some(x / 10.0),
         23 => {
             let c = snap.coverage.as_mut().unwrap();
-            c.hypothesis_offsets = n % 64;
-            c.ctarget_half_angle_deg = Some(x);
+            c.hypothesis_offsets = Some(n % 64);
+            c.ctarget_half_angle_deg = Some(x as f64);
         }
         24 => snap.time = x as f64,
         _ => snap.tracks.push(proto::Track {

@@ -71,8 +71,9 @@ pub fn run_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
     let n = scenario.world.sensors.len();
     let sensor = *scenario.world.sensors.get(args.sensor).ok_or_else(|| {
         anyhow::anyhow!(
-            "--sensor: unknown sensor id {} (the scenario has sensors 0..{n})",
-            args.sensor
+            "--sensor: unknown sensor id {} ({})",
+            args.sensor,
+            marcopolo::world::valid_sensor_ids(n)
         )
     })?;
     let grid = CellGrid::new(&scenario);
@@ -85,7 +86,7 @@ pub fn run_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
     let ctx = PlanContext::for_scenario(&scenario, &grid, &problem, &fields);
     let mut search = GridSearch::new(grid.shape.len());
     let (outcome, reward) = ctx
-        .path_to(&mut search, args.sensor, args.to, "--to point")
+        .path_to(&mut search, args.sensor, args.to, "point")
         .context("--to")?;
     match outcome {
         SearchOutcome::Found(path) => {

@@ -32,6 +32,9 @@ pub struct ServeArgs {
     /// Most lines (coverage.n_theta × coverage.n_rho) in a snapshot.
     #[arg(long, default_value_t = 1 << 22)]
     pub max_lines: u64,
+    /// Largest memory budget (grid.max_memory_mib) a snapshot may give itself, MiB.
+    #[arg(long, default_value_t = marcopolo::world::DEFAULT_MAX_MEMORY_MIB)]
+    pub max_memory_mib: u64,
     /// Requests computing at once; others wait (keeps the GPU queue bounded).
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub max_concurrent: u32,
@@ -70,6 +73,7 @@ pub fn run_serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
             max_sensors: args.max_sensors,
             max_tracks: args.max_tracks,
             max_lines: args.max_lines,
+            max_memory_mib: args.max_memory_mib,
         },
         max_message_bytes: (args.max_message_mib as usize) << 20,
         max_concurrent: args.max_concurrent as usize,

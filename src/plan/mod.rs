@@ -50,15 +50,23 @@ pub enum PlanError {
         /// Sensor kind.
         kind: SensorKind,
     },
-    /// A point outside the grid.
-    #[error("{what} ({x}, {y}) lies outside the grid")]
-    OutsideGrid {
+    /// A point (a goal) off the grid or off the free cells of a kind. It
+    /// says where the nearest free cell is, so a caller can move the point
+    /// there (or ask for that: `nearest_free_goal`).
+    #[error("{}", not_free(.what, *.x, *.y, *.kind, *.outside_grid, *.nearest))]
+    NotFree {
         /// What the point is.
         what: &'static str,
         /// x, m.
         x: f32,
         /// y, m.
         y: f32,
+        /// The kind it should be free for.
+        kind: SensorKind,
+        /// Whether it is off the grid altogether (else on a blocked cell).
+        outside_grid: bool,
+        /// Centre of the kind's free cell nearest to it, if the kind has any.
+        nearest: Option<Vec2>,
     },
     /// A goal mask of the wrong length.
     #[error("goal mask has {got} cells, the grid {expected}")]
@@ -69,7 +77,7 @@ pub enum PlanError {
         got: usize,
     },
     /// An unknown sensor id.
-    #[error("unknown sensor id {id} (the world has sensors 0..{count})")]
+    #[error("unknown sensor id {id} ({})", crate::world::valid_sensor_ids(*.count))]
     UnknownSensor {
         /// The id.
         id: usize,
@@ -96,22 +104,50 @@ pub enum PlanError {
     },
 }
 
-/// The cell of `p`, required to be free for `kind`.
+/// [`PlanError::NotFree`]'s message.
+fn not_free(
+    what: &str,
+    x: f32,
+    y: f32,
+    kind: SensorKind,
+    outside_grid: bool,
+    nearest: Option<Vec2>,
+) -> String {
+    let place = if outside_grid {
+        "lies outside the grid".to_string()
+    } else {
+        format!("is not on a free cell for a {kind}")
+    };
+    let nearest = match nearest {
+        Some(c) => format!(
+            "the nearest free cell for a {kind} has centre ({}, {})",
+            c.x, c.y
+        ),
+        None => format!("a {kind} has no free cell"),
+    };
+    format!("{what} ({x}, {y}) {place}; {nearest}")
+}
+
+/// The cell of `p`, required to be free for `kind`; else
+/// [`PlanError::NotFree`] with the nearest free cell.
 pub fn free_cell_at(
     grid: &crate::grid::CellGrid,
     kind: SensorKind,
     p: Vec2,
     what: &'static str,
 ) -> Result<usize, PlanError> {
-    let cell = grid.shape.cell_at(p).ok_or(PlanError::OutsideGrid {
-        what,
-        x: p.x,
-        y: p.y,
-    })?;
-    if !grid.is_free(kind, cell) {
-        return Err(PlanError::GoalNotFree { cell, kind });
+    let cell = grid.shape.cell_at(p);
+    match cell {
+        Some(c) if grid.is_free(kind, c) => Ok(c),
+        _ => Err(PlanError::NotFree {
+            what,
+            x: p.x,
+            y: p.y,
+            kind,
+            outside_grid: cell.is_none(),
+            nearest: nearest_free_cell(grid, kind, p).map(|c| grid.shape.centre_of(c)),
+        }),
     }
-    Ok(cell)
 }
 
 /// The free cell of `kind` nearest to `p` (by centre distance), if any.

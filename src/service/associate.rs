@@ -5,8 +5,9 @@
 //! Only the checks and the conversion live here; the rule is
 //! `world::association`'s.
 
-use super::convert::{to_track, SnapshotError};
+use super::convert::SnapshotError;
 use super::proto;
+use super::snapshot::to_track;
 use crate::world::{
     Association, AssociationGate, Detection, NoiseParams, SensingParams, TargetParams, Track,
     MAX_COORDINATE,
@@ -26,9 +27,10 @@ pub(super) fn associate(
     let total = (held + req.detections.len()) as u64;
     if total > MAX_ASSOCIATION_DETECTIONS {
         return Err(SnapshotError::TooLarge {
-            what: "detections (in tracks and new)",
-            value: total,
+            field: "detections",
+            asked: format!("{total} detections in tracks and new"),
             limit: MAX_ASSOCIATION_DETECTIONS,
+            unit: "detections",
         });
     }
     let gate = gate(req.gate.as_ref())?;

@@ -1,55 +1,36 @@
-//! Snapshots and scenarios: a scenario as a `WorldSnapshot`, and a snapshot
-//! validated back into a scenario.
+//! Snapshots into scenarios: a `WorldSnapshot` validated into a
+//! [`Scenario`] (the way back is `snapshot.rs`).
 //!
 //! Validation is the scenario format's own: the snapshot's messages become
 //! the file's typed structs (`world::scenario_file`, what serde reads a
 //! scenario file into) and go through the same validation, so a snapshot
-//! and a file are checked by exactly the same code and their errors name the
-//! same fields (`sensors[2].radius`, `area.polygon[1].y`, …). Numbers pass
-//! as they are, NaN and infinities included, for that validation to refuse
-//! by name. Size caps are checked first, before anything is allocated; the
-//! snapshot's own `time` last (finite, and not before any track's last
-//! detection). This module converts, and checks only what the file format
-//! could not express (missing messages, empty polygons, unknown enum values,
-//! target ids beyond TOML's i64); it has no range checks of its own.
+//! and a file are checked by exactly the same code. A field left unset
+//! takes the file's default, field by field, exactly as a key left out of a
+//! file does. Errors name the snapshot's fields in the proto's words
+//! ([`snapshot_field`]: `area.vertices[1].y` where the file says
+//! `area.polygon[1].y`). Numbers pass as they are, NaN and infinities
+//! included, for that validation to refuse by name. Size caps are checked
+//! first, before anything is allocated (`limits.rs`); the snapshot's own
+//! `time` last (finite, and not before any track's last detection). This
+//! module converts, and checks only what the file format could not express
+//! (missing messages, empty polygons, unknown enum values, target ids beyond
+//! TOML's i64); it has no range checks of its own.
 //!
 //! A snapshot has no `[targets]`: the service simulates none, so its
 //! scenario has `targets.count = 0` (and a boundary that no target could
 //! enter is no reason to refuse it).
 
+use super::limits::{check_caps, Limits, Sizes};
 use super::proto;
+use super::snapshot::last_detection;
 use crate::world::scenario_file::{
-    default_hypotheses, CoverageFile, DetectionFile, GridFile, InvestigationFile, PolygonFile,
-    PursuitFile, RewardFile, ScenarioFile, SensorFile, TargetsFile, TrackFile,
+    default_epsilon, default_hypotheses, default_k, default_n_rho, default_n_theta, CoverageFile,
+    DetectionFile, GridFile, HeadingPriorFile, InvestigationFile, PolygonFile, PursuitFile,
+    RewardFile, ScenarioFile, SensorFile, TargetsFile, TrackFile,
 };
 use crate::world::{
-    default_half_angle, grid_cells, CaptureRule, CoverageParams, PursuitParams, PursuitStrategy,
-    Scenario, ScenarioError, Sensor, SensorKind, Track, World, DEFAULT_MAX_MEMORY_MIB,
+    CaptureRule, PursuitStrategy, Scenario, ScenarioError, SensorKind, DEFAULT_MAX_MEMORY_MIB,
 };
-
-/// Caps on what one request may ask for.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Limits {
-    /// Most grid cells (nx·ny over the area's bounding box).
-    pub max_cells: u64,
-    /// Most sensors in one snapshot.
-    pub max_sensors: usize,
-    /// Most tracks in one snapshot.
-    pub max_tracks: usize,
-    /// Most lines in the line space, N_θ·N_ρ (the default is 360·1024).
-    pub max_lines: u64,
-}
-
-impl Default for Limits {
-    fn default() -> Self {
-        Limits {
-            max_cells: 1 << 20,
-            max_sensors: 256,
-            max_tracks: 64,
-            max_lines: 1 << 22,
-        }
-    }
-}
 
 /// Why a snapshot was refused.
 #[derive(Debug, thiserror::Error)]
@@ -58,29 +39,48 @@ pub enum SnapshotError {
     /// A field is missing or invalid.
     #[error("{field}: {message}")]
     Invalid {
-        /// Dotted path of the field.
+        /// Path of the field in the snapshot (`sensors[2].radius`).
         field: String,
         /// What is wrong, without the field's name (the message adds it).
         message: String,
     },
-    /// A size over the service's caps.
-    #[error("{what}: {value} is over the limit of {limit}")]
+    /// A size over the service's caps ([`Limits`]).
+    #[error("{field}: {asked}, over the limit of {limit} {unit}")]
     TooLarge {
-        /// What was counted, in words (`grid cells`, `sensors`, …).
-        what: &'static str,
-        /// How many the request asked for.
-        value: u64,
-        /// The cap in force ([`Limits`]).
+        /// The field to change (`grid.cell`, `sensors`, …).
+        field: &'static str,
+        /// What the request asks for, in words (`3 x 3 = 9 cells`).
+        asked: String,
+        /// The cap in force.
         limit: u64,
+        /// What the cap counts (`cells`, `MiB`, …).
+        unit: &'static str,
     },
 }
 
 impl From<ScenarioError> for SnapshotError {
     fn from(e: ScenarioError) -> Self {
+        let message = match e {
+            // The file's advice (`[[sensors]]` tables) is no help here.
+            ScenarioError::NoSensors => "the snapshot has no sensors; add at least one".into(),
+            _ => e.problem(),
+        };
         SnapshotError::Invalid {
-            field: e.field().to_string(),
-            message: e.problem(),
+            field: snapshot_field(e.field()),
+            message,
         }
+    }
+}
+
+/// A scenario file's field path in the snapshot's words: a polygon's
+/// `polygon` is its `vertices`, `coverage.hypotheses[0]` and `[1]` are
+/// `coverage.hypothesis_offsets` and `hypothesis_angles`; every other name
+/// is the same in both.
+pub(super) fn snapshot_field(file: &str) -> String {
+    match file {
+        "coverage.hypotheses[0]" => "coverage.hypothesis_offsets".into(),
+        "coverage.hypotheses[1]" => "coverage.hypothesis_angles".into(),
+        _ => file.replacen(".polygon", ".vertices", 1),
     }
 }
 
@@ -91,75 +91,27 @@ fn invalid(field: &str, message: impl Into<String>) -> SnapshotError {
     }
 }
 
-/// The area's bounding box as f64 (the snapshot's f32 vertices exactly);
-/// `None` if a vertex is not finite (validation names it later).
-fn bounding_size(area: &proto::Polygon) -> Option<(f64, f64)> {
-    if !area
-        .vertices
-        .iter()
-        .all(|v| v.x.is_finite() && v.y.is_finite())
-    {
-        return None;
-    }
-    let (mut lo, mut hi) = ((f64::MAX, f64::MAX), (f64::MIN, f64::MIN));
-    for v in &area.vertices {
-        lo = (lo.0.min(v.x as f64), lo.1.min(v.y as f64));
-        hi = (hi.0.max(v.x as f64), hi.1.max(v.y as f64));
-    }
-    Some((hi.0 - lo.0, hi.1 - lo.1))
-}
-
-fn too_large(what: &'static str, value: u64, limit: u64) -> Result<(), SnapshotError> {
-    if value > limit {
-        return Err(SnapshotError::TooLarge { what, value, limit });
-    }
-    Ok(())
-}
-
-/// The service's caps on sensors, tracks, lines and cells, before anything
-/// is allocated or validated.
-fn check_caps(
-    s: &proto::WorldSnapshot,
-    area: &proto::Polygon,
-    grid: &proto::Grid,
-    cov: &proto::Coverage,
-    limits: &Limits,
-) -> Result<(), SnapshotError> {
-    let max_sensors = limits.max_sensors as u64;
-    too_large("sensors", s.sensors.len() as u64, max_sensors)?;
-    too_large("tracks", s.tracks.len() as u64, limits.max_tracks as u64)?;
-    too_large(
-        "lines (coverage.n_theta x coverage.n_rho)",
-        cov.n_theta as u64 * cov.n_rho as u64,
-        limits.max_lines,
-    )?;
-    // A cell that is not a positive number has no count; validation names it.
-    let size = bounding_size(area).filter(|_| grid.cell.is_finite() && grid.cell > 0.0);
-    if let Some((width, height)) = size {
-        let (_, _, cells) = grid_cells(width, height, grid.cell as f64);
-        if cells.is_finite() && cells > limits.max_cells as f64 {
-            return Err(SnapshotError::TooLarge {
-                what: "grid cells",
-                value: cells as u64,
-                limit: limits.max_cells,
-            });
-        }
-    }
-    Ok(())
-}
-
 /// Validates a snapshot into a scenario, caps first.
 pub fn scenario_from_snapshot(
     s: &proto::WorldSnapshot,
     limits: &Limits,
 ) -> Result<Scenario, SnapshotError> {
     let area = s.area.as_ref().ok_or_else(|| invalid("area", "missing"))?;
-    let grid = s.grid.as_ref().ok_or_else(|| invalid("grid", "missing"))?;
-    let cov = s
-        .coverage
+    let grid = s
+        .grid
         .as_ref()
-        .ok_or_else(|| invalid("coverage", "missing"))?;
-    check_caps(s, area, grid, cov, limits)?;
+        .ok_or_else(|| invalid("grid", "missing (it needs at least `cell`)"))?;
+    let grid = grid_file(grid);
+    let coverage = coverage_file(s.coverage.as_ref());
+    let sizes = Sizes {
+        area,
+        cell: grid.cell as f32,
+        max_memory_mib: grid.max_memory_mib,
+        // Non-negative: they come from u32s.
+        n_theta: coverage.n_theta as u64,
+        n_rho: coverage.n_rho as u64,
+    };
+    check_caps(s, &sizes, limits)?;
     if !s.time.is_finite() {
         return Err(ScenarioError::NonFinite {
             field: "time".into(),
@@ -167,7 +119,7 @@ pub fn scenario_from_snapshot(
         }
         .into());
     }
-    let scenario = scenario_file(s, area, grid, cov)?.validate()?;
+    let scenario = scenario_file(s, area, grid, coverage)?.validate()?;
     check_time(s.time, &scenario)?;
     Ok(scenario)
 }
@@ -194,10 +146,10 @@ fn check_time(time: f64, scenario: &Scenario) -> Result<(), SnapshotError> {
 fn scenario_file(
     s: &proto::WorldSnapshot,
     area: &proto::Polygon,
-    grid: &proto::Grid,
-    cov: &proto::Coverage,
+    grid: GridFile,
+    coverage: CoverageFile,
 ) -> Result<ScenarioFile, SnapshotError> {
-    let area = polygon_file(area, "area.polygon")?;
+    let area = polygon_file(area, "area.vertices")?;
     let obstacles = polygon_files(&s.obstacles, "obstacles")?;
     let comm_zones = polygon_files(&s.comm_zones, "comm_zones")?;
     let sensors = (s.sensors.iter().enumerate())
@@ -213,12 +165,8 @@ fn scenario_file(
     check_target_ids(&s.tracks)?;
     Ok(ScenarioFile {
         area,
-        grid: GridFile {
-            cell: grid.cell as f64,
-            inflation: grid.inflation as f64,
-            max_memory_mib: DEFAULT_MAX_MEMORY_MIB,
-        },
-        coverage: coverage_file(cov),
+        grid,
+        coverage,
         obstacles,
         comm_zones,
         sensors,
@@ -242,6 +190,14 @@ fn scenario_file(
     })
 }
 
+fn grid_file(grid: &proto::Grid) -> GridFile {
+    GridFile {
+        cell: grid.cell as f64,
+        inflation: grid.inflation as f64,
+        max_memory_mib: grid.max_memory_mib.unwrap_or(DEFAULT_MAX_MEMORY_MIB),
+    }
+}
+
 fn point(p: &Option<proto::Point>, field: &str) -> Result<[f64; 2], SnapshotError> {
     let p = p.as_ref().ok_or_else(|| invalid(field, "missing"))?;
     Ok([p.x as f64, p.y as f64])
@@ -260,30 +216,34 @@ fn polygon_file(p: &proto::Polygon, field: &str) -> Result<PolygonFile, Snapshot
     })
 }
 
-/// `obstacles[i].polygon` or `comm_zones[i].polygon` for each of `ps`.
+/// `obstacles[i].vertices` or `comm_zones[i].vertices` for each of `ps`.
 fn polygon_files(ps: &[proto::Polygon], name: &str) -> Result<Vec<PolygonFile>, SnapshotError> {
     (ps.iter().enumerate())
-        .map(|(i, p)| polygon_file(p, &format!("{name}[{i}].polygon")))
+        .map(|(i, p)| polygon_file(p, &format!("{name}[{i}].vertices")))
         .collect()
 }
 
-fn coverage_file(cov: &proto::Coverage) -> CoverageFile {
-    // proto3 has no "unset" for a uint32: two zeros mean the defaults.
-    let hypotheses = if cov.hypothesis_offsets > 0 || cov.hypothesis_angles > 0 {
-        [cov.hypothesis_offsets as i64, cov.hypothesis_angles as i64]
-    } else {
-        default_hypotheses()
-    };
+/// `[coverage]`, each unset field (or the whole message) the file's default.
+fn coverage_file(cov: Option<&proto::Coverage>) -> CoverageFile {
+    let unset = proto::Coverage::default();
+    let cov = cov.unwrap_or(&unset);
+    let [offsets, angles] = default_hypotheses();
     CoverageFile {
-        k: cov.k as i64,
-        epsilon: cov.epsilon as f64,
-        n_theta: cov.n_theta as i64,
-        n_rho: cov.n_rho as i64,
+        k: cov.k.map_or_else(default_k, i64::from),
+        epsilon: cov.epsilon.map_or_else(default_epsilon, f64::from),
+        n_theta: cov.n_theta.map_or_else(default_n_theta, i64::from),
+        n_rho: cov.n_rho.map_or_else(default_n_rho, i64::from),
         min_area_coverage: cov.min_area_coverage as f64,
         ctarget_apex_half_width: cov.ctarget_apex_half_width.map(f64::from),
-        ctarget_half_angle_deg: cov.ctarget_half_angle_deg.map(f64::from),
-        hypotheses,
-        heading_prior: None,
+        ctarget_half_angle_deg: cov.ctarget_half_angle_deg,
+        hypotheses: [
+            cov.hypothesis_offsets.map_or(offsets, i64::from),
+            cov.hypothesis_angles.map_or(angles, i64::from),
+        ],
+        heading_prior: cov.heading_prior.as_ref().map(|p| HeadingPriorFile {
+            direction_deg: p.direction_deg,
+            spread_deg: p.spread_deg,
+        }),
     }
 }
 
@@ -299,6 +259,12 @@ fn sensor_file(sensor: &proto::Sensor, i: usize) -> Result<SensorFile, SnapshotE
             format!("must be one of {}", names.join(", ")),
         ));
     };
+    if proto::SensorMode::try_from(sensor.mode).is_err() {
+        return Err(invalid(
+            &format!("sensors[{i}].mode"),
+            format!("unknown sensor mode {}", sensor.mode),
+        ));
+    }
     Ok(SensorFile {
         kind,
         position: point(&sensor.position, &format!("sensors[{i}].position"))?,
@@ -342,10 +308,10 @@ fn check_target_ids(tracks: &[proto::Track]) -> Result<(), SnapshotError> {
 
 fn reward_file(w: &proto::RewardWeights) -> RewardFile {
     RewardFile {
-        w_r: Some(w.w_r as f64),
-        w_s: Some(w.w_s as f64),
-        w_d: Some(w.w_d as f64),
-        w_d_pursuit: Some(w.w_d_pursuit as f64),
+        w_r: w.w_r.map(f64::from),
+        w_s: w.w_s.map(f64::from),
+        w_d: w.w_d.map(f64::from),
+        w_d_pursuit: w.w_d_pursuit.map(f64::from),
     }
 }
 
@@ -374,129 +340,14 @@ fn pursuit_file(p: &proto::Pursuit) -> Result<PursuitFile, SnapshotError> {
     };
     Ok(PursuitFile {
         strategy: Some(strategy),
-        capture_radius: Some(p.capture_radius as f64),
+        capture_radius: p.capture_radius.map(f64::from),
         capture: Some(capture),
     })
 }
 
 fn investigation_file(inv: &proto::Investigation) -> InvestigationFile {
     InvestigationFile {
-        sweep_timeout: Some(inv.sweep_timeout as f64),
-        sweep_spacing: Some(inv.sweep_spacing as f64),
-    }
-}
-
-/// The latest detection time of `world`'s tracks (`None` without one).
-/// The target and time of the world's latest detection, if any.
-fn last_detection(world: &World) -> Option<(u64, f64)> {
-    world
-        .tracks
-        .iter()
-        .filter_map(|track| track.detections.last().map(|d| (track.target, d.t)))
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-}
-
-fn to_point(p: glam::Vec2) -> proto::Point {
-    proto::Point { x: p.x, y: p.y }
-}
-
-fn to_polygon(p: &crate::world::Polygon) -> proto::Polygon {
-    proto::Polygon {
-        vertices: p.vertices().iter().map(|&v| to_point(v)).collect(),
-    }
-}
-
-/// The snapshot of `world` with the scenario's grid, coverage and planning
-/// settings (`[reward]`, `[pursuit]`, `[investigation]`), at `time`.
-///
-/// A time before the world's last detection is raised to it: a scenario
-/// file has no clock, and its present is at least its last detection (the
-/// service refuses a snapshot whose time comes earlier). So `0.0` means "as
-/// of the tracks".
-pub fn snapshot_of(scenario: &Scenario, world: &World, time: f64) -> proto::WorldSnapshot {
-    let time = last_detection(world).map_or(time, |(_, last)| time.max(last));
-    let w = &scenario.plan.reward;
-    let (pursuit, investigation) = (scenario.plan.pursuit, scenario.plan.investigation);
-    proto::WorldSnapshot {
-        area: Some(to_polygon(&world.area)),
-        obstacles: world.obstacles.iter().map(to_polygon).collect(),
-        comm_zones: world.zones.iter().map(to_polygon).collect(),
-        grid: Some(proto::Grid {
-            cell: scenario.grid.cell,
-            inflation: scenario.grid.inflation,
-        }),
-        coverage: Some(to_coverage(&scenario.coverage)),
-        sensors: world.sensors.iter().map(to_sensor).collect(),
-        tracks: world.tracks.iter().map(to_track).collect(),
-        reward: Some(proto::RewardWeights {
-            w_r: w.w_r,
-            w_s: w.w_s,
-            w_d: w.w_d,
-            w_d_pursuit: w.w_d_pursuit,
-        }),
-        time,
-        pursuit: Some(to_pursuit(&pursuit)),
-        investigation: Some(proto::Investigation {
-            sweep_timeout: investigation.sweep_timeout,
-            sweep_spacing: investigation.sweep_spacing,
-        }),
-    }
-}
-
-fn to_coverage(c: &CoverageParams) -> proto::Coverage {
-    proto::Coverage {
-        k: c.k,
-        epsilon: c.epsilon,
-        n_theta: c.n_theta,
-        n_rho: c.n_rho,
-        min_area_coverage: c.min_area_coverage,
-        ctarget_apex_half_width: c.cone.apex_half_width,
-        // Only an override travels: the default is recomputed from ε exactly.
-        ctarget_half_angle_deg: (c.cone.half_angle != default_half_angle(c.epsilon))
-            .then(|| c.cone.half_angle.to_degrees()),
-        hypothesis_offsets: c.cone.n_offsets,
-        hypothesis_angles: c.cone.n_angles,
-    }
-}
-
-/// A sensor as a snapshot carries it: a scenario's sensors are sensing.
-fn to_sensor(s: &Sensor) -> proto::Sensor {
-    proto::Sensor {
-        kind: s.kind.spec().proto,
-        position: Some(to_point(s.position)),
-        radius: s.radius,
-        speed: s.speed,
-        mode: proto::SensorMode::Sensing as i32,
-    }
-}
-
-pub(super) fn to_track(t: &Track) -> proto::Track {
-    proto::Track {
-        target: t.target,
-        detections: t
-            .detections
-            .iter()
-            .map(|d| proto::Detection {
-                t: d.t,
-                position: Some(to_point(d.position)),
-                sensor: d.sensor as u32,
-            })
-            .collect(),
-    }
-}
-
-fn to_pursuit(p: &PursuitParams) -> proto::Pursuit {
-    proto::Pursuit {
-        strategy: match p.strategy {
-            PursuitStrategy::Paper => proto::PursuitStrategy::Paper,
-            PursuitStrategy::Intercept => proto::PursuitStrategy::Intercept,
-        }
-        .into(),
-        capture_radius: p.capture_radius,
-        capture: match p.capture {
-            CaptureRule::Any => proto::CaptureRule::Any,
-            CaptureRule::Observed => proto::CaptureRule::Observed,
-        }
-        .into(),
+        sweep_timeout: inv.sweep_timeout.map(f64::from),
+        sweep_spacing: inv.sweep_spacing.map(f64::from),
     }
 }

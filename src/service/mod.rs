@@ -3,20 +3,25 @@
 //! language; and [`RemotePlanner`], a [`Planner`](crate::plan::Planner) (not
 //! a field backend) that asks such a server: what `sim --server` runs on.
 //!
-//! `convert` turns snapshots into validated scenarios (and back); `server`
+//! `convert` turns snapshots into validated scenarios, `snapshot` scenarios
+//! into snapshots, `limits` holds the caps on a request; `server`
 //! implements the service; [`serve`] runs it with health, reflection and
 //! graceful shutdown.
 
 mod associate;
 mod convert;
+mod limits;
 mod linger;
 mod remote;
 mod server;
+mod snapshot;
 
 pub use associate::MAX_ASSOCIATION_DETECTIONS;
-pub use convert::{scenario_from_snapshot, snapshot_of, Limits, SnapshotError};
+pub use convert::{scenario_from_snapshot, SnapshotError};
+pub use limits::Limits;
 pub use remote::RemotePlanner;
 pub use server::{FieldServer, ServiceConfig};
+pub use snapshot::snapshot_of;
 
 /// The generated messages and service stubs.
 #[allow(missing_docs, clippy::all)]

@@ -7,8 +7,8 @@
 //! bit for bit and the decisions are the same. This is not a field backend:
 //! the service takes world snapshots, not plain-data problems.
 
-use super::convert::snapshot_of;
 use super::proto::{self, field_service_client::FieldServiceClient};
+use super::snapshot::snapshot_of;
 use crate::fields::FieldSet;
 use crate::plan::task::{Assignment, TaskKind};
 use crate::plan::{FieldCache, PlanError, Planner, Situation};
@@ -26,7 +26,6 @@ pub struct RemotePlanner {
 impl RemotePlanner {
     /// Connects to `address` (e.g. `http://127.0.0.1:50051`); every request
     /// carries the situation's scenario (grid, coverage and reward settings).
-    /// supplies the grid, coverage and reward settings of every snapshot.
     pub fn connect(address: &str) -> Result<RemotePlanner, PlanError> {
         let failed = |code: &str, message: String| PlanError::Remote {
             server: address.to_string(),
@@ -174,6 +173,9 @@ impl Planner for RemotePlanner {
         target: u64,
         busy: &[bool],
     ) -> Result<Option<Assignment>, PlanError> {
+        // The snapshot's sensors are all sensing: the game's own rule of who
+        // may take the task is `busy`, which holds every sensor that a mode
+        // would make busy (server.rs, `busy_in_mode`) and more.
         let request = proto::DeployRequest {
             snapshot: Some(snapshot_of(s.scenario, s.world, s.time)),
             target,
@@ -182,10 +184,10 @@ impl Planner for RemotePlanner {
                 .collect(),
         };
         let reply = self.call(async |c| c.deploy(request).await)?;
-        let kind = match reply.task.as_str() {
-            "investigate" => TaskKind::Investigate,
-            "pursue" => TaskKind::Pursue,
-            _ => return Ok(None),
+        let kind = match reply.task() {
+            proto::Task::Investigate => TaskKind::Investigate,
+            proto::Task::Pursue => TaskKind::Pursue,
+            proto::Task::None => return Ok(None),
         };
         let Some(sensor) = reply.chosen else {
             return Ok(None);

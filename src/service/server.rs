@@ -2,17 +2,18 @@
 //! validation with `BadRequest` details, a global concurrency limit, health,
 //! reflection, request ids and timings, graceful shutdown.
 
-use super::convert::{scenario_from_snapshot, Limits, SnapshotError};
+use super::convert::{scenario_from_snapshot, SnapshotError};
+use super::limits::Limits;
 use super::proto::{self, field_service_server::FieldService};
 use crate::fields::cancel::{Cancel, CancelOnDrop};
 use crate::fields::select::BackendChoice;
 use crate::fields::{FieldBackend, FieldError, FieldProblem, FieldSet};
 use crate::grid::CellGrid;
 use crate::plan::deploy::{Bid, PlanContext};
-use crate::plan::task::plan_task;
+use crate::plan::task::{plan_task, TaskKind};
 use crate::plan::{free_cell_at, nearest_free_cell, shortest_route};
 use crate::plan::{GridSearch, PlanError, SearchOutcome};
-use crate::world::Scenario;
+use crate::world::{valid_sensor_ids, Scenario};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use tokio::sync::Semaphore;
@@ -85,20 +86,27 @@ impl From<ServiceError> for Status {
                 field,
                 message: problem,
             }) => bad(field, problem.clone()),
-            ServiceError::Snapshot(SnapshotError::TooLarge { .. }) => {
-                Status::resource_exhausted(message)
-            }
+            ServiceError::Snapshot(SnapshotError::TooLarge {
+                field,
+                asked,
+                limit,
+                unit,
+            }) => quota(
+                message.clone(),
+                field,
+                format!("{asked}, over the limit of {limit} {unit}"),
+            ),
             ServiceError::Argument {
                 field,
                 message: problem,
             } => bad(field, problem.clone()),
-            ServiceError::Plan(
-                p @ (PlanError::GoalNotFree { .. } | PlanError::OutsideGrid { .. }),
-            ) => bad("goal", p.to_string()),
+            ServiceError::Plan(p @ PlanError::NotFree { what, .. }) => bad(what, p.to_string()),
             ServiceError::Plan(p @ PlanError::UnknownSensor { .. }) => bad("sensor", p.to_string()),
             ServiceError::Plan(p @ PlanError::UnknownTrack(_)) => bad("target", p.to_string()),
-            ServiceError::Fields(FieldError::TooLarge { .. }) => {
-                Status::resource_exhausted(message)
+            // The device's limit, not a cap of this service: the whole
+            // snapshot (cells, sensors, tracks) makes the buffer.
+            ServiceError::Fields(f @ FieldError::TooLarge { .. }) => {
+                quota(message.clone(), "snapshot", f.to_string())
             }
             ServiceError::Fields(FieldError::Cancelled) => Status::cancelled(message),
             ServiceError::Fields(
@@ -107,6 +115,16 @@ impl From<ServiceError> for Status {
             _ => Status::internal(message),
         }
     }
+}
+
+/// RESOURCE_EXHAUSTED with a `QuotaFailure` detail: the field to change
+/// (its `subject`) and the limit (in its `description`).
+fn quota(message: String, subject: &str, description: String) -> Status {
+    Status::with_error_details(
+        Code::ResourceExhausted,
+        message,
+        ErrorDetails::with_quota_failure_violation(subject, description),
+    )
 }
 
 /// The service.
@@ -443,18 +461,24 @@ fn deploy(
     let n = scenario.world.sensors.len();
     let mut busy = vec![false; n];
     for &b in &req.busy {
-        *busy.get_mut(b as usize).ok_or(ServiceError::Argument {
-            field: "busy",
-            message: format!("unknown sensor id {b} (the snapshot has sensors 0..{n})"),
-        })? = true;
+        *busy
+            .get_mut(b as usize)
+            .ok_or_else(|| ServiceError::Argument {
+                field: "busy",
+                message: format!("unknown sensor id {b} ({})", valid_sensor_ids(n)),
+            })? = true;
     }
     let ctx = PlanContext::for_scenario(&scenario, &grid, &problem, &fields);
+    let k = ctx.problem.k;
+    let Some(task) = TaskKind::needed(ctx.track(req.target)?.observation(k), k) else {
+        return Ok(proto::DeployResponse::default());
+    };
+    for (j, sensor) in snap.sensors.iter().enumerate() {
+        busy[j] |= busy_in_mode(sensor.mode, task);
+    }
     let mut search = GridSearch::new(grid.shape.len());
     let Some(plan) = plan_task(&ctx, &mut search, req.target, &busy, snap.time)? else {
-        return Ok(proto::DeployResponse {
-            task: "none".into(),
-            ..Default::default()
-        });
+        return Ok(proto::DeployResponse::default());
     };
     let candidates = plan
         .deployment
@@ -477,7 +501,7 @@ fn deploy(
         })
         .collect();
     let mut reply = proto::DeployResponse {
-        task: plan.kind.name().into(),
+        task: to_task(plan.kind).into(),
         waypoints: points(&plan.waypoints),
         candidates,
         ..Default::default()
@@ -489,4 +513,23 @@ fn deploy(
         reply.reward = reward;
     }
     Ok(reply)
+}
+
+/// Whether a sensor in `mode` is busy for `task`, as the game decides: a
+/// pursuer for either task, an investigator for another investigation. An
+/// investigator may be given a pursuit (pursuit takes over), unless the
+/// request lists it in `busy`. (Modes were checked with the snapshot.)
+fn busy_in_mode(mode: i32, task: TaskKind) -> bool {
+    match proto::SensorMode::try_from(mode) {
+        Ok(proto::SensorMode::Pursuing) => true,
+        Ok(proto::SensorMode::Investigating) => task == TaskKind::Investigate,
+        _ => false,
+    }
+}
+
+fn to_task(kind: TaskKind) -> proto::Task {
+    match kind {
+        TaskKind::Investigate => proto::Task::Investigate,
+        TaskKind::Pursue => proto::Task::Pursue,
+    }
 }
