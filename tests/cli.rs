@@ -380,11 +380,12 @@ fn plan_rejects_blocked_goals_unknown_sensors_and_bad_points() {
     let cases: [(&[&str], &str); 3] = [
         (
             &["--sensor", "0", "--to", "55,47"],
-            "not a free cell for a ugv",
+            "point (55, 47) is not on a free cell for a ugv; the nearest free cell for a ugv \
+             has centre (55, 39)",
         ),
         (
             &["--sensor", "99", "--to", "10,10"],
-            "--sensor: unknown sensor id 99",
+            "--sensor: unknown sensor id 99 (the valid ids are 0 to 9)",
         ),
         (
             &["--sensor", "0", "--to", "500,10"],
