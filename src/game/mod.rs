@@ -20,7 +20,7 @@
 //! (drawing and moving targets), `team.rs` (the sensors and the shared track
 //! database), `sensing.rs` (missed detections, false alarms, how detections
 //! are filed into tracks, and the books that score it), `deploy.rs` (who is on which target), `capture.rs` (who
-//! captures); `run.rs` is the loop that applies it all in SPEC §7's order and
+//! captures); `run/` is the loop that applies it all in SPEC §7's order and
 //! writes the trace (`trace.rs`, with the optional field records of
 //! `trace_fields.rs`); `state.rs` is the game seen from outside.
 //!

@@ -1,7 +1,7 @@
 //! What a game looks like from outside: each sensor and target as
 //! [`Game::sensors`](super::Game::sensors) and
 //! [`Game::targets`](super::Game::targets) show them, and the state a run
-//! ends in (for rendering). Plain data: the game's own books are in `run.rs`
+//! ends in (for rendering). Plain data: the game's own books are in `run/`
 //! and its parts.
 
 use super::sensor::{SensorMode, Task};

@@ -2,7 +2,7 @@
 //! what the team knows (the shared track database). Its steps — choosing a
 //! goal, moving with one-step look-ahead, first-entry detections, delivery
 //! over G_c — change only this state and return what happened, for the loop
-//! in `run.rs` to record.
+//! in `run/` to record.
 //!
 //! Nothing here plans: routes and deployments come from the game's planner.
 
