@@ -299,7 +299,7 @@ fn track_with_a_repeated_sensor() {
 #[test]
 fn track_out_of_time_order() {
     let (_, msg) = err(&with("t = 10.0", "t = -1.0"));
-    assert_mentions(&msg, &["tracks[0].detections[1].t", "increasing time"]);
+    assert_mentions(&msg, &["tracks[0].detections[1].t", "time order"]);
 }
 
 #[test]
@@ -516,4 +516,12 @@ fn values_that_overflow_f32_are_refused_by_name() {
         "min_area_coverage = 0.0\nheading_prior = { direction_deg = 0.0, spread_deg = 1e-50 }",
     ));
     assert_eq!(e.field(), "coverage.heading_prior.spread_deg");
+}
+
+#[test]
+fn two_sensors_may_detect_a_target_at_one_instant() {
+    // The game makes such tracks when two discs are entered in one step.
+    let text = with("t = 10.0", "t = 0.0");
+    let s = marcopolo::world::Scenario::from_toml_str(&text, "same instant").unwrap();
+    assert_eq!(s.world.tracks[0].detections[1].t, 0.0);
 }

@@ -173,9 +173,13 @@ fn sim_through_the_server_is_the_in_process_run_with_every_plan_served() {
 fn batch_through_the_server_writes_the_in_process_lines() {
     let server = Server::spawn(&[]);
     let dir = tempfile::tempdir().unwrap();
+    // Seed 12 has two sensors detect one target in one step: a track with
+    // two detections of one instant, which snapshots once refused.
     let batch = |out: &std::path::Path, extra: &[&str]| {
         let status = std::process::Command::new(env!("CARGO_BIN_EXE_marcopolo"))
-            .args(["batch", FIGURE2, "--seeds", "3..6", "--jobs", "2", "--out"])
+            .args([
+                "batch", FIGURE2, "--seeds", "10..13", "--jobs", "2", "--out",
+            ])
             .arg(out)
             .args(extra)
             .status()

@@ -163,13 +163,12 @@ fn track(t: &proto::Track, i: usize) -> Result<Track, SnapshotError> {
             "empty: a track has at least one detection",
         ));
     }
-    // The snapshot's rule for tracks: strictly increasing times, one
-    // detection per sensor.
-    if let Some(d) = detections.windows(2).position(|w| w[1].t <= w[0].t) {
+    // The snapshot's rule for tracks: in time order, one detection per
+    // sensor.
+    if let Some(d) = detections.windows(2).position(|w| w[1].t < w[0].t) {
         return Err(invalid(
             format!("tracks[{i}].detections[{}].t", d + 1),
-            "not after the detection before it: a track's detections are in strictly \
-             increasing time order",
+            "earlier than the detection before it: a track's detections are in time order",
         ));
     }
     for (d, det) in detections.iter().enumerate() {

@@ -23,7 +23,7 @@ pub struct Detection {
 pub struct Track {
     /// Target id as given by the scenario or the game.
     pub target: u64,
-    /// Detections, strictly increasing in time.
+    /// Detections in time order (two sensors may share an instant).
     pub detections: Vec<Detection>,
 }
 

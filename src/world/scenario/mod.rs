@@ -289,15 +289,17 @@ impl file::DetectionFile {
     }
 }
 
-/// `d` may follow `earlier`: later in time, by a sensor not yet counted
-/// (detections must be independent, SPEC §4's k distinct sensors).
+/// `d` may follow `earlier`: not earlier in time, by a sensor not yet
+/// counted (detections must be independent, SPEC §4's k distinct sensors).
+/// Two sensors may detect a target at one instant: the game makes such
+/// tracks when two discs are entered in one step.
 fn check_after(field: &str, d: &Detection, earlier: &[Detection]) -> Result<(), ScenarioError> {
     if let Some(prev) = earlier.last() {
-        if d.t <= prev.t {
+        if d.t < prev.t {
             return Err(ScenarioError::InvalidTrack {
                 field: format!("{field}.t"),
                 reason: format!(
-                    "detections must be in strictly increasing time order ({} after {})",
+                    "detections must be in time order ({} after {})",
                     d.t, prev.t
                 ),
             });
