@@ -3,7 +3,7 @@
 
 use super::BackendArg;
 use anyhow::Context;
-use marcopolo::service::{serve, snapshot_of, Limits, ServiceConfig};
+use marcopolo::service::{serve_with_metrics, snapshot_of, Limits, ServiceConfig};
 use prost::Message;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -42,6 +42,10 @@ pub struct ServeArgs {
     /// client's shorter deadline still wins. Default: only the client's.
     #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
     pub request_timeout: Option<f64>,
+    /// Serve Prometheus metrics (`GET /metrics`, plain HTTP) on this address
+    /// (port 0 picks a free one; the chosen address is printed). Default: none.
+    #[arg(long, value_name = "ADDR")]
+    pub metrics_addr: Option<std::net::SocketAddr>,
 }
 
 fn positive_seconds(text: &str) -> Result<f64, String> {
@@ -84,8 +88,19 @@ pub fn run_serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
         let listener = tokio::net::TcpListener::bind(args.addr)
             .await
             .with_context(|| format!("cannot listen on {}", args.addr))?;
-        // Scripts and tests read this line to find the port.
+        let metrics = match args.metrics_addr {
+            Some(addr) => Some(
+                tokio::net::TcpListener::bind(addr)
+                    .await
+                    .with_context(|| format!("--metrics-addr {addr}: cannot listen"))?,
+            ),
+            None => None,
+        };
+        // Scripts and tests read these lines to find the ports.
         eprintln!("listening on {}", listener.local_addr()?);
+        if let Some(m) = &metrics {
+            eprintln!("metrics on {}", m.local_addr()?);
+        }
         let shutdown = async {
             let mut term =
                 tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
@@ -95,7 +110,7 @@ pub fn run_serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
                 _ = term.recv() => {}
             }
         };
-        serve(listener, config, shutdown)
+        serve_with_metrics(listener, metrics, config, shutdown)
             .await
             .map_err(|e| anyhow::anyhow!("server failed: {e}"))
     })?;

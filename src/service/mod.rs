@@ -5,13 +5,15 @@
 //!
 //! `convert` turns snapshots into validated scenarios, `snapshot` scenarios
 //! into snapshots, `limits` holds the caps on a request; `server`
-//! implements the service; [`serve`] runs it with health, reflection and
-//! graceful shutdown.
+//! implements the service; `metrics` keeps its Prometheus books; [`serve`]
+//! runs it with health, reflection and graceful shutdown, and
+//! [`serve_with_metrics`] with the metrics on a second listener too.
 
 mod associate;
 mod convert;
 mod limits;
 mod linger;
+mod metrics;
 mod remote;
 mod server;
 mod snapshot;
@@ -43,9 +45,29 @@ pub async fn serve(
     config: ServiceConfig,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+    serve_with_metrics(listener, None, config, shutdown).await
+}
+
+/// [`serve`], and Prometheus text on `GET /metrics` over plain HTTP on
+/// `metrics` when given. The metrics stay up while in-flight requests
+/// drain, and stop with the server.
+pub async fn serve_with_metrics(
+    listener: tokio::net::TcpListener,
+    metrics: Option<tokio::net::TcpListener>,
+    config: ServiceConfig,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let max = config.max_message_bytes;
     let timeout = config.request_timeout;
-    let service = FieldServiceServer::new(FieldServer::new(config)?)
+    let server = FieldServer::new(config)?;
+    // Aborted when this function returns, whichever way.
+    let _metrics_task = metrics.map(|listener| {
+        AbortOnDrop(tokio::spawn(metrics::serve_metrics(
+            listener,
+            server.metrics(),
+        )))
+    });
+    let service = FieldServiceServer::new(server)
         .max_decoding_message_size(max)
         .max_encoding_message_size(max);
     let (health_reporter, health) = tonic_health::server::health_reporter();
@@ -90,6 +112,15 @@ pub async fn serve(
         .serve_with_incoming_shutdown(incoming, signal)
         .await?;
     Ok(())
+}
+
+/// Aborts a task when dropped.
+struct AbortOnDrop(tokio::task::JoinHandle<()>);
+
+impl Drop for AbortOnDrop {
+    fn drop(&mut self) {
+        self.0.abort();
+    }
 }
 
 #[cfg(test)]

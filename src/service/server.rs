@@ -1,9 +1,10 @@
 //! The `FieldService` implementation and the server around it: limits,
 //! validation with `BadRequest` details, a global concurrency limit, health,
-//! reflection, request ids and timings, graceful shutdown.
+//! reflection, request ids and timings, metrics, graceful shutdown.
 
 use super::convert::{scenario_from_snapshot, SnapshotError};
 use super::limits::Limits;
+use super::metrics::{Counted, Metrics};
 use super::proto::{self, field_service_server::FieldService};
 use crate::fields::cancel::{Cancel, CancelOnDrop};
 use crate::fields::select::BackendChoice;
@@ -14,6 +15,7 @@ use crate::plan::task::{plan_task, TaskKind};
 use crate::plan::{free_cell_at, nearest_free_cell, shortest_route};
 use crate::plan::{GridSearch, PlanError, SearchOutcome};
 use crate::world::{valid_sensor_ids, Scenario};
+use prost::Message;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use tokio::sync::Semaphore;
@@ -133,6 +135,7 @@ pub struct FieldServer {
     shared: Option<Arc<Mutex<Box<dyn FieldBackend + Send>>>>,
     permits: Arc<Semaphore>,
     next_id: AtomicU64,
+    metrics: Arc<Metrics>,
 }
 
 impl FieldServer {
@@ -150,7 +153,13 @@ impl FieldServer {
             shared,
             permits,
             next_id: AtomicU64::new(1),
+            metrics: Arc::new(Metrics::new()),
         })
+    }
+
+    /// This server's metrics, for the `--metrics-addr` endpoint.
+    pub(crate) fn metrics(&self) -> Arc<Metrics> {
+        self.metrics.clone()
     }
 
     /// Runs `work` on the blocking pool under the concurrency limit, with a
@@ -186,23 +195,40 @@ impl FieldServer {
     ) -> Result<T, Status> {
         let id = self.next_id.fetch_add(1, Ordering::Relaxed);
         let started = std::time::Instant::now();
+        let waiting = self.metrics.waiting();
         let permit = self
             .permits
             .clone()
             .acquire_owned()
             .await
             .map_err(|_| Status::unavailable("shutting down"))?;
+        drop(waiting);
+        // Like the permit, this travels with the work: an abandoned
+        // computation is in flight until it has really stopped.
+        let in_flight = self.metrics.in_flight();
+        let cells_sensors = self.metrics.cells_sensors();
         let cancel = Cancel::new();
         let _cancel_on_drop = CancelOnDrop(cancel.clone());
         let result = tokio::task::spawn_blocking(move || {
             let _permit = permit;
-            let result = match shared {
+            let _in_flight = in_flight;
+            let mut cpu;
+            let mut guard;
+            let inner: &mut dyn FieldBackend = match &shared {
                 Some(backend) => {
-                    let mut guard = backend.lock().unwrap_or_else(|p| p.into_inner());
-                    work(guard.as_mut(), &cancel)
+                    guard = backend.lock().unwrap_or_else(|p| p.into_inner());
+                    guard.as_mut()
                 }
-                None => work(&mut crate::fields::cpu::CpuBackend::new(), &cancel),
+                None => {
+                    cpu = crate::fields::cpu::CpuBackend::new();
+                    &mut cpu
+                }
             };
+            let mut counted = Counted {
+                inner,
+                cells_sensors: &cells_sensors,
+            };
+            let result = work(&mut counted, &cancel);
             if cancel.is_cancelled() {
                 // Nobody is left to answer; say so here, the future is gone.
                 let ms = millis(started);
@@ -273,50 +299,88 @@ impl FieldService for FieldServer {
         &self,
         request: Request<proto::ComputeFieldsRequest>,
     ) -> Result<Response<proto::ComputeFieldsResponse>, Status> {
-        let req = request.into_inner();
-        let snap = snapshot(req.snapshot)?;
-        let limits = self.config.limits;
-        let reply = self
-            .run("ComputeFields", move |backend, cancel| {
-                let name = backend.name().to_string();
-                let (_, grid, _, f) = fields_for(&snap, &limits, backend, cancel)?;
-                let (n, t, ny, nx) = (
-                    f.n_sensors as u32,
-                    f.n_tracks as u32,
-                    f.ny as u32,
-                    f.nx as u32,
-                );
-                let bytes = |v: &[u8]| v.iter().map(|&b| b as f32).collect::<Vec<f32>>();
-                Ok(proto::ComputeFieldsResponse {
-                    backend: name,
-                    p_track_k: f.p_track_k,
-                    area_coverage: f.area_coverage,
-                    nx,
-                    ny,
-                    cell: grid.shape.cell,
-                    origin: Some(proto::Point {
-                        x: grid.shape.origin.x,
-                        y: grid.shape.origin.y,
-                    }),
-                    gain: req.gain.then(|| field(vec![n, ny, nx], f.gain.clone())),
-                    p_r: req.p_r.then(|| field(vec![t, n, ny, nx], f.p_r.clone())),
-                    observation: req
-                        .observation
-                        .then(|| field(vec![n, ny, nx], bytes(&f.observation))),
-                    ctarget: req
-                        .ctarget
-                        .then(|| field(vec![t, n, ny, nx], bytes(&f.ctarget))),
-                })
-            })
-            .await?;
-        Ok(Response::new(reply))
+        let call = self
+            .metrics
+            .call("ComputeFields", request.get_ref().encoded_len());
+        call.finish(self.fields_reply(request.into_inner()).await)
     }
 
     async fn plan_path(
         &self,
         request: Request<proto::PlanPathRequest>,
     ) -> Result<Response<proto::PlanPathResponse>, Status> {
-        let mut req = request.into_inner();
+        let call = self
+            .metrics
+            .call("PlanPath", request.get_ref().encoded_len());
+        call.finish(self.path_reply(request.into_inner()).await)
+    }
+
+    async fn deploy(
+        &self,
+        request: Request<proto::DeployRequest>,
+    ) -> Result<Response<proto::DeployResponse>, Status> {
+        let call = self.metrics.call("Deploy", request.get_ref().encoded_len());
+        call.finish(self.deploy_reply(request.into_inner()).await)
+    }
+
+    async fn associate(
+        &self,
+        request: Request<proto::AssociateRequest>,
+    ) -> Result<Response<proto::AssociateResponse>, Status> {
+        let call = self
+            .metrics
+            .call("Associate", request.get_ref().encoded_len());
+        call.finish(self.associate_reply(request.into_inner()).await)
+    }
+}
+
+/// Each RPC's work, apart from the books kept around it (above), so that
+/// every way out, an early `?` included, is counted with its code.
+impl FieldServer {
+    async fn fields_reply(
+        &self,
+        req: proto::ComputeFieldsRequest,
+    ) -> Result<proto::ComputeFieldsResponse, Status> {
+        let snap = snapshot(req.snapshot)?;
+        let limits = self.config.limits;
+        self.run("ComputeFields", move |backend, cancel| {
+            let name = backend.name().to_string();
+            let (_, grid, _, f) = fields_for(&snap, &limits, backend, cancel)?;
+            let (n, t, ny, nx) = (
+                f.n_sensors as u32,
+                f.n_tracks as u32,
+                f.ny as u32,
+                f.nx as u32,
+            );
+            let bytes = |v: &[u8]| v.iter().map(|&b| b as f32).collect::<Vec<f32>>();
+            Ok(proto::ComputeFieldsResponse {
+                backend: name,
+                p_track_k: f.p_track_k,
+                area_coverage: f.area_coverage,
+                nx,
+                ny,
+                cell: grid.shape.cell,
+                origin: Some(proto::Point {
+                    x: grid.shape.origin.x,
+                    y: grid.shape.origin.y,
+                }),
+                gain: req.gain.then(|| field(vec![n, ny, nx], f.gain.clone())),
+                p_r: req.p_r.then(|| field(vec![t, n, ny, nx], f.p_r.clone())),
+                observation: req
+                    .observation
+                    .then(|| field(vec![n, ny, nx], bytes(&f.observation))),
+                ctarget: req
+                    .ctarget
+                    .then(|| field(vec![t, n, ny, nx], bytes(&f.ctarget))),
+            })
+        })
+        .await
+    }
+
+    async fn path_reply(
+        &self,
+        mut req: proto::PlanPathRequest,
+    ) -> Result<proto::PlanPathResponse, Status> {
         let snap = snapshot(req.snapshot.take())?;
         let goal = req.goal.ok_or_else(|| {
             Status::from(ServiceError::Argument {
@@ -325,40 +389,32 @@ impl FieldService for FieldServer {
             })
         })?;
         let limits = self.config.limits;
-        let reply = self
-            .run("PlanPath", move |backend, cancel| {
-                plan_path(&req, &snap, goal, &limits, backend, cancel)
-            })
-            .await?;
-        Ok(Response::new(reply))
+        self.run("PlanPath", move |backend, cancel| {
+            plan_path(&req, &snap, goal, &limits, backend, cancel)
+        })
+        .await
     }
 
-    async fn deploy(
+    async fn deploy_reply(
         &self,
-        request: Request<proto::DeployRequest>,
-    ) -> Result<Response<proto::DeployResponse>, Status> {
-        let mut req = request.into_inner();
+        mut req: proto::DeployRequest,
+    ) -> Result<proto::DeployResponse, Status> {
         let snap = snapshot(req.snapshot.take())?;
         let limits = self.config.limits;
-        let reply = self
-            .run("Deploy", move |backend, cancel| {
-                deploy(&req, &snap, &limits, backend, cancel)
-            })
-            .await?;
-        Ok(Response::new(reply))
+        self.run("Deploy", move |backend, cancel| {
+            deploy(&req, &snap, &limits, backend, cancel)
+        })
+        .await
     }
 
-    async fn associate(
+    async fn associate_reply(
         &self,
-        request: Request<proto::AssociateRequest>,
-    ) -> Result<Response<proto::AssociateResponse>, Status> {
-        let req = request.into_inner();
-        let reply = self
-            .run_without_fields("Associate", move || {
-                super::associate::associate(&req).map_err(ServiceError::Snapshot)
-            })
-            .await?;
-        Ok(Response::new(reply))
+        req: proto::AssociateRequest,
+    ) -> Result<proto::AssociateResponse, Status> {
+        self.run_without_fields("Associate", move || {
+            super::associate::associate(&req).map_err(ServiceError::Snapshot)
+        })
+        .await
     }
 }
 
