@@ -327,6 +327,7 @@ fn bad_serve_flags_name_the_flag_and_exit_2() {
         ("--request-timeout", "soon", "not a number"),
         ("--max-concurrent", "0", "max-concurrent"),
         ("--max-message-mib", "99999", "max-message-mib"),
+        ("--metrics-addr", "nowhere", "invalid socket address"),
     ] {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_marcopolo"))
             .args(["serve", "--addr", "127.0.0.1:0", flag, value])

@@ -1,11 +1,11 @@
 //! What the service tests share: the bundled scenario as a snapshot, a
 //! full `ComputeFields` request, and an in-process server on a free
-//! loopback port.
+//! loopback port (with its metrics on another, if asked).
 #![allow(dead_code)]
 
 use marcopolo::service::proto::field_service_client::FieldServiceClient;
 use marcopolo::service::proto::{ComputeFieldsRequest, WorldSnapshot};
-use marcopolo::service::{serve, snapshot_of, ServiceConfig};
+use marcopolo::service::{serve_with_metrics, snapshot_of, ServiceConfig};
 use marcopolo::world::Scenario;
 use tonic::transport::Channel;
 
@@ -38,17 +38,33 @@ pub fn request(snapshot: WorldSnapshot) -> ComputeFieldsRequest {
 pub struct TestServer {
     pub client: FieldServiceClient<Channel>,
     pub addr: std::net::SocketAddr,
+    /// Where `GET /metrics` answers, for a server from [`start_with_metrics`].
+    pub metrics_addr: Option<std::net::SocketAddr>,
     stop: Option<tokio::sync::oneshot::Sender<()>>,
     task: tokio::task::JoinHandle<()>,
 }
 
 /// Starts a server with `config` (inside a tokio runtime).
 pub async fn start(config: ServiceConfig) -> TestServer {
+    start_on(config, false).await
+}
+
+/// [`start`], with the metrics served on another free loopback port.
+pub async fn start_with_metrics(config: ServiceConfig) -> TestServer {
+    start_on(config, true).await
+}
+
+async fn start_on(config: ServiceConfig, with_metrics: bool) -> TestServer {
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
     let addr = listener.local_addr().unwrap();
+    let metrics = match with_metrics {
+        true => Some(tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap()),
+        false => None,
+    };
+    let metrics_addr = metrics.as_ref().map(|m| m.local_addr().unwrap());
     let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
     let task = tokio::spawn(async move {
-        serve(listener, config, async {
+        serve_with_metrics(listener, metrics, config, async {
             let _ = stopped.await;
         })
         .await
@@ -63,6 +79,7 @@ pub async fn start(config: ServiceConfig) -> TestServer {
     TestServer {
         client,
         addr,
+        metrics_addr,
         stop: Some(stop),
         task,
     }
