@@ -14,9 +14,11 @@ mod convert;
 mod limits;
 mod linger;
 mod metrics;
+mod planning;
 mod remote;
 mod server;
 mod snapshot;
+mod status;
 
 pub use associate::MAX_ASSOCIATION_DETECTIONS;
 pub use convert::{scenario_from_snapshot, SnapshotError};
