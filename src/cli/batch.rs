@@ -47,12 +47,12 @@ pub struct BatchArgs {
     #[arg(long)]
     pub jobs: Option<usize>,
     /// Field backend of every run.
-    #[arg(long, value_enum, default_value = "cpu")]
+    #[arg(long, value_enum, default_value = "cpu", conflicts_with = "server")]
     pub backend: BackendArg,
-    /// Compute every run's fields, routes and deployments on a marcopolo
-    /// server instead (e.g. http://127.0.0.1:50051), as `sim --server` does.
-    #[arg(long, value_name = "URL", conflicts_with = "backend")]
-    pub server: Option<String>,
+    /// (As `sim --server`: every run's fields, routes and deployments come
+    /// from the servers, each run over its own connections.)
+    #[command(flatten)]
+    pub remote: super::remote::ServerArgs,
     /// Output: one JSON summary line per run, written as each run finishes
     /// and sorted into seed order when the batch completes.
     #[arg(long, value_name = "FILE.jsonl")]
@@ -248,7 +248,7 @@ fn check_runner(args: &BatchArgs) -> anyhow::Result<()> {
     if let Some(0) = args.jobs {
         bail!("--jobs: must be at least 1");
     }
-    if args.server.is_none() {
+    if args.remote.options()?.is_none() {
         args.backend.open()?;
     }
     Ok(())
@@ -305,7 +305,7 @@ fn run_missing(
         &work,
         args.jobs,
         args.backend,
-        args.server.as_deref(),
+        args.remote.options()?.as_ref(),
         &stop,
         &done,
     )?;

@@ -9,6 +9,7 @@ mod compare;
 mod coverage;
 mod plan;
 mod plot;
+mod remote;
 mod serve;
 mod sim;
 mod view;

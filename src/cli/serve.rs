@@ -3,9 +3,11 @@
 
 use super::BackendArg;
 use anyhow::Context;
-use marcopolo::service::{serve_with_metrics, snapshot_of, Limits, ServiceConfig};
+use marcopolo::service::{
+    serve_secured, snapshot_of, Limits, Security, ServerTls, ServiceConfig, Tokens,
+};
 use prost::Message;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Arguments of `marcopolo serve`.
@@ -46,6 +48,20 @@ pub struct ServeArgs {
     /// (port 0 picks a free one; the chosen address is printed). Default: none.
     #[arg(long, value_name = "ADDR")]
     pub metrics_addr: Option<std::net::SocketAddr>,
+    /// Serve TLS with this certificate chain (PEM); needs --tls-key.
+    #[arg(long, value_name = "FILE", requires = "tls_key")]
+    pub tls_cert: Option<PathBuf>,
+    /// The private key (PEM) of --tls-cert.
+    #[arg(long, value_name = "FILE", requires = "tls_cert")]
+    pub tls_key: Option<PathBuf>,
+    /// Require client certificates signed by this CA (PEM): mutual TLS.
+    #[arg(long, value_name = "FILE", requires = "tls_cert")]
+    pub tls_client_ca: Option<PathBuf>,
+    /// Require `authorization: Bearer <token>` on every call but health's,
+    /// with a token from this file (one a line; blank lines and # comments
+    /// ignored). SIGHUP re-reads it.
+    #[arg(long, value_name = "FILE")]
+    pub auth_token_file: Option<PathBuf>,
 }
 
 fn positive_seconds(text: &str) -> Result<f64, String> {
@@ -83,6 +99,25 @@ pub fn run_serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
         max_concurrent: args.max_concurrent as usize,
         request_timeout: args.request_timeout.map(std::time::Duration::from_secs_f64),
     };
+    let security = Security {
+        tls: server_tls(&args)?,
+        tokens: args
+            .auth_token_file
+            .as_deref()
+            .map(|path| Tokens::from_file(path).context("--auth-token-file"))
+            .transpose()?,
+    };
+    if let Some(tokens) = &security.tokens {
+        tracing::info!(tokens = tokens.len(), "bearer tokens loaded");
+    }
+    if !args.addr.ip().is_loopback() && security.tls.is_none() {
+        tracing::warn!(
+            addr = %args.addr,
+            "listening beyond loopback without TLS: requests{} travel in plaintext; \
+             see --tls-cert and --tls-key",
+            if security.tokens.is_some() { " and their tokens" } else { "" }
+        );
+    }
     let runtime = tokio::runtime::Runtime::new()?;
     runtime.block_on(async move {
         let listener = tokio::net::TcpListener::bind(args.addr)
@@ -96,26 +131,77 @@ pub fn run_serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
             ),
             None => None,
         };
+        // The handlers exist before the address is printed: a signal sent
+        // as soon as a script has read it must not find the default action
+        // (which for SIGTERM and SIGHUP ends the process uncleanly).
+        use tokio::signal::unix::{signal, SignalKind};
+        let mut term = signal(SignalKind::terminate()).context("SIGTERM handler")?;
+        let mut interrupt = signal(SignalKind::interrupt()).context("SIGINT handler")?;
+        if let (Some(tokens), Some(path)) = (&security.tokens, &args.auth_token_file) {
+            let hangup = signal(SignalKind::hangup()).context("SIGHUP handler")?;
+            tokio::spawn(reload_on_hangup(hangup, tokens.clone(), path.clone()));
+        }
         // Scripts and tests read these lines to find the ports.
         eprintln!("listening on {}", listener.local_addr()?);
         if let Some(m) = &metrics {
             eprintln!("metrics on {}", m.local_addr()?);
         }
-        let shutdown = async {
-            let mut term =
-                tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-                    .expect("SIGTERM handler");
+        let shutdown = async move {
             tokio::select! {
-                _ = tokio::signal::ctrl_c() => {}
+                _ = interrupt.recv() => {}
                 _ = term.recv() => {}
             }
         };
-        serve_with_metrics(listener, metrics, config, shutdown)
+        serve_secured(listener, metrics, config, security, shutdown)
             .await
             .map_err(|e| anyhow::anyhow!("server failed: {e}"))
     })?;
     eprintln!("stopped");
     Ok(ExitCode::SUCCESS)
+}
+
+/// The TLS files of `serve`, read; a file that cannot be read is an error
+/// naming its flag.
+fn server_tls(args: &ServeArgs) -> anyhow::Result<Option<ServerTls>> {
+    let (Some(cert), Some(key)) = (&args.tls_cert, &args.tls_key) else {
+        return Ok(None);
+    };
+    Ok(Some(ServerTls {
+        cert_pem: read_pem("--tls-cert", cert)?,
+        key_pem: read_pem("--tls-key", key)?,
+        client_ca_pem: args
+            .tls_client_ca
+            .as_deref()
+            .map(|ca| read_pem("--tls-client-ca", ca))
+            .transpose()?,
+    }))
+}
+
+/// A PEM file given by `flag`: readable, and PEM at all.
+pub(crate) fn read_pem(flag: &str, path: &Path) -> anyhow::Result<Vec<u8>> {
+    let pem = std::fs::read(path).with_context(|| format!("{flag} {}", path.display()))?;
+    if !pem.windows(11).any(|w| w == b"-----BEGIN ") {
+        anyhow::bail!(
+            "{flag} {}: not a PEM file (no -----BEGIN line)",
+            path.display()
+        );
+    }
+    Ok(pem)
+}
+
+/// Re-reads the token file on each SIGHUP; a failed read keeps the old
+/// tokens. Logs the count, never a token.
+async fn reload_on_hangup(mut hangup: tokio::signal::unix::Signal, tokens: Tokens, path: PathBuf) {
+    while hangup.recv().await.is_some() {
+        match tokens.reload(&path) {
+            Ok(n) => tracing::info!(tokens = n, "SIGHUP: bearer tokens reloaded"),
+            Err(e) => tracing::error!(
+                error = %e,
+                kept = tokens.len(),
+                "SIGHUP: cannot reload the bearer tokens; keeping the old ones"
+            ),
+        }
+    }
 }
 
 pub fn run_snapshot(args: SnapshotArgs) -> anyhow::Result<ExitCode> {

@@ -19,12 +19,10 @@ pub struct SimArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Field backend.
-    #[arg(long, value_enum, default_value = "cpu")]
+    #[arg(long, value_enum, default_value = "cpu", conflicts_with = "server")]
     pub backend: BackendArg,
-    /// Compute every field, route and deployment on a marcopolo server
-    /// instead (e.g. http://127.0.0.1:50051).
-    #[arg(long, value_name = "URL", conflicts_with = "backend")]
-    pub server: Option<String>,
+    #[command(flatten)]
+    pub remote: super::remote::ServerArgs,
     /// Print the summary as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -94,8 +92,8 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
 /// The planner everything the game computes comes from: in this process on
 /// `--backend`, or on the `--server`.
 fn open_planner(args: &SimArgs) -> anyhow::Result<Box<dyn Planner>> {
-    Ok(match &args.server {
-        Some(url) => Box::new(marcopolo::service::RemotePlanner::connect(url)?),
+    Ok(match args.remote.options()? {
+        Some(options) => Box::new(marcopolo::service::RemotePlanner::connect_to(&options)?),
         None => Box::new(LocalPlanner::new(args.backend.open()?)),
     })
 }

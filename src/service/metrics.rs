@@ -6,7 +6,7 @@
 //!
 //! | metric | labels | what |
 //! |---|---|---|
-//! | `marcopolo_requests_total` | method, code | answered requests, refusals included |
+//! | `marcopolo_requests_total` | method, code | answered requests, refusals (a missing or wrong token too) included |
 //! | `marcopolo_request_seconds` | method | time to the answer, waiting included |
 //! | `marcopolo_requests_in_flight` | | computations holding a slot |
 //! | `marcopolo_requests_waiting` | | requests waiting for a slot |
@@ -135,6 +135,16 @@ impl Metrics {
             method,
             started: Instant::now(),
             finished: false,
+        }
+    }
+
+    /// Books a call refused before it reached the service (no valid
+    /// token): its code and time, no bytes. Only the service's own method
+    /// names become labels, so a scanner cannot grow the label set.
+    pub(crate) fn refused(&self, method: &str, code: Code) {
+        if let Some(&m) = METHODS.iter().find(|&&m| m == method) {
+            let mut call = self.call(m, 0);
+            call.book(code, 0);
         }
     }
 

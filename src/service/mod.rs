@@ -5,11 +5,15 @@
 //!
 //! `convert` turns snapshots into validated scenarios, `snapshot` scenarios
 //! into snapshots, `limits` holds the caps on a request; `server`
-//! implements the service; `metrics` keeps its Prometheus books; [`serve`]
-//! runs it with health, reflection and graceful shutdown, and
-//! [`serve_with_metrics`] with the metrics on a second listener too.
+//! implements the service; `metrics` keeps its Prometheus books; `tls`
+//! and `auth` make it safe off loopback (certificates, bearer tokens);
+//! [`serve`] runs it with health, reflection and graceful shutdown,
+//! [`serve_with_metrics`] with the metrics on a second listener too, and
+//! [`serve_secured`] with TLS and tokens as well.
 
 mod associate;
+mod auth;
+mod client;
 mod convert;
 mod limits;
 mod linger;
@@ -19,13 +23,17 @@ mod remote;
 mod server;
 mod snapshot;
 mod status;
+mod tls;
 
 pub use associate::MAX_ASSOCIATION_DETECTIONS;
+pub use auth::{first_token, TokenError, Tokens};
+pub use client::{Bearer, Client, RemoteOptions};
 pub use convert::{scenario_from_snapshot, SnapshotError};
 pub use limits::Limits;
 pub use remote::RemotePlanner;
 pub use server::{FieldServer, ServiceConfig};
 pub use snapshot::snapshot_of;
+pub use tls::{ClientTls, ServerTls};
 
 /// The generated messages and service stubs.
 #[allow(missing_docs, clippy::all)]
@@ -59,9 +67,36 @@ pub async fn serve_with_metrics(
     config: ServiceConfig,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+    serve_secured(listener, metrics, config, Security::default(), shutdown).await
+}
+
+/// What guards the service: TLS on the listener, bearer tokens on every
+/// call but health's. The default, neither, is for loopback.
+#[derive(Debug, Clone, Default)]
+pub struct Security {
+    /// Serve TLS (and require client certificates if it has a client CA).
+    pub tls: Option<ServerTls>,
+    /// Require one of these tokens (`authorization: Bearer …`).
+    pub tokens: Option<Tokens>,
+}
+
+/// [`serve_with_metrics`] behind `security`. A token refusal is counted in
+/// the metrics like any other refusal. The metrics endpoint itself is
+/// plain HTTP without tokens: bind it to a private address.
+pub async fn serve_secured(
+    listener: tokio::net::TcpListener,
+    metrics: Option<tokio::net::TcpListener>,
+    config: ServiceConfig,
+    security: Security,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let max = config.max_message_bytes;
     let timeout = config.request_timeout;
     let server = FieldServer::new(config)?;
+    let auth = auth::AuthLayer {
+        tokens: security.tokens,
+        metrics: server.metrics(),
+    };
     // Aborted when this function returns, whichever way.
     let _metrics_task = metrics.map(|listener| {
         AbortOnDrop(tokio::spawn(metrics::serve_metrics(
@@ -100,6 +135,11 @@ pub async fn serve_with_metrics(
         accepted.map(linger::LingeringClose::new)
     });
     let mut builder = tonic::transport::Server::builder();
+    if let Some(tls) = &security.tls {
+        builder = builder
+            .tls_config(tls.config())
+            .map_err(|e| format!("TLS certificate or key: {}", error_chain(&e)))?;
+    }
     if let Some(limit) = timeout {
         // Combined with each request's grpc-timeout: the earlier wins.
         builder = builder.timeout(limit);
@@ -107,6 +147,7 @@ pub async fn serve_with_metrics(
     builder
         .initial_stream_window_size(Some(8 << 20))
         .initial_connection_window_size(Some(16 << 20))
+        .layer(auth)
         .add_service(health)
         .add_service(reflection_v1)
         .add_service(reflection_v1alpha)
@@ -114,6 +155,23 @@ pub async fn serve_with_metrics(
         .serve_with_incoming_shutdown(incoming, signal)
         .await?;
     Ok(())
+}
+
+/// An error and its causes, `a: b: c` (tonic's transport errors say
+/// little at the top).
+pub(crate) fn error_chain(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut text = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        let reason = s.to_string();
+        // hyper repeats some reasons one level down.
+        if !text.ends_with(&reason) {
+            text.push_str(": ");
+            text.push_str(&reason);
+        }
+        source = s.source();
+    }
+    text
 }
 
 /// Aborts a task when dropped.

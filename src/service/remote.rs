@@ -7,84 +7,36 @@
 //! bit for bit and the decisions are the same. This is not a field backend:
 //! the service takes world snapshots, not plain-data problems.
 
-use super::proto::{self, field_service_client::FieldServiceClient};
+use super::client::{RemoteOptions, Servers};
+use super::proto;
 use super::snapshot::snapshot_of;
 use crate::fields::FieldSet;
 use crate::plan::task::{Assignment, TaskKind};
 use crate::plan::{FieldCache, PlanError, Planner, Situation};
 use glam::Vec2;
-use tonic::transport::Channel;
 
 /// Planning over gRPC.
 pub struct RemotePlanner {
-    runtime: tokio::runtime::Runtime,
-    client: FieldServiceClient<Channel>,
-    address: String,
+    servers: Servers,
     cache: FieldCache,
 }
 
 impl RemotePlanner {
-    /// Connects to `address` (e.g. `http://127.0.0.1:50051`); every request
-    /// carries the situation's scenario (grid, coverage and reward settings).
+    /// Connects to `address` (e.g. `http://127.0.0.1:50051`), plaintext and
+    /// without a token; every request carries the situation's scenario
+    /// (grid, coverage and reward settings).
     pub fn connect(address: &str) -> Result<RemotePlanner, PlanError> {
-        let failed = |code: &str, message: String| PlanError::Remote {
-            server: address.to_string(),
-            code: code.to_string(),
-            message,
-        };
-        let runtime = tokio::runtime::Builder::new_current_thread()
-            .enable_all()
-            .build()
-            .map_err(|e| failed("Internal", format!("tokio runtime: {e}")))?;
-        let endpoint = Channel::from_shared(address.to_string())
-            .map_err(|e| failed("InvalidArgument", format!("not a server address: {e}")))?
-            .tcp_nodelay(true)
-            .initial_stream_window_size(Some(8 << 20))
-            .initial_connection_window_size(Some(16 << 20));
-        let channel = runtime
-            .block_on(endpoint.connect())
-            .map_err(|e| failed("Unavailable", format!("cannot connect: {e}")))?;
-        let client = FieldServiceClient::new(channel)
-            .max_decoding_message_size(usize::MAX)
-            .max_encoding_message_size(usize::MAX);
+        RemotePlanner::connect_to(&RemoteOptions::plain(address))
+    }
+
+    /// Connects to the servers of `options`, which share the calls round
+    /// robin and take over each other's when one goes away (`client.rs`).
+    pub fn connect_to(options: &RemoteOptions) -> Result<RemotePlanner, PlanError> {
         Ok(RemotePlanner {
-            runtime,
-            client,
-            address: address.to_string(),
+            servers: Servers::connect(options)?,
             cache: FieldCache::default(),
         })
     }
-
-    /// Runs one call to completion; a failed call names the server and the status.
-    fn call<T>(
-        &mut self,
-        call: impl AsyncFnOnce(
-            &mut FieldServiceClient<Channel>,
-        ) -> Result<tonic::Response<T>, tonic::Status>,
-    ) -> Result<T, PlanError> {
-        call_server(&self.runtime, &mut self.client, &self.address, call)
-    }
-}
-
-/// Runs one call to completion on `runtime`; a failed call names the server
-/// and the status. (A free function so that the field cache can be borrowed
-/// beside the client.)
-fn call_server<T>(
-    runtime: &tokio::runtime::Runtime,
-    client: &mut FieldServiceClient<Channel>,
-    address: &str,
-    call: impl AsyncFnOnce(
-        &mut FieldServiceClient<Channel>,
-    ) -> Result<tonic::Response<T>, tonic::Status>,
-) -> Result<T, PlanError> {
-    runtime
-        .block_on(call(client))
-        .map(tonic::Response::into_inner)
-        .map_err(|s| PlanError::Remote {
-            server: address.to_string(),
-            code: format!("{:?}", s.code()),
-            message: s.message().to_string(),
-        })
 }
 
 fn point(p: &proto::Point) -> Vec2 {
@@ -123,7 +75,7 @@ impl Planner for RemotePlanner {
     }
 
     fn fields(&mut self, s: &Situation<'_>) -> Result<&FieldSet, PlanError> {
-        let (runtime, client, address) = (&self.runtime, &mut self.client, &self.address);
+        let servers = &mut self.servers;
         let scenario = s.scenario;
         let (_, fields) = self.cache.get(s, |_| {
             // Fields do not depend on the time; `snapshot_of` raises 0 to the
@@ -135,9 +87,7 @@ impl Planner for RemotePlanner {
                 observation: true,
                 ctarget: true,
             };
-            let reply = call_server(runtime, client, address, async |c| {
-                c.compute_fields(request).await
-            })?;
+            let reply = servers.call(async |c| c.compute_fields(request.clone()).await)?;
             Ok(fields_from_reply(reply))
         })?;
         Ok(fields)
@@ -163,7 +113,9 @@ impl Planner for RemotePlanner {
             cost: proto::PathCost::Length.into(),
             nearest_free_goal: true,
         };
-        let reply = self.call(async |c| c.plan_path(request).await)?;
+        let reply = self
+            .servers
+            .call(async |c| c.plan_path(request.clone()).await)?;
         Ok(reply.found.then(|| reply.path.iter().map(point).collect()))
     }
 
@@ -183,7 +135,9 @@ impl Planner for RemotePlanner {
                 .filter(|&j| busy[j as usize])
                 .collect(),
         };
-        let reply = self.call(async |c| c.deploy(request).await)?;
+        let reply = self
+            .servers
+            .call(async |c| c.deploy(request.clone()).await)?;
         let kind = match reply.task() {
             proto::Task::Investigate => TaskKind::Investigate,
             proto::Task::Pursue => TaskKind::Pursue,

@@ -10,6 +10,7 @@ use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 use marcopolo::fields::FieldBackend;
 use marcopolo::game::{Game, Summary};
+use marcopolo::service::RemoteOptions;
 use marcopolo::world::Scenario;
 use rayon::prelude::*;
 use std::cell::RefCell;
@@ -54,14 +55,14 @@ pub(crate) fn run_games(
 /// [`run_games`], handing each result to `done(job index, result)` as it
 /// finishes (in completion order, from the pool's threads). A job whose turn
 /// comes once `stop()` is true is not started; runs in flight finish.
-/// With `server`, every run plans on that marcopolo server (one connection
-/// per run) and `backend` is not used. The callers check `jobs` and the
+/// With `server`, every run plans on those marcopolo servers (connections
+/// of its own) and `backend` is not used. The callers check `jobs` and the
 /// backend choice first.
 pub(crate) fn run_games_each(
     work: &[(&Scenario, u64)],
     jobs: Option<usize>,
     backend: BackendArg,
-    server: Option<&str>,
+    server: Option<&RemoteOptions>,
     stop: &(dyn Fn() -> bool + Sync),
     done: &(dyn Fn(usize, anyhow::Result<Summary>) + Sync),
 ) -> anyhow::Result<()> {
@@ -80,7 +81,7 @@ pub(crate) fn run_games_each(
                     return;
                 }
                 let summary = match server {
-                    Some(url) => play_served(scenario, seed, url),
+                    Some(options) => play_served(scenario, seed, options),
                     None => play_local(scenario, seed, backend),
                 };
                 bar.inc(1);
@@ -91,9 +92,9 @@ pub(crate) fn run_games_each(
     Ok(())
 }
 
-/// One game planned on the marcopolo server at `url`, over its own connection.
-fn play_served(scenario: &Scenario, seed: u64, url: &str) -> anyhow::Result<Summary> {
-    let planner = marcopolo::service::RemotePlanner::connect(url)?;
+/// One game planned on the marcopolo servers, over its own connections.
+fn play_served(scenario: &Scenario, seed: u64, options: &RemoteOptions) -> anyhow::Result<Summary> {
+    let planner = marcopolo::service::RemotePlanner::connect_to(options)?;
     Ok(Game::with_planner(scenario, Box::new(planner), seed, None)?
         .run()?
         .0)

@@ -4,16 +4,19 @@
 //! By default the server runs in this process, so the peak memory column is
 //! the server's (and the clients'), and each row compares the median request
 //! with the same work done in-process on the CPU backend, which is the cost
-//! of gRPC itself. With `--server URL` the clients load a server started
-//! elsewhere (`serve --backend gpu`, say): the row then has no in-process
-//! ratio and no peak memory, which belong to that other process.
+//! of gRPC itself. With `--server URL[,URL…]` the clients load servers
+//! started elsewhere (`serve --backend gpu`, say; client i talks to the
+//! i-th server, modulo their number), with TLS and a token as `sim` takes
+//! them: the row then has no in-process ratio and no peak memory, which
+//! belong to those other processes.
 
+use anyhow::Context;
 use marcopolo::fields::cpu::CpuBackend;
 use marcopolo::fields::{FieldBackend, FieldProblem};
 use marcopolo::grid::CellGrid;
 use marcopolo::service::proto::field_service_client::FieldServiceClient;
 use marcopolo::service::proto::{ComputeFieldsRequest, WorldSnapshot};
-use marcopolo::service::{serve, snapshot_of, Limits, ServiceConfig};
+use marcopolo::service::{serve, snapshot_of, Limits, RemoteOptions, ServiceConfig};
 use marcopolo::world::synthetic::square_world;
 use marcopolo::world::Scenario;
 use std::process::ExitCode;
@@ -37,10 +40,10 @@ pub struct LoadArgs {
     /// Line-space angles N_θ (N_ρ is four times this).
     #[arg(long, default_value_t = 90)]
     pub n_theta: u32,
-    /// Load this running server (e.g. `http://127.0.0.1:50051`) instead of
-    /// one started in this process.
-    #[arg(long)]
-    pub server: Option<String>,
+    /// (`--server`: load these running servers instead of one started in
+    /// this process.)
+    #[command(flatten)]
+    pub remote: crate::cli::remote::ServerArgs,
     /// Print one JSON object per row instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -69,9 +72,11 @@ pub fn run(args: LoadArgs) -> anyhow::Result<ExitCode> {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()?;
-    if let Some(url) = &args.server {
-        tonic::transport::Endpoint::from_shared(url.clone())
-            .map_err(|e| anyhow::anyhow!("--server: {url:?} is not a server address: {e}"))?;
+    let remote = args.remote.options()?;
+    if let Some(options) = &remote {
+        for url in &options.servers {
+            options.endpoint(url).context("--server")?;
+        }
     }
     if !args.json {
         println!("| cells | clients | requests/s | p50 ms | p99 ms | errors | gRPC / in-process (p50) | peak MiB |");
@@ -80,9 +85,9 @@ pub fn run(args: LoadArgs) -> anyhow::Result<ExitCode> {
     for &size in &args.sizes {
         let scenario = square_world(size, args.sensors, args.n_theta, 4 * args.n_theta, 7);
         let snapshot = snapshot_of(&scenario, &scenario.world, 0.0);
-        let (load, local_p50) = match &args.server {
-            Some(url) => {
-                let load = runtime.block_on(load_server(url, &snapshot, &args))?;
+        let (load, local_p50) = match &remote {
+            Some(options) => {
+                let load = runtime.block_on(load_server(options, &snapshot, &args))?;
                 (load, None)
             }
             None => {
@@ -97,13 +102,21 @@ pub fn run(args: LoadArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Lets the clients load the server at `url` for `--seconds`.
-async fn load_server(url: &str, snapshot: &WorldSnapshot, args: &LoadArgs) -> anyhow::Result<Load> {
+/// Lets the clients load the servers of `options` for `--seconds`.
+async fn load_server(
+    options: &RemoteOptions,
+    snapshot: &WorldSnapshot,
+    args: &LoadArgs,
+) -> anyhow::Result<Load> {
     // Fail fast when nobody listens there, instead of retrying forever.
-    FieldServiceClient::connect(url.to_string())
-        .await
-        .map_err(|e| anyhow::anyhow!("--server: cannot reach {url}: {e}"))?;
-    clients_for(url, snapshot, args.seconds, args.clients).await
+    for url in &options.servers {
+        options
+            .endpoint(url)?
+            .connect()
+            .await
+            .map_err(|e| anyhow::anyhow!("--server: cannot reach {url}: {e}"))?;
+    }
+    clients_for(options, snapshot, args.seconds, args.clients).await
 }
 
 /// The median of five in-process evaluations of the work a request asks
@@ -142,25 +155,36 @@ async fn serve_and_load(
     let server = tokio::spawn(serve(listener, config, async {
         let _ = stopped.await;
     }));
-    let load = clients_for(&format!("http://{addr}"), &snapshot, seconds, clients).await?;
+    let options = RemoteOptions::plain(&format!("http://{addr}"));
+    let load = clients_for(&options, &snapshot, seconds, clients).await?;
     let _ = stop.send(());
     server.await?.map_err(|e| anyhow::anyhow!("{e}"))?;
     Ok(load)
 }
 
-/// `clients` clients asking the server at `url` for `snapshot`'s fields
-/// until `seconds` have passed.
+/// `clients` clients asking the servers of `options` (client i the i-th,
+/// round the list) for `snapshot`'s fields until `seconds` have passed.
 async fn clients_for(
-    url: &str,
+    options: &RemoteOptions,
     snapshot: &WorldSnapshot,
     seconds: f64,
     clients: u32,
 ) -> anyhow::Result<Load> {
     let started = Instant::now();
     let deadline = started + Duration::from_secs_f64(seconds);
-    let tasks: Vec<_> = (0..clients)
-        .map(|_| tokio::spawn(client(url.to_string(), snapshot.clone(), deadline)))
-        .collect();
+    let tasks: Vec<tokio::task::JoinHandle<_>> = (0..clients)
+        .map(|i| {
+            let url = &options.servers[i as usize % options.servers.len()];
+            let endpoint = options.endpoint(url)?;
+            let bearer = options.bearer()?;
+            Ok(tokio::spawn(client(
+                endpoint,
+                bearer,
+                snapshot.clone(),
+                deadline,
+            )))
+        })
+        .collect::<anyhow::Result<_>>()?;
     let mut latencies = Vec::new();
     let mut errors = 0;
     for t in tasks {
@@ -177,10 +201,18 @@ async fn clients_for(
 
 /// One client: connects (retrying until the server listens), then asks for
 /// the fields until `deadline`; its latencies in seconds and its failures.
-async fn client(url: String, snapshot: WorldSnapshot, deadline: Instant) -> (Vec<f64>, u64) {
+async fn client(
+    endpoint: tonic::transport::Endpoint,
+    bearer: marcopolo::service::Bearer,
+    snapshot: WorldSnapshot,
+    deadline: Instant,
+) -> (Vec<f64>, u64) {
     let mut client = loop {
-        match FieldServiceClient::connect(url.clone()).await {
-            Ok(c) => break c.max_decoding_message_size(usize::MAX),
+        match endpoint.connect().await {
+            Ok(channel) => {
+                break FieldServiceClient::with_interceptor(channel, bearer)
+                    .max_decoding_message_size(usize::MAX)
+            }
             Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
         }
     };
@@ -225,7 +257,7 @@ fn print_row(size: usize, args: &LoadArgs, load: Load, local_p50: Option<f64>) {
             "{}",
             serde_json::json!({
                 "cells": size * size, "side": size, "sensors": args.sensors, "clients": clients,
-                "server": args.server.as_deref().unwrap_or("in-process"),
+                "server": args.remote.server.as_deref().unwrap_or("in-process"),
                 "seconds": wall, "ok": sorted.len(), "errors": errors,
                 "requests_per_s": sorted.len() as f64 / wall,
                 "p50_ms": pct(0.5) * 1e3, "p99_ms": pct(0.99) * 1e3,
