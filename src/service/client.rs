@@ -233,7 +233,9 @@ impl Servers {
                         attempt,
                         "{}; trying again", describe(&status)
                     );
-                    self.runtime.block_on(tokio::time::sleep(backoff));
+                    // Made inside the runtime: tokio's timer needs its context.
+                    self.runtime
+                        .block_on(async { tokio::time::sleep(backoff).await });
                     backoff *= 2;
                 }
                 Err(status) => {
@@ -279,7 +281,7 @@ fn describe(status: &Status) -> String {
     let mut source = std::error::Error::source(status);
     while let Some(e) = source {
         let reason = e.to_string();
-        if !text.ends_with(&reason) {
+        if !text.contains(&reason) {
             text = format!("{text}: {reason}");
         }
         source = e.source();

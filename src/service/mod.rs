@@ -165,7 +165,7 @@ pub(crate) fn error_chain(e: &(dyn std::error::Error + 'static)) -> String {
     while let Some(s) = source {
         let reason = s.to_string();
         // hyper repeats some reasons one level down.
-        if !text.ends_with(&reason) {
+        if !text.contains(&reason) {
             text.push_str(": ");
             text.push_str(&reason);
         }
