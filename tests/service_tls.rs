@@ -215,6 +215,32 @@ async fn without_a_valid_token_every_call_but_health_is_unauthenticated_and_coun
         assert_eq!(got, expected, "token {token:?}");
     }
 
+    // The scheme's name in any case; anything but Bearer refused.
+    for (value, expected) in [
+        ("bearer alpha-token", Code::Ok),
+        ("BEARER  beta-token", Code::Ok),
+        ("Basic alpha-token", Code::Unauthenticated),
+        ("alpha-token", Code::Unauthenticated),
+    ] {
+        let channel = tonic::transport::Channel::from_shared(url.clone())
+            .unwrap()
+            .connect()
+            .await
+            .unwrap();
+        let mut raw =
+            marcopolo::service::proto::field_service_client::FieldServiceClient::new(channel);
+        let mut request = tonic::Request::new(small_request());
+        request
+            .metadata_mut()
+            .insert("authorization", value.parse().unwrap());
+        let got = raw
+            .compute_fields(request)
+            .await
+            .map(|_| Code::Ok)
+            .unwrap_or_else(|s| s.code());
+        assert_eq!(got, expected, "{value:?}");
+    }
+
     // Health stays open, so probes and load balancers need no token.
     let channel = tonic::transport::Channel::from_shared(url.clone())
         .unwrap()
@@ -251,7 +277,7 @@ async fn without_a_valid_token_every_call_but_health_is_unauthenticated_and_coun
             &format!(r#"marcopolo_requests_total{{code="{code}",method="ComputeFields"}}"#),
         )
     };
-    assert_eq!(count("UNAUTHENTICATED"), Some(3.0), "{text}");
-    assert_eq!(count("OK"), Some(2.0), "{text}");
+    assert_eq!(count("UNAUTHENTICATED"), Some(5.0), "{text}");
+    assert_eq!(count("OK"), Some(4.0), "{text}");
     server.stop().await;
 }

@@ -215,10 +215,12 @@ fn refusal<B>(layer: &AuthLayer, request: &http::Request<B>) -> Option<Status> {
             "missing `authorization: Bearer <token>` metadata",
         ));
     };
+    // The scheme's name is case-insensitive (RFC 7235).
     let presented = header
         .as_bytes()
-        .strip_prefix(b"Bearer ")
-        .map(|t| t.trim_ascii());
+        .split_at_checked(7)
+        .filter(|(scheme, _)| scheme.eq_ignore_ascii_case(b"bearer "))
+        .map(|(_, token)| token.trim_ascii());
     match presented {
         Some(token) if tokens.accepts(token) => None,
         Some(_) => Some(Status::unauthenticated("the bearer token is not accepted")),
