@@ -11,6 +11,8 @@
 
 mod associate;
 mod convert;
+mod field_encoding;
+mod grid_cache;
 mod limits;
 mod linger;
 mod metrics;

@@ -3,13 +3,13 @@
 //! built. The transport (the pool, limits, counts) is `server.rs`'s.
 
 use super::convert::scenario_from_snapshot;
+use super::grid_cache::GridCache;
 use super::limits::Limits;
 use super::proto;
 use super::server::{fields_for, points};
 use super::status::ServiceError;
 use crate::fields::cancel::Cancel;
 use crate::fields::FieldBackend;
-use crate::grid::CellGrid;
 use crate::plan::deploy::{Bid, PlanContext};
 use crate::plan::task::{plan_task, TaskKind};
 use crate::plan::{free_cell_at, nearest_free_cell, shortest_route};
@@ -21,6 +21,7 @@ pub(super) fn plan_path(
     snap: &proto::WorldSnapshot,
     goal: proto::Point,
     limits: &Limits,
+    grids: &GridCache,
     backend: &mut dyn FieldBackend,
     cancel: &Cancel,
 ) -> Result<proto::PlanPathResponse, ServiceError> {
@@ -30,10 +31,10 @@ pub(super) fn plan_path(
     // The shortest path needs the grid alone: no fields.
     let (scenario, grid, fields) = if by_length {
         let scenario = scenario_from_snapshot(snap, limits)?;
-        let grid = CellGrid::new(&scenario);
+        let grid = grids.grid_for(&scenario);
         (scenario, grid, None)
     } else {
-        let (scenario, grid, problem, fields) = fields_for(snap, limits, backend, cancel)?;
+        let (scenario, grid, problem, fields) = fields_for(snap, limits, grids, backend, cancel)?;
         (scenario, grid, Some((problem, fields)))
     };
     let count = scenario.world.sensors.len();
@@ -108,10 +109,11 @@ pub(super) fn deploy(
     req: &proto::DeployRequest,
     snap: &proto::WorldSnapshot,
     limits: &Limits,
+    grids: &GridCache,
     backend: &mut dyn FieldBackend,
     cancel: &Cancel,
 ) -> Result<proto::DeployResponse, ServiceError> {
-    let (scenario, grid, problem, fields) = fields_for(snap, limits, backend, cancel)?;
+    let (scenario, grid, problem, fields) = fields_for(snap, limits, grids, backend, cancel)?;
     let n = scenario.world.sensors.len();
     let mut busy = vec![false; n];
     for &b in &req.busy {

@@ -4,6 +4,8 @@
 //! and the statuses of errors `status.rs`'s.
 
 use super::convert::scenario_from_snapshot;
+use super::field_encoding::Encoding;
+use super::grid_cache::{GridCache, GRID_CACHE_ENTRIES};
 use super::limits::Limits;
 use super::metrics::{Counted, Metrics};
 use super::planning::{deploy, plan_path};
@@ -57,6 +59,7 @@ pub struct FieldServer {
     permits: Arc<Semaphore>,
     next_id: AtomicU64,
     metrics: Arc<Metrics>,
+    grids: Arc<GridCache>,
 }
 
 impl FieldServer {
@@ -75,6 +78,7 @@ impl FieldServer {
             permits,
             next_id: AtomicU64::new(1),
             metrics: Arc::new(Metrics::new()),
+            grids: Arc::new(GridCache::new(GRID_CACHE_ENTRIES)),
         })
     }
 
@@ -183,18 +187,17 @@ fn millis(t: std::time::Instant) -> f64 {
     (t.elapsed().as_secs_f64() * 1e4).round() / 10.0
 }
 
-fn field(shape: Vec<u32>, values: Vec<f32>) -> proto::Field {
-    proto::Field { shape, values }
-}
-
+/// A snapshot's scenario, its grid (from `grids` when its map was seen
+/// lately), its problem and its fields.
 pub(super) fn fields_for(
     snapshot: &proto::WorldSnapshot,
     limits: &Limits,
+    grids: &GridCache,
     backend: &mut dyn FieldBackend,
     cancel: &Cancel,
-) -> Result<(Scenario, CellGrid, FieldProblem, FieldSet), ServiceError> {
+) -> Result<(Scenario, Arc<CellGrid>, FieldProblem, FieldSet), ServiceError> {
     let scenario = scenario_from_snapshot(snapshot, limits)?;
-    let grid = CellGrid::new(&scenario);
+    let grid = grids.grid_for(&scenario);
     let problem = FieldProblem::new(&scenario, &grid);
     let fields = backend.compute_cancellable(&problem, cancel)?;
     Ok((scenario, grid, problem, fields))
@@ -262,18 +265,21 @@ impl FieldServer {
         &self,
         req: proto::ComputeFieldsRequest,
     ) -> Result<proto::ComputeFieldsResponse, Status> {
+        let encoding = Encoding::of(&req)?;
         let snap = snapshot(req.snapshot)?;
-        let limits = self.config.limits;
+        let (limits, grids) = (self.config.limits, self.grids.clone());
         self.run("ComputeFields", move |backend, cancel| {
             let name = backend.name().to_string();
-            let (_, grid, _, f) = fields_for(&snap, &limits, backend, cancel)?;
+            let (_, grid, _, f) = fields_for(&snap, &limits, &grids, backend, cancel)?;
             let (n, t, ny, nx) = (
                 f.n_sensors as u32,
                 f.n_tracks as u32,
                 f.ny as u32,
                 f.nx as u32,
             );
-            let bytes = |v: &[u8]| v.iter().map(|&b| b as f32).collect::<Vec<f32>>();
+            // The field set is ours: its vectors move into the reply.
+            let field = |shape, values| encoding.field(shape, values);
+            let bytes = |v: Vec<u8>| v.into_iter().map(f32::from).collect::<Vec<f32>>();
             Ok(proto::ComputeFieldsResponse {
                 backend: name,
                 p_track_k: f.p_track_k,
@@ -285,14 +291,11 @@ impl FieldServer {
                     x: grid.shape.origin.x,
                     y: grid.shape.origin.y,
                 }),
-                gain: req.gain.then(|| field(vec![n, ny, nx], f.gain.clone())),
-                p_r: req.p_r.then(|| field(vec![t, n, ny, nx], f.p_r.clone())),
-                observation: req
-                    .observation
-                    .then(|| field(vec![n, ny, nx], bytes(&f.observation))),
-                ctarget: req
-                    .ctarget
-                    .then(|| field(vec![t, n, ny, nx], bytes(&f.ctarget))),
+                gain: req.gain.then(|| field(vec![n, ny, nx], f.gain)),
+                p_r: req.p_r.then(|| field(vec![t, n, ny, nx], f.p_r)),
+                observation: (req.observation)
+                    .then(|| field(vec![n, ny, nx], bytes(f.observation))),
+                ctarget: (req.ctarget).then(|| field(vec![t, n, ny, nx], bytes(f.ctarget))),
             })
         })
         .await
@@ -309,9 +312,9 @@ impl FieldServer {
                 message: "missing".into(),
             })
         })?;
-        let limits = self.config.limits;
+        let (limits, grids) = (self.config.limits, self.grids.clone());
         self.run("PlanPath", move |backend, cancel| {
-            plan_path(&req, &snap, goal, &limits, backend, cancel)
+            plan_path(&req, &snap, goal, &limits, &grids, backend, cancel)
         })
         .await
     }
@@ -321,9 +324,9 @@ impl FieldServer {
         mut req: proto::DeployRequest,
     ) -> Result<proto::DeployResponse, Status> {
         let snap = snapshot(req.snapshot.take())?;
-        let limits = self.config.limits;
+        let (limits, grids) = (self.config.limits, self.grids.clone());
         self.run("Deploy", move |backend, cancel| {
-            deploy(&req, &snap, &limits, backend, cancel)
+            deploy(&req, &snap, &limits, &grids, backend, cancel)
         })
         .await
     }

@@ -31,6 +31,7 @@ pub fn request(snapshot: WorldSnapshot) -> ComputeFieldsRequest {
         p_r: true,
         observation: true,
         ctarget: true,
+        ..Default::default()
     }
 }
 
