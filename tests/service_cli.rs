@@ -155,6 +155,33 @@ fn sim_through_the_server_is_the_in_process_run_with_every_plan_served() {
         assert!(served["pursuits"].as_u64().unwrap() > 0);
         assert!(served["mean_p_track_k"].as_f64().unwrap() > 0.0);
     }
+    // With the fields in the trace, P_R travels too: the heat maps match.
+    let figure2 = std::path::Path::new(FIGURE2);
+    let (served, served_trace) = sim(figure2, &["--server", &server.url, "--trace-fields"]);
+    let (local, local_trace) = sim(figure2, &["--trace-fields"]);
+    assert_eq!(served, local);
+    assert!(
+        served_trace.contains("\"type\":\"fields\""),
+        "no field records"
+    );
+    assert!(
+        served_trace == local_trace,
+        "with --trace-fields the traces differ"
+    );
+    // So it does for a rendering of P_R.
+    let svg = |name: &str| dir.path().join(name).to_string_lossy().into_owned();
+    let (served_svg, local_svg) = (svg("served.svg"), svg("local.svg"));
+    let p_r = ["--render-field", "p_r", "--render"];
+    sim(
+        figure2,
+        &["--server", &server.url, p_r[0], p_r[1], p_r[2], &served_svg],
+    );
+    sim(figure2, &[p_r[0], p_r[1], p_r[2], &local_svg]);
+    let (served_svg, local_svg) = (
+        std::fs::read_to_string(served_svg).unwrap(),
+        std::fs::read_to_string(local_svg).unwrap(),
+    );
+    assert!(served_svg == local_svg, "the P_R renderings differ");
     let log = server.stop();
     // Every deployment and route was planned by the server.
     for method in ["ComputeFields", "PlanPath", "Deploy"] {

@@ -95,7 +95,11 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
 /// `--backend`, or on the `--server`.
 fn open_planner(args: &SimArgs) -> anyhow::Result<Box<dyn Planner>> {
     Ok(match &args.server {
-        Some(url) => Box::new(marcopolo::service::RemotePlanner::connect(url)?),
+        // P_R travels only for what shows it: field records, a P_R rendering.
+        Some(url) => Box::new(
+            marcopolo::service::RemotePlanner::connect(url)?
+                .asking_p_r(args.trace_fields || args.render_field == Some(FieldOverlay::PR)),
+        ),
         None => Box::new(LocalPlanner::new(args.backend.open()?)),
     })
 }

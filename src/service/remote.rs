@@ -4,9 +4,15 @@
 //! computes nothing itself.
 //!
 //! The server runs the very same code as a local game, so fields come back
-//! bit for bit and the decisions are the same. This is not a field backend:
-//! the service takes world snapshots, not plain-data problems.
+//! bit for bit and the decisions are the same. A map refresh asks only for
+//! what the game reads of its fields: the gain (placement, the trace's and
+//! the rendering's heat maps) with P_S^k and the area coverage, and P_R
+//! only when asked to ([`RemotePlanner::asking_p_r`]); the C-target and
+//! observation masks never (deployments are planned on the server). They
+//! come as little-endian bytes. This is not a field backend: the service
+//! takes world snapshots, not plain-data problems.
 
+use super::field_encoding::values_of;
 use super::proto::{self, field_service_client::FieldServiceClient};
 use super::snapshot::snapshot_of;
 use crate::fields::FieldSet;
@@ -21,6 +27,7 @@ pub struct RemotePlanner {
     client: FieldServiceClient<Channel>,
     address: String,
     cache: FieldCache,
+    ask_p_r: bool,
 }
 
 impl RemotePlanner {
@@ -52,7 +59,17 @@ impl RemotePlanner {
             client,
             address: address.to_string(),
             cache: FieldCache::default(),
+            ask_p_r: false,
         })
+    }
+
+    /// Whether field refreshes also bring P_R (off by default): what the
+    /// trace's field records (`sim --trace-fields`) and a rendering of P_R
+    /// need. Without it the fields' `p_r` is empty and `n_tracks` 0, and
+    /// their `ctarget` and `observation` are empty either way.
+    pub fn asking_p_r(mut self, ask: bool) -> RemotePlanner {
+        self.ask_p_r = ask;
+        self
     }
 
     /// Runs one call to completion; a failed call names the server and the status.
@@ -91,19 +108,31 @@ fn point(p: &proto::Point) -> Vec2 {
     Vec2::new(p.x, p.y)
 }
 
-fn bytes(values: &[f32]) -> Vec<u8> {
-    values.iter().map(|&v| (v != 0.0) as u8).collect()
+/// What a refresh asks for: the gain, P_R if `p_r`, as little-endian bytes.
+fn fields_request(snapshot: proto::WorldSnapshot, p_r: bool) -> proto::ComputeFieldsRequest {
+    proto::ComputeFieldsRequest {
+        snapshot: Some(snapshot),
+        gain: true,
+        p_r,
+        observation: false,
+        ctarget: false,
+        encoding: proto::FieldEncoding::LittleEndian.into(),
+    }
 }
 
-/// The fields of `world` from `ComputeFields`.
-fn fields_from_reply(reply: proto::ComputeFieldsResponse) -> FieldSet {
+/// The fields of `world` from `ComputeFields`; `Err` names the field whose
+/// values are malformed.
+fn fields_from_reply(reply: proto::ComputeFieldsResponse) -> Result<FieldSet, String> {
     let (nx, ny) = (reply.nx as usize, reply.ny as usize);
-    let take = |f: Option<proto::Field>| f.map(|f| f.values).unwrap_or_default();
+    let take = |name: &str, f: Option<proto::Field>| match f {
+        Some(f) => values_of(f).map_err(|e| format!("{name}: {e}")),
+        None => Ok(Vec::new()),
+    };
     let cells = (nx * ny).max(1);
-    let gain = take(reply.gain);
-    let p_r = take(reply.p_r);
+    let gain = take("gain", reply.gain)?;
+    let p_r = take("p_r", reply.p_r)?;
     let n_sensors = gain.len() / cells;
-    FieldSet {
+    Ok(FieldSet {
         nx,
         ny,
         n_sensors,
@@ -112,9 +141,9 @@ fn fields_from_reply(reply: proto::ComputeFieldsResponse) -> FieldSet {
         area_coverage: reply.area_coverage,
         gain,
         p_r,
-        ctarget: bytes(&take(reply.ctarget)),
-        observation: bytes(&take(reply.observation)),
-    }
+        ctarget: Vec::new(),
+        observation: Vec::new(),
+    })
 }
 
 impl Planner for RemotePlanner {
@@ -124,21 +153,19 @@ impl Planner for RemotePlanner {
 
     fn fields(&mut self, s: &Situation<'_>) -> Result<&FieldSet, PlanError> {
         let (runtime, client, address) = (&self.runtime, &mut self.client, &self.address);
-        let scenario = s.scenario;
+        let (scenario, ask_p_r) = (s.scenario, self.ask_p_r);
         let (_, fields) = self.cache.get(s, |_| {
             // Fields do not depend on the time; `snapshot_of` raises 0 to the
             // last detection, which the server requires.
-            let request = proto::ComputeFieldsRequest {
-                snapshot: Some(snapshot_of(scenario, s.world, 0.0)),
-                gain: true,
-                p_r: true,
-                observation: true,
-                ctarget: true,
-            };
+            let request = fields_request(snapshot_of(scenario, s.world, 0.0), ask_p_r);
             let reply = call_server(runtime, client, address, async |c| {
                 c.compute_fields(request).await
             })?;
-            Ok(fields_from_reply(reply))
+            fields_from_reply(reply).map_err(|message| PlanError::Remote {
+                server: address.clone(),
+                code: "Internal".into(),
+                message: format!("malformed ComputeFields reply: {message}"),
+            })
         })?;
         Ok(fields)
     }
@@ -207,6 +234,102 @@ impl Planner for RemotePlanner {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fields::cpu::CpuBackend;
+    use crate::grid::CellGrid;
+    use crate::plan::LocalPlanner;
+    use crate::world::Scenario;
+
+    /// A server on a loopback port, on a thread of its own, until `stop` is sent.
+    fn serve_on_loopback() -> (
+        String,
+        tokio::sync::oneshot::Sender<()>,
+        std::thread::JoinHandle<()>,
+    ) {
+        let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("a loopback port");
+        let address = format!("http://{}", listener.local_addr().expect("its address"));
+        listener.set_nonblocking(true).expect("non-blocking");
+        let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+        let thread = std::thread::spawn(move || {
+            let runtime = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(2)
+                .enable_all()
+                .build()
+                .expect("a runtime");
+            runtime.block_on(async move {
+                let listener = tokio::net::TcpListener::from_std(listener).expect("tokio listener");
+                let config = crate::service::ServiceConfig::default();
+                crate::service::serve(listener, config, async {
+                    let _ = stopped.await;
+                })
+                .await
+                .expect("the server runs");
+            });
+        });
+        (address, stop, thread)
+    }
+
+    fn bits(v: &[f32]) -> Vec<u32> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    #[test]
+    fn a_refresh_brings_the_gain_and_p_r_only_when_asked_bit_for_bit() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/figure2.toml");
+        let scenario = Scenario::load(std::path::Path::new(path)).expect("figure2");
+        let grid = CellGrid::new(&scenario);
+        let situation = Situation {
+            scenario: &scenario,
+            grid: &grid,
+            world: &scenario.world,
+            time: 0.0,
+            stamp: None,
+        };
+        let mut local = LocalPlanner::new(CpuBackend::new());
+        let local = local.fields(&situation).expect("local fields").clone();
+        assert!(local.n_tracks > 0, "the test needs P_R planes");
+        let (address, stop, server) = serve_on_loopback();
+        let connect = || loop {
+            // The server thread may not listen yet.
+            match RemotePlanner::connect(&address) {
+                Ok(planner) => break planner,
+                Err(_) => std::thread::sleep(std::time::Duration::from_millis(20)),
+            }
+        };
+        let mut gain_only = connect();
+        let fields = gain_only.fields(&situation).expect("remote fields");
+        assert_eq!(bits(&fields.gain), bits(&local.gain));
+        assert_eq!(
+            (fields.nx, fields.ny, fields.n_sensors),
+            (local.nx, local.ny, local.n_sensors)
+        );
+        assert_eq!(fields.p_track_k.to_bits(), local.p_track_k.to_bits());
+        assert_eq!(
+            fields.area_coverage.to_bits(),
+            local.area_coverage.to_bits()
+        );
+        assert!(fields.p_r.is_empty() && fields.n_tracks == 0);
+        assert!(fields.ctarget.is_empty() && fields.observation.is_empty());
+        let mut with_p_r = connect().asking_p_r(true);
+        let fields = with_p_r.fields(&situation).expect("remote fields");
+        assert_eq!(bits(&fields.gain), bits(&local.gain));
+        assert_eq!(bits(&fields.p_r), bits(&local.p_r));
+        assert_eq!(fields.n_tracks, local.n_tracks);
+        assert_eq!(bits(&fields.best_p_r()), bits(&local.best_p_r()));
+        drop((gain_only, with_p_r));
+        let _ = stop.send(());
+        server.join().expect("the server thread");
+    }
+
+    #[test]
+    fn a_refresh_asks_for_the_gain_in_little_endian_bytes_and_no_masks() {
+        for p_r in [false, true] {
+            let request = fields_request(proto::WorldSnapshot::default(), p_r);
+            assert!(request.gain);
+            assert_eq!(request.p_r, p_r);
+            assert!(!request.observation && !request.ctarget);
+            assert_eq!(request.encoding(), proto::FieldEncoding::LittleEndian);
+        }
+    }
 
     #[test]
     fn an_unreachable_server_is_a_remote_error_naming_it() {
