@@ -6,13 +6,15 @@
 //! with the same work done in-process on the CPU backend, which is the cost
 //! of gRPC itself. With `--server URL` the clients load a server started
 //! elsewhere (`serve --backend gpu`, say): the row then has no in-process
-//! ratio and no peak memory, which belong to that other process.
+//! ratio and no peak memory, which belong to that other process. Each
+//! request asks for the gain alone, in `--encoding` (packed floats, what
+//! every client gets by default, or little-endian bytes).
 
 use marcopolo::fields::cpu::CpuBackend;
 use marcopolo::fields::{FieldBackend, FieldProblem};
 use marcopolo::grid::CellGrid;
 use marcopolo::service::proto::field_service_client::FieldServiceClient;
-use marcopolo::service::proto::{ComputeFieldsRequest, WorldSnapshot};
+use marcopolo::service::proto::{ComputeFieldsRequest, FieldEncoding, WorldSnapshot};
 use marcopolo::service::{serve, snapshot_of, Limits, ServiceConfig};
 use marcopolo::world::synthetic::square_world;
 use marcopolo::world::Scenario;
@@ -41,9 +43,37 @@ pub struct LoadArgs {
     /// one started in this process.
     #[arg(long)]
     pub server: Option<String>,
+    /// How the replies carry the gain.
+    #[arg(long, value_enum, default_value_t = WireEncoding::Floats)]
+    pub encoding: WireEncoding,
     /// Print one JSON object per row instead of the table.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `ComputeFieldsRequest.encoding`, as a flag value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum WireEncoding {
+    /// Packed floats (`Field.values`), the default of the service.
+    Floats,
+    /// Little-endian bytes (`Field.little_endian_values`).
+    LittleEndian,
+}
+
+impl WireEncoding {
+    fn proto(self) -> FieldEncoding {
+        match self {
+            WireEncoding::Floats => FieldEncoding::Floats,
+            WireEncoding::LittleEndian => FieldEncoding::LittleEndian,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            WireEncoding::Floats => "floats",
+            WireEncoding::LittleEndian => "little-endian",
+        }
+    }
 }
 
 /// What the clients of one size measured.
@@ -74,8 +104,8 @@ pub fn run(args: LoadArgs) -> anyhow::Result<ExitCode> {
             .map_err(|e| anyhow::anyhow!("--server: {url:?} is not a server address: {e}"))?;
     }
     if !args.json {
-        println!("| cells | clients | requests/s | p50 ms | p99 ms | errors | gRPC / in-process (p50) | peak MiB |");
-        println!("|---|---|---|---|---|---|---|---|");
+        println!("| cells | clients | encoding | requests/s | p50 ms | p99 ms | errors | gRPC / in-process (p50) | peak MiB |");
+        println!("|---|---|---|---|---|---|---|---|---|");
     }
     for &size in &args.sizes {
         let scenario = square_world(size, args.sensors, args.n_theta, 4 * args.n_theta, 7);
@@ -87,8 +117,7 @@ pub fn run(args: LoadArgs) -> anyhow::Result<ExitCode> {
             }
             None => {
                 let local_p50 = in_process_p50(&scenario);
-                let load =
-                    runtime.block_on(serve_and_load(snapshot, args.seconds, args.clients))?;
+                let load = runtime.block_on(serve_and_load(snapshot, &args))?;
                 (load, Some(local_p50))
             }
         };
@@ -103,7 +132,7 @@ async fn load_server(url: &str, snapshot: &WorldSnapshot, args: &LoadArgs) -> an
     FieldServiceClient::connect(url.to_string())
         .await
         .map_err(|e| anyhow::anyhow!("--server: cannot reach {url}: {e}"))?;
-    clients_for(url, snapshot, args.seconds, args.clients).await
+    clients_for(url, snapshot, args).await
 }
 
 /// The median of five in-process evaluations of the work a request asks
@@ -122,13 +151,9 @@ fn in_process_p50(scenario: &Scenario) -> f64 {
     local[local.len() / 2]
 }
 
-/// Serves on a loopback port, lets `clients` clients ask for `snapshot`'s
-/// fields for `seconds`, then stops the server.
-async fn serve_and_load(
-    snapshot: WorldSnapshot,
-    seconds: f64,
-    clients: u32,
-) -> anyhow::Result<Load> {
+/// Serves on a loopback port, lets `--clients` clients ask for `snapshot`'s
+/// fields for `--seconds`, then stops the server.
+async fn serve_and_load(snapshot: WorldSnapshot, args: &LoadArgs) -> anyhow::Result<Load> {
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await?;
     let addr = listener.local_addr()?;
     let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
@@ -142,24 +167,25 @@ async fn serve_and_load(
     let server = tokio::spawn(serve(listener, config, async {
         let _ = stopped.await;
     }));
-    let load = clients_for(&format!("http://{addr}"), &snapshot, seconds, clients).await?;
+    let load = clients_for(&format!("http://{addr}"), &snapshot, args).await?;
     let _ = stop.send(());
     server.await?.map_err(|e| anyhow::anyhow!("{e}"))?;
     Ok(load)
 }
 
-/// `clients` clients asking the server at `url` for `snapshot`'s fields
-/// until `seconds` have passed.
-async fn clients_for(
-    url: &str,
-    snapshot: &WorldSnapshot,
-    seconds: f64,
-    clients: u32,
-) -> anyhow::Result<Load> {
+/// `--clients` clients asking the server at `url` for `snapshot`'s fields
+/// until `--seconds` have passed.
+async fn clients_for(url: &str, snapshot: &WorldSnapshot, args: &LoadArgs) -> anyhow::Result<Load> {
     let started = Instant::now();
-    let deadline = started + Duration::from_secs_f64(seconds);
-    let tasks: Vec<_> = (0..clients)
-        .map(|_| tokio::spawn(client(url.to_string(), snapshot.clone(), deadline)))
+    let deadline = started + Duration::from_secs_f64(args.seconds);
+    let request = ComputeFieldsRequest {
+        snapshot: Some(snapshot.clone()),
+        gain: true,
+        encoding: args.encoding.proto().into(),
+        ..Default::default()
+    };
+    let tasks: Vec<_> = (0..args.clients)
+        .map(|_| tokio::spawn(client(url.to_string(), request.clone(), deadline)))
         .collect();
     let mut latencies = Vec::new();
     let mut errors = 0;
@@ -175,9 +201,9 @@ async fn clients_for(
     })
 }
 
-/// One client: connects (retrying until the server listens), then asks for
-/// the fields until `deadline`; its latencies in seconds and its failures.
-async fn client(url: String, snapshot: WorldSnapshot, deadline: Instant) -> (Vec<f64>, u64) {
+/// One client: connects (retrying until the server listens), then sends
+/// `request` until `deadline`; its latencies in seconds and its failures.
+async fn client(url: String, request: ComputeFieldsRequest, deadline: Instant) -> (Vec<f64>, u64) {
     let mut client = loop {
         match FieldServiceClient::connect(url.clone()).await {
             Ok(c) => break c.max_decoding_message_size(usize::MAX),
@@ -188,12 +214,8 @@ async fn client(url: String, snapshot: WorldSnapshot, deadline: Instant) -> (Vec
     // Bounded: stops by itself at the deadline.
     while Instant::now() < deadline {
         let t = Instant::now();
-        let request = ComputeFieldsRequest {
-            snapshot: Some(snapshot.clone()),
-            gain: true,
-            ..Default::default()
-        };
-        match client.compute_fields(request).await {
+        // The clone is part of what a client pays for a request.
+        match client.compute_fields(request.clone()).await {
             Ok(_) => lat.push(t.elapsed().as_secs_f64()),
             Err(_) => errors += 1,
         }
@@ -225,6 +247,7 @@ fn print_row(size: usize, args: &LoadArgs, load: Load, local_p50: Option<f64>) {
             "{}",
             serde_json::json!({
                 "cells": size * size, "side": size, "sensors": args.sensors, "clients": clients,
+                "encoding": args.encoding.name(),
                 "server": args.server.as_deref().unwrap_or("in-process"),
                 "seconds": wall, "ok": sorted.len(), "errors": errors,
                 "requests_per_s": sorted.len() as f64 / wall,
@@ -236,7 +259,8 @@ fn print_row(size: usize, args: &LoadArgs, load: Load, local_p50: Option<f64>) {
     }
     let or_dash = |v: Option<String>| v.unwrap_or_else(|| "–".to_string());
     println!(
-        "| {size}² | {clients} | {:.1} | {:.1} | {:.1} | {errors} | {} | {} |",
+        "| {size}² | {clients} | {} | {:.1} | {:.1} | {:.1} | {errors} | {} | {} |",
+        args.encoding.name(),
         sorted.len() as f64 / wall,
         pct(0.5) * 1e3,
         pct(0.99) * 1e3,
