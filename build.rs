@@ -10,10 +10,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let fds = protox::compile([proto], ["proto"])?;
     let out = std::path::PathBuf::from(std::env::var("OUT_DIR")?);
     std::fs::write(out.join("marcopolo_descriptor.bin"), fds.encode_to_vec())?;
-    // Little-endian field values decode as a slice of the received buffer,
-    // not a copy (`bytes::Bytes` instead of `Vec<u8>`).
+    // `Field` is coded by hand, its floats as one block
+    // (src/service/field_message.rs); the wire format is prost's.
     tonic_prost_build::configure()
-        .bytes(".marcopolo.v1.Field.little_endian_values")
+        .extern_path(
+            ".marcopolo.v1.Field",
+            "crate::service::field_message::Field",
+        )
         .compile_fds(fds)?;
     Ok(())
 }

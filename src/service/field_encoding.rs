@@ -3,13 +3,15 @@
 //! packed floats, or little-endian bytes), and a reply's `Field` back into
 //! a vector on the client, whichever encoding it came in.
 //!
-//! Little-endian bytes exist for speed: prost encodes and decodes packed
-//! floats one value at a time, which at 256² cells and 16 sensors cost
-//! several milliseconds a reply; bytes are one copy each way. The vector
-//! moves into the message without a copy of its own (a `Bytes` owning it).
+//! Little-endian bytes exist for clients whose protobuf library hands out
+//! packed floats one value at a time (Python's, where
+//! `numpy.frombuffer` reads bytes without a loop); this crate's own
+//! `Field` moves both as one block (`field_message.rs`). The vector moves
+//! into the message without a copy of its own (a `Bytes` owning it).
 //! This module does not choose what to send (server.rs) or what to ask for
 //! (remote.rs).
 
+use super::field_message::extend_from_little_endian;
 use super::proto;
 use super::status::ServiceError;
 use prost::bytes::Bytes;
@@ -95,13 +97,8 @@ pub(super) fn values_of(field: proto::Field) -> Result<Vec<f32>, String> {
             bytes.len()
         ));
     }
-    let mut values = vec![0f32; bytes.len() / 4];
-    bytemuck::cast_slice_mut::<f32, u8>(&mut values).copy_from_slice(&bytes);
-    if cfg!(target_endian = "big") {
-        for v in &mut values {
-            *v = f32::from_bits(v.to_bits().swap_bytes());
-        }
-    }
+    let mut values = Vec::new();
+    extend_from_little_endian(&mut values, &bytes);
     Ok(values)
 }
 

@@ -12,6 +12,7 @@
 mod associate;
 mod convert;
 mod field_encoding;
+mod field_message;
 mod grid_cache;
 mod limits;
 mod linger;
@@ -33,6 +34,9 @@ pub use snapshot::snapshot_of;
 #[allow(missing_docs, clippy::all)]
 pub mod proto {
     tonic::include_proto!("marcopolo.v1");
+
+    /// Coded by hand for speed (`build.rs` maps the proto type to it).
+    pub use super::field_message::Field;
 
     /// The encoded descriptor set, for reflection.
     pub const FILE_DESCRIPTOR_SET: &[u8] =
