@@ -1,12 +1,15 @@
 //! `ComputeFields` replies over loopback: both field encodings carry the
 //! in-process numbers bit for bit, an unknown encoding is refused by name,
-//! and the server's grid cache never answers one map with another's grid.
+//! the server's grid cache never answers one map with another's grid, and
+//! `RemotePlanner` gets the in-process fields it asks for (the gain, and
+//! P_R only when asked).
 
 use marcopolo::fields::{cpu::CpuBackend, FieldBackend, FieldProblem, FieldSet};
 use marcopolo::grid::CellGrid;
+use marcopolo::plan::{LocalPlanner, Planner, Situation};
 use marcopolo::service::proto::{self, ComputeFieldsRequest, FieldEncoding, WorldSnapshot};
-use marcopolo::service::{scenario_from_snapshot, Limits, ServiceConfig};
-use service_common::{good, request, start};
+use marcopolo::service::{scenario_from_snapshot, Limits, RemotePlanner, ServiceConfig};
+use service_common::{figure2, good, request, start};
 use tonic_types::StatusExt;
 
 mod service_common;
@@ -136,4 +139,50 @@ async fn maps_that_share_a_grid_shape_get_their_own_grids() {
     assert_ne!(gains[0], gains[3]);
     assert_ne!(gains[0], gains[4]);
     server.stop().await;
+}
+
+#[test]
+fn a_remote_planner_gets_the_gain_and_p_r_only_when_asked_bit_for_bit() {
+    let scenario = figure2();
+    let grid = CellGrid::new(&scenario);
+    let situation = Situation {
+        scenario: &scenario,
+        grid: &grid,
+        world: &scenario.world,
+        time: 0.0,
+        stamp: None,
+    };
+    let mut local = LocalPlanner::new(CpuBackend::new());
+    let local = local.fields(&situation).unwrap().clone();
+    assert!(local.n_tracks > 0, "the test needs P_R planes");
+    // The planner blocks on its own runtime: the server gets another one.
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    let server = runtime.block_on(start(ServiceConfig::default()));
+    let address = format!("http://{}", server.addr);
+    let mut gain_only = RemotePlanner::connect(&address).unwrap();
+    let fields = gain_only.fields(&situation).unwrap();
+    assert_eq!(bits(&fields.gain), bits(&local.gain));
+    assert_eq!(
+        (fields.nx, fields.ny, fields.n_sensors),
+        (local.nx, local.ny, local.n_sensors)
+    );
+    assert_eq!(fields.p_track_k.to_bits(), local.p_track_k.to_bits());
+    assert_eq!(
+        fields.area_coverage.to_bits(),
+        local.area_coverage.to_bits()
+    );
+    assert!(fields.p_r.is_empty() && fields.n_tracks == 0);
+    assert!(fields.ctarget.is_empty() && fields.observation.is_empty());
+    let mut with_p_r = RemotePlanner::connect(&address).unwrap().asking_p_r(true);
+    let fields = with_p_r.fields(&situation).unwrap();
+    assert_eq!(bits(&fields.gain), bits(&local.gain));
+    assert_eq!(bits(&fields.p_r), bits(&local.p_r));
+    assert_eq!(fields.n_tracks, local.n_tracks);
+    assert_eq!(bits(&fields.best_p_r()), bits(&local.best_p_r()));
+    drop((gain_only, with_p_r));
+    runtime.block_on(server.stop());
 }
