@@ -1,7 +1,8 @@
 //! The `FieldService` implementation and the server around it: limits, a
-//! global concurrency limit, request ids and timings, metrics. The answers
-//! of PlanPath and Deploy are `planning.rs`'s, Associate's `associate.rs`'s,
-//! and the statuses of errors `status.rs`'s.
+//! global concurrency limit, request ids and timings, metrics, the grids of
+//! recent maps (`grid_cache.rs`). The answers of PlanPath and Deploy are
+//! `planning.rs`'s, Associate's `associate.rs`'s, the statuses of errors
+//! `status.rs`'s, and how a reply's fields are encoded `field_encoding.rs`'s.
 
 use super::convert::scenario_from_snapshot;
 use super::field_encoding::Encoding;
