@@ -93,7 +93,11 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
 /// `--backend`, or on the `--server`.
 fn open_planner(args: &SimArgs) -> anyhow::Result<Box<dyn Planner>> {
     Ok(match args.remote.options()? {
-        Some(options) => Box::new(marcopolo::service::RemotePlanner::connect_to(&options)?),
+        // P_R travels only for what shows it: field records, a P_R rendering.
+        Some(options) => Box::new(
+            marcopolo::service::RemotePlanner::connect_to(&options)?
+                .asking_p_r(args.trace_fields || args.render_field == Some(FieldOverlay::PR)),
+        ),
         None => Box::new(LocalPlanner::new(args.backend.open()?)),
     })
 }

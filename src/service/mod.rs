@@ -15,6 +15,9 @@ mod associate;
 mod auth;
 mod client;
 mod convert;
+mod field_encoding;
+mod field_message;
+mod grid_cache;
 mod limits;
 mod linger;
 mod metrics;
@@ -39,6 +42,9 @@ pub use tls::{ClientTls, ServerTls};
 #[allow(missing_docs, clippy::all)]
 pub mod proto {
     tonic::include_proto!("marcopolo.v1");
+
+    /// Coded by hand for speed (`build.rs` maps the proto type to it).
+    pub use super::field_message::Field;
 
     /// The encoded descriptor set, for reflection.
     pub const FILE_DESCRIPTOR_SET: &[u8] =

@@ -4,10 +4,16 @@
 //! computes nothing itself.
 //!
 //! The server runs the very same code as a local game, so fields come back
-//! bit for bit and the decisions are the same. This is not a field backend:
-//! the service takes world snapshots, not plain-data problems.
+//! bit for bit and the decisions are the same. A map refresh asks only for
+//! what the game reads of its fields: the gain (placement, the trace's and
+//! the rendering's heat maps) with P_S^k and the area coverage, and P_R
+//! only when asked to ([`RemotePlanner::asking_p_r`]); the C-target and
+//! observation masks never (deployments are planned on the server). They
+//! come as little-endian bytes. This is not a field backend: the service
+//! takes world snapshots, not plain-data problems.
 
 use super::client::{RemoteOptions, Servers};
+use super::field_encoding::values_of;
 use super::proto;
 use super::snapshot::snapshot_of;
 use crate::fields::FieldSet;
@@ -18,7 +24,10 @@ use glam::Vec2;
 /// Planning over gRPC.
 pub struct RemotePlanner {
     servers: Servers,
+    /// The servers' URLs, comma-separated, for errors found in a reply.
+    label: String,
     cache: FieldCache,
+    ask_p_r: bool,
 }
 
 impl RemotePlanner {
@@ -34,8 +43,19 @@ impl RemotePlanner {
     pub fn connect_to(options: &RemoteOptions) -> Result<RemotePlanner, PlanError> {
         Ok(RemotePlanner {
             servers: Servers::connect(options)?,
+            label: options.servers.join(","),
             cache: FieldCache::default(),
+            ask_p_r: false,
         })
+    }
+
+    /// Whether field refreshes also bring P_R (off by default): what the
+    /// trace's field records (`sim --trace-fields`) and a rendering of P_R
+    /// need. Without it the fields' `p_r` is empty and `n_tracks` 0, and
+    /// their `ctarget` and `observation` are empty either way.
+    pub fn asking_p_r(mut self, ask: bool) -> RemotePlanner {
+        self.ask_p_r = ask;
+        self
     }
 }
 
@@ -43,19 +63,31 @@ fn point(p: &proto::Point) -> Vec2 {
     Vec2::new(p.x, p.y)
 }
 
-fn bytes(values: &[f32]) -> Vec<u8> {
-    values.iter().map(|&v| (v != 0.0) as u8).collect()
+/// What a refresh asks for: the gain, P_R if `p_r`, as little-endian bytes.
+fn fields_request(snapshot: proto::WorldSnapshot, p_r: bool) -> proto::ComputeFieldsRequest {
+    proto::ComputeFieldsRequest {
+        snapshot: Some(snapshot),
+        gain: true,
+        p_r,
+        observation: false,
+        ctarget: false,
+        encoding: proto::FieldEncoding::LittleEndian.into(),
+    }
 }
 
-/// The fields of `world` from `ComputeFields`.
-fn fields_from_reply(reply: proto::ComputeFieldsResponse) -> FieldSet {
+/// The fields of `world` from `ComputeFields`; `Err` names the field whose
+/// values are malformed.
+fn fields_from_reply(reply: proto::ComputeFieldsResponse) -> Result<FieldSet, String> {
     let (nx, ny) = (reply.nx as usize, reply.ny as usize);
-    let take = |f: Option<proto::Field>| f.map(|f| f.values).unwrap_or_default();
+    let take = |name: &str, f: Option<proto::Field>| match f {
+        Some(f) => values_of(f).map_err(|e| format!("{name}: {e}")),
+        None => Ok(Vec::new()),
+    };
     let cells = (nx * ny).max(1);
-    let gain = take(reply.gain);
-    let p_r = take(reply.p_r);
+    let gain = take("gain", reply.gain)?;
+    let p_r = take("p_r", reply.p_r)?;
     let n_sensors = gain.len() / cells;
-    FieldSet {
+    Ok(FieldSet {
         nx,
         ny,
         n_sensors,
@@ -64,9 +96,9 @@ fn fields_from_reply(reply: proto::ComputeFieldsResponse) -> FieldSet {
         area_coverage: reply.area_coverage,
         gain,
         p_r,
-        ctarget: bytes(&take(reply.ctarget)),
-        observation: bytes(&take(reply.observation)),
-    }
+        ctarget: Vec::new(),
+        observation: Vec::new(),
+    })
 }
 
 impl Planner for RemotePlanner {
@@ -75,20 +107,18 @@ impl Planner for RemotePlanner {
     }
 
     fn fields(&mut self, s: &Situation<'_>) -> Result<&FieldSet, PlanError> {
-        let servers = &mut self.servers;
-        let scenario = s.scenario;
+        let (servers, label) = (&mut self.servers, &self.label);
+        let (scenario, ask_p_r) = (s.scenario, self.ask_p_r);
         let (_, fields) = self.cache.get(s, |_| {
             // Fields do not depend on the time; `snapshot_of` raises 0 to the
             // last detection, which the server requires.
-            let request = proto::ComputeFieldsRequest {
-                snapshot: Some(snapshot_of(scenario, s.world, 0.0)),
-                gain: true,
-                p_r: true,
-                observation: true,
-                ctarget: true,
-            };
+            let request = fields_request(snapshot_of(scenario, s.world, 0.0), ask_p_r);
             let reply = servers.call(async |c| c.compute_fields(request.clone()).await)?;
-            Ok(fields_from_reply(reply))
+            fields_from_reply(reply).map_err(|message| PlanError::Remote {
+                server: label.clone(),
+                code: "Internal".into(),
+                message: format!("malformed ComputeFields reply: {message}"),
+            })
         })?;
         Ok(fields)
     }
@@ -161,6 +191,17 @@ impl Planner for RemotePlanner {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_refresh_asks_for_the_gain_in_little_endian_bytes_and_no_masks() {
+        for p_r in [false, true] {
+            let request = fields_request(proto::WorldSnapshot::default(), p_r);
+            assert!(request.gain);
+            assert_eq!(request.p_r, p_r);
+            assert!(!request.observation && !request.ctarget);
+            assert_eq!(request.encoding(), proto::FieldEncoding::LittleEndian);
+        }
+    }
 
     #[test]
     fn an_unreachable_server_is_a_remote_error_naming_it() {

@@ -34,6 +34,7 @@ pub fn request(snapshot: WorldSnapshot) -> ComputeFieldsRequest {
         p_r: true,
         observation: true,
         ctarget: true,
+        ..Default::default()
     }
 }
 

@@ -8,14 +8,16 @@
 //! started elsewhere (`serve --backend gpu`, say; client i talks to the
 //! i-th server, modulo their number), with TLS and a token as `sim` takes
 //! them: the row then has no in-process ratio and no peak memory, which
-//! belong to those other processes.
+//! belong to those other processes. Each request asks for the gain alone,
+//! in `--encoding` (packed floats, what every client gets by default, or
+//! little-endian bytes).
 
 use anyhow::Context;
 use marcopolo::fields::cpu::CpuBackend;
 use marcopolo::fields::{FieldBackend, FieldProblem};
 use marcopolo::grid::CellGrid;
 use marcopolo::service::proto::field_service_client::FieldServiceClient;
-use marcopolo::service::proto::{ComputeFieldsRequest, WorldSnapshot};
+use marcopolo::service::proto::{ComputeFieldsRequest, FieldEncoding, WorldSnapshot};
 use marcopolo::service::{serve, snapshot_of, Limits, RemoteOptions, ServiceConfig};
 use marcopolo::world::synthetic::square_world;
 use marcopolo::world::Scenario;
@@ -44,9 +46,37 @@ pub struct LoadArgs {
     /// this process.)
     #[command(flatten)]
     pub remote: crate::cli::remote::ServerArgs,
+    /// How the replies carry the gain.
+    #[arg(long, value_enum, default_value_t = WireEncoding::Floats)]
+    pub encoding: WireEncoding,
     /// Print one JSON object per row instead of the table.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `ComputeFieldsRequest.encoding`, as a flag value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum WireEncoding {
+    /// Packed floats (`Field.values`), the default of the service.
+    Floats,
+    /// Little-endian bytes (`Field.little_endian_values`).
+    LittleEndian,
+}
+
+impl WireEncoding {
+    fn proto(self) -> FieldEncoding {
+        match self {
+            WireEncoding::Floats => FieldEncoding::Floats,
+            WireEncoding::LittleEndian => FieldEncoding::LittleEndian,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            WireEncoding::Floats => "floats",
+            WireEncoding::LittleEndian => "little-endian",
+        }
+    }
 }
 
 /// What the clients of one size measured.
@@ -79,8 +109,8 @@ pub fn run(args: LoadArgs) -> anyhow::Result<ExitCode> {
         }
     }
     if !args.json {
-        println!("| cells | clients | requests/s | p50 ms | p99 ms | errors | gRPC / in-process (p50) | peak MiB |");
-        println!("|---|---|---|---|---|---|---|---|");
+        println!("| cells | clients | encoding | requests/s | p50 ms | p99 ms | errors | gRPC / in-process (p50) | peak MiB |");
+        println!("|---|---|---|---|---|---|---|---|---|");
     }
     for &size in &args.sizes {
         let scenario = square_world(size, args.sensors, args.n_theta, 4 * args.n_theta, 7);
@@ -92,8 +122,7 @@ pub fn run(args: LoadArgs) -> anyhow::Result<ExitCode> {
             }
             None => {
                 let local_p50 = in_process_p50(&scenario);
-                let load =
-                    runtime.block_on(serve_and_load(snapshot, args.seconds, args.clients))?;
+                let load = runtime.block_on(serve_and_load(snapshot, &args))?;
                 (load, Some(local_p50))
             }
         };
@@ -116,7 +145,7 @@ async fn load_server(
             .await
             .map_err(|e| anyhow::anyhow!("--server: cannot reach {url}: {e}"))?;
     }
-    clients_for(options, snapshot, args.seconds, args.clients).await
+    clients_for(options, snapshot, args).await
 }
 
 /// The median of five in-process evaluations of the work a request asks
@@ -135,13 +164,9 @@ fn in_process_p50(scenario: &Scenario) -> f64 {
     local[local.len() / 2]
 }
 
-/// Serves on a loopback port, lets `clients` clients ask for `snapshot`'s
-/// fields for `seconds`, then stops the server.
-async fn serve_and_load(
-    snapshot: WorldSnapshot,
-    seconds: f64,
-    clients: u32,
-) -> anyhow::Result<Load> {
+/// Serves on a loopback port, lets `--clients` clients ask for `snapshot`'s
+/// fields for `--seconds`, then stops the server.
+async fn serve_and_load(snapshot: WorldSnapshot, args: &LoadArgs) -> anyhow::Result<Load> {
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await?;
     let addr = listener.local_addr()?;
     let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
@@ -156,23 +181,28 @@ async fn serve_and_load(
         let _ = stopped.await;
     }));
     let options = RemoteOptions::plain(&format!("http://{addr}"));
-    let load = clients_for(&options, &snapshot, seconds, clients).await?;
+    let load = clients_for(&options, &snapshot, args).await?;
     let _ = stop.send(());
     server.await?.map_err(|e| anyhow::anyhow!("{e}"))?;
     Ok(load)
 }
 
-/// `clients` clients asking the servers of `options` (client i the i-th,
-/// round the list) for `snapshot`'s fields until `seconds` have passed.
+/// `--clients` clients asking the servers of `options` (client i the i-th,
+/// round the list) for `snapshot`'s fields until `--seconds` have passed.
 async fn clients_for(
     options: &RemoteOptions,
     snapshot: &WorldSnapshot,
-    seconds: f64,
-    clients: u32,
+    args: &LoadArgs,
 ) -> anyhow::Result<Load> {
     let started = Instant::now();
-    let deadline = started + Duration::from_secs_f64(seconds);
-    let tasks: Vec<tokio::task::JoinHandle<_>> = (0..clients)
+    let deadline = started + Duration::from_secs_f64(args.seconds);
+    let request = ComputeFieldsRequest {
+        snapshot: Some(snapshot.clone()),
+        gain: true,
+        encoding: args.encoding.proto().into(),
+        ..Default::default()
+    };
+    let tasks: Vec<tokio::task::JoinHandle<_>> = (0..args.clients)
         .map(|i| {
             let url = &options.servers[i as usize % options.servers.len()];
             let endpoint = options.endpoint(url)?;
@@ -180,7 +210,7 @@ async fn clients_for(
             Ok(tokio::spawn(client(
                 endpoint,
                 bearer,
-                snapshot.clone(),
+                request.clone(),
                 deadline,
             )))
         })
@@ -199,12 +229,12 @@ async fn clients_for(
     })
 }
 
-/// One client: connects (retrying until the server listens), then asks for
-/// the fields until `deadline`; its latencies in seconds and its failures.
+/// One client: connects (retrying until the server listens), then sends
+/// `request` until `deadline`; its latencies in seconds and its failures.
 async fn client(
     endpoint: tonic::transport::Endpoint,
     bearer: marcopolo::service::Bearer,
-    snapshot: WorldSnapshot,
+    request: ComputeFieldsRequest,
     deadline: Instant,
 ) -> (Vec<f64>, u64) {
     let mut client = loop {
@@ -220,12 +250,8 @@ async fn client(
     // Bounded: stops by itself at the deadline.
     while Instant::now() < deadline {
         let t = Instant::now();
-        let request = ComputeFieldsRequest {
-            snapshot: Some(snapshot.clone()),
-            gain: true,
-            ..Default::default()
-        };
-        match client.compute_fields(request).await {
+        // The clone is part of what a client pays for a request.
+        match client.compute_fields(request.clone()).await {
             Ok(_) => lat.push(t.elapsed().as_secs_f64()),
             Err(_) => errors += 1,
         }
@@ -257,6 +283,7 @@ fn print_row(size: usize, args: &LoadArgs, load: Load, local_p50: Option<f64>) {
             "{}",
             serde_json::json!({
                 "cells": size * size, "side": size, "sensors": args.sensors, "clients": clients,
+                "encoding": args.encoding.name(),
                 "server": args.remote.server.as_deref().unwrap_or("in-process"),
                 "seconds": wall, "ok": sorted.len(), "errors": errors,
                 "requests_per_s": sorted.len() as f64 / wall,
@@ -268,7 +295,8 @@ fn print_row(size: usize, args: &LoadArgs, load: Load, local_p50: Option<f64>) {
     }
     let or_dash = |v: Option<String>| v.unwrap_or_else(|| "–".to_string());
     println!(
-        "| {size}² | {clients} | {:.1} | {:.1} | {:.1} | {errors} | {} | {} |",
+        "| {size}² | {clients} | {} | {:.1} | {:.1} | {:.1} | {errors} | {} | {} |",
+        args.encoding.name(),
         sorted.len() as f64 / wall,
         pct(0.5) * 1e3,
         pct(0.99) * 1e3,
