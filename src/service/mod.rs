@@ -21,6 +21,7 @@ mod metrics;
 mod planning;
 mod remote;
 mod server;
+mod servers;
 mod snapshot;
 mod status;
 mod tls;
@@ -160,11 +161,18 @@ pub async fn serve_secured(
 /// An error and its causes, `a: b: c` (tonic's transport errors say
 /// little at the top).
 pub(crate) fn error_chain(e: &(dyn std::error::Error + 'static)) -> String {
-    let mut text = e.to_string();
-    let mut source = e.source();
+    with_causes(e.to_string(), e.source())
+}
+
+/// `text`, then each reason in the chain from `source` that it does not
+/// already say (hyper repeats some reasons one level down): what
+/// [`error_chain`] and the client's report of a failed call share.
+pub(crate) fn with_causes(
+    mut text: String,
+    mut source: Option<&(dyn std::error::Error + 'static)>,
+) -> String {
     while let Some(s) = source {
         let reason = s.to_string();
-        // hyper repeats some reasons one level down.
         if !text.contains(&reason) {
             text.push_str(": ");
             text.push_str(&reason);

@@ -7,7 +7,8 @@
 //! bit for bit and the decisions are the same. This is not a field backend:
 //! the service takes world snapshots, not plain-data problems.
 
-use super::client::{RemoteOptions, Servers};
+use super::client::RemoteOptions;
+use super::servers::Servers;
 use super::proto;
 use super::snapshot::snapshot_of;
 use crate::fields::FieldSet;
@@ -30,7 +31,7 @@ impl RemotePlanner {
     }
 
     /// Connects to the servers of `options`, which share the calls round
-    /// robin and take over each other's when one goes away (`client.rs`).
+    /// robin and take over each other's when one goes away (`servers.rs`).
     pub fn connect_to(options: &RemoteOptions) -> Result<RemotePlanner, PlanError> {
         Ok(RemotePlanner {
             servers: Servers::connect(options)?,

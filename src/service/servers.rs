@@ -1,0 +1,201 @@
+//! [`Servers`]: connections to one or more marcopolo servers, with round
+//! robin and retries, which [`RemotePlanner`](super::RemotePlanner) plans
+//! through; how to reach each server is `client.rs`.
+//!
+//! Calls go round robin over the servers. A call that fails because a
+//! server is not there (`UNAVAILABLE`, or a failure this side saw as
+//! `UNKNOWN`/`INTERNAL`/`CANCELLED`: the connection could not be made, or
+//! it broke before or while the reply came) is tried again on the next
+//! server, after a short backoff, a bounded number of times; the failed
+//! server is skipped for a while, then tried again (a restarted replica
+//! gets calls back). Every other code (`INVALID_ARGUMENT`,
+//! `RESOURCE_EXHAUSTED`, `UNAUTHENTICATED`, …) is the answer and is not
+//! retried. Retrying is safe because the service keeps no state between
+//! calls.
+//!
+//! (tonic's balanced channel is not used: a server that went away stays in
+//! its rotation and fails the calls picked for it, with no way for the
+//! caller to steer the retry elsewhere.)
+
+use super::client::{remote_error, Client, RemoteOptions};
+use crate::plan::PlanError;
+use std::time::{Duration, Instant};
+use tonic::{Code, Status};
+
+/// Tries per call, on as many servers.
+const ATTEMPTS: usize = 5;
+/// The wait before the second try; it doubles each try after.
+const FIRST_BACKOFF: Duration = Duration::from_millis(50);
+/// How long a server that failed is passed over.
+const PASS_OVER: Duration = Duration::from_secs(2);
+
+/// One server.
+struct Server {
+    address: String,
+    client: Client,
+    /// Passed over until then, after a failure.
+    down_until: Option<Instant>,
+}
+
+/// Connections to every server, on a runtime of their own; calls block.
+pub(crate) struct Servers {
+    runtime: tokio::runtime::Runtime,
+    servers: Vec<Server>,
+    next: usize,
+}
+
+impl Servers {
+    /// Connects to each server. With several, one that cannot be reached
+    /// now is connected lazily and passed over at first; none reachable is
+    /// an error. A single server must be reachable.
+    pub(crate) fn connect(options: &RemoteOptions) -> Result<Servers, PlanError> {
+        let all = options.servers.join(",");
+        if options.servers.is_empty() {
+            return Err(remote_error(
+                &all,
+                Code::InvalidArgument,
+                "no server".into(),
+            ));
+        }
+        let runtime = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .map_err(|e| remote_error(&all, Code::Internal, format!("tokio runtime: {e}")))?;
+        let mut servers = Vec::new();
+        let mut failures = Vec::new();
+        for address in &options.servers {
+            let endpoint = options.endpoint(address)?;
+            let (channel, down_until) = match runtime.block_on(endpoint.connect()) {
+                Ok(channel) => (channel, None),
+                Err(e) => {
+                    failures.push(format!("{address}: {}", super::error_chain(&e)));
+                    let _entered = runtime.enter();
+                    (endpoint.connect_lazy(), Some(Instant::now() + PASS_OVER))
+                }
+            };
+            servers.push(Server {
+                address: address.clone(),
+                client: options.client(channel)?,
+                down_until,
+            });
+        }
+        if failures.len() == servers.len() {
+            let message = format!("cannot connect: {}", failures.join("; "));
+            return Err(remote_error(&all, Code::Unavailable, message));
+        }
+        Ok(Servers {
+            runtime,
+            servers,
+            next: 0,
+        })
+    }
+
+    /// The next server in the rotation that is not passed over (or, if all
+    /// are, simply the next).
+    fn pick(&mut self) -> usize {
+        let n = self.servers.len();
+        let now = Instant::now();
+        let up = (0..n)
+            .map(|k| (self.next + k) % n)
+            .find(|&i| self.servers[i].down_until.is_none_or(|t| t <= now));
+        let i = up.unwrap_or(self.next % n);
+        self.next = (i + 1) % n;
+        i
+    }
+
+    /// Runs `call` to completion on the next server, and again elsewhere
+    /// while it fails because a server is not there; an answer, or the
+    /// last failure, naming the server and the status.
+    pub(crate) fn call<T>(
+        &mut self,
+        call: impl AsyncFn(&mut Client) -> Result<tonic::Response<T>, Status>,
+    ) -> Result<T, PlanError> {
+        let mut backoff = FIRST_BACKOFF;
+        for attempt in 1..=ATTEMPTS {
+            let i = self.pick();
+            let server = &mut self.servers[i];
+            match self.runtime.block_on(call(&mut server.client)) {
+                Ok(reply) => {
+                    server.down_until = None;
+                    return Ok(reply.into_inner());
+                }
+                Err(status) if attempt < ATTEMPTS && server_went_away(&status) => {
+                    server.down_until = Some(Instant::now() + PASS_OVER);
+                    tracing::warn!(
+                        server = %server.address,
+                        code = ?status.code(),
+                        attempt,
+                        "{}; trying again", describe(&status)
+                    );
+                    // Made inside the runtime: tokio's timer needs its context.
+                    self.runtime
+                        .block_on(async { tokio::time::sleep(backoff).await });
+                    backoff *= 2;
+                }
+                Err(status) => {
+                    return Err(remote_error(
+                        &server.address,
+                        status.code(),
+                        describe(&status),
+                    ))
+                }
+            }
+        }
+        unreachable!("the last attempt returns")
+    }
+}
+
+/// Whether `status` says the server was not there rather than answering:
+/// UNAVAILABLE, or UNKNOWN / INTERNAL / CANCELLED that this side made from
+/// an error of its own. tonic gives such a status the error as its source
+/// (the connection failed before the reply, or broke while the reply's
+/// body streamed in, a hyper error); a status the server sent is read from
+/// its trailers and has no source. (This side sets no deadline of its
+/// own, whose expiry would also be a CANCELLED with a source.)
+fn server_went_away(status: &Status) -> bool {
+    match status.code() {
+        Code::Unavailable => true,
+        Code::Unknown | Code::Internal | Code::Cancelled => {
+            std::error::Error::source(status).is_some()
+        }
+        _ => false,
+    }
+}
+
+/// The status's message, and the reasons of its source after it (tonic's
+/// own message is often just "transport error").
+fn describe(status: &Status) -> String {
+    super::with_causes(
+        status.message().to_string(),
+        std::error::Error::source(status),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_absence_is_retried() {
+        assert!(server_went_away(&Status::unavailable("gone")));
+        assert!(!server_went_away(&Status::unknown("the server said so")));
+        assert!(!server_went_away(&Status::invalid_argument(
+            "goal: missing"
+        )));
+        assert!(!server_went_away(&Status::unauthenticated("no token")));
+        // A status the server sent has no source.
+        assert!(!server_went_away(&Status::cancelled("the server gave up")));
+        assert!(!server_went_away(&Status::internal("the server failed")));
+    }
+
+    #[test]
+    fn a_failure_made_on_this_side_is_retried() {
+        // What tonic's decoder makes of a reply body that broke off: the
+        // error as the source of an UNKNOWN status.
+        let broken = std::io::Error::new(std::io::ErrorKind::ConnectionReset, "reset by peer");
+        let status = Status::from_error(Box::new(broken));
+        assert_eq!(status.code(), Code::Unknown);
+        assert!(server_went_away(&status));
+        assert_eq!(describe(&status), "reset by peer");
+    }
+}
