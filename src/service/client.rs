@@ -34,6 +34,13 @@ impl std::fmt::Debug for RemoteOptions {
     }
 }
 
+/// How long a connection may take to open.
+const CONNECT_TIMEOUT: Duration = Duration::from_secs(3);
+/// How often an open connection with calls in flight pings its server.
+const KEEP_ALIVE_INTERVAL: Duration = Duration::from_secs(5);
+/// How long an unanswered ping may wait before the connection is dropped.
+const KEEP_ALIVE_TIMEOUT: Duration = Duration::from_secs(10);
+
 /// A client of the field service that sends the bearer token.
 pub type Client = FieldServiceClient<InterceptedService<Channel, Bearer>>;
 
@@ -67,7 +74,18 @@ impl RemoteOptions {
         let mut endpoint = Channel::from_shared(address.to_string())
             .map_err(|e| failed(format!("not a server address: {e}")))?
             .tcp_nodelay(true)
-            .connect_timeout(Duration::from_secs(10))
+            // Short: with several servers an unreachable one only delays the
+            // call that is then retried elsewhere.
+            .connect_timeout(CONNECT_TIMEOUT)
+            // A server that vanished without a reset (power, network) would
+            // otherwise hang its calls until the kernel gives up, which is
+            // many minutes: an unanswered ping ends them as UNAVAILABLE,
+            // which is retried. Pings go only while calls are open (the
+            // default): an idle connection hangs nothing, and servers or
+            // proxies that police pings (gRPC's `too_many_pings`) would
+            // close one that pings while idle.
+            .http2_keep_alive_interval(KEEP_ALIVE_INTERVAL)
+            .keep_alive_timeout(KEEP_ALIVE_TIMEOUT)
             .initial_stream_window_size(Some(8 << 20))
             .initial_connection_window_size(Some(16 << 20));
         if endpoint.uri().scheme_str() == Some("https") {

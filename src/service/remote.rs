@@ -8,17 +8,19 @@
 //! the service takes world snapshots, not plain-data problems.
 
 use super::client::RemoteOptions;
-use super::servers::Servers;
 use super::proto;
+use super::servers::Servers;
 use super::snapshot::snapshot_of;
 use crate::fields::FieldSet;
 use crate::plan::task::{Assignment, TaskKind};
 use crate::plan::{FieldCache, PlanError, Planner, Situation};
 use glam::Vec2;
+use std::sync::{Arc, Mutex, MutexGuard};
 
 /// Planning over gRPC.
 pub struct RemotePlanner {
-    servers: Servers,
+    /// Shared with the planner's siblings ([`RemotePlanner::sibling`]).
+    servers: Arc<Mutex<Servers>>,
     cache: FieldCache,
 }
 
@@ -34,9 +36,25 @@ impl RemotePlanner {
     /// robin and take over each other's when one goes away (`servers.rs`).
     pub fn connect_to(options: &RemoteOptions) -> Result<RemotePlanner, PlanError> {
         Ok(RemotePlanner {
-            servers: Servers::connect(options)?,
+            servers: Arc::new(Mutex::new(Servers::connect(options)?)),
             cache: FieldCache::default(),
         })
+    }
+
+    /// A planner over the same connections with a cache of its own, for
+    /// another game: a batch connects once per worker instead of once per
+    /// run, and keeps what it learnt of a server that went away.
+    pub fn sibling(&self) -> RemotePlanner {
+        RemotePlanner {
+            servers: self.servers.clone(),
+            cache: FieldCache::default(),
+        }
+    }
+
+    fn servers(&self) -> MutexGuard<'_, Servers> {
+        // A panic while a call was made leaves nothing half-done in the
+        // rotation worth refusing the next call for.
+        self.servers.lock().unwrap_or_else(|p| p.into_inner())
     }
 }
 
@@ -76,7 +94,7 @@ impl Planner for RemotePlanner {
     }
 
     fn fields(&mut self, s: &Situation<'_>) -> Result<&FieldSet, PlanError> {
-        let servers = &mut self.servers;
+        let servers = &self.servers;
         let scenario = s.scenario;
         let (_, fields) = self.cache.get(s, |_| {
             // Fields do not depend on the time; `snapshot_of` raises 0 to the
@@ -88,7 +106,10 @@ impl Planner for RemotePlanner {
                 observation: true,
                 ctarget: true,
             };
-            let reply = servers.call(async |c| c.compute_fields(request.clone()).await)?;
+            let reply = servers
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .call(async |c| c.compute_fields(request.clone()).await)?;
             Ok(fields_from_reply(reply))
         })?;
         Ok(fields)
@@ -115,7 +136,7 @@ impl Planner for RemotePlanner {
             nearest_free_goal: true,
         };
         let reply = self
-            .servers
+            .servers()
             .call(async |c| c.plan_path(request.clone()).await)?;
         Ok(reply.found.then(|| reply.path.iter().map(point).collect()))
     }
@@ -137,7 +158,7 @@ impl Planner for RemotePlanner {
                 .collect(),
         };
         let reply = self
-            .servers
+            .servers()
             .call(async |c| c.deploy(request.clone()).await)?;
         let kind = match reply.task() {
             proto::Task::Investigate => TaskKind::Investigate,

@@ -10,7 +10,7 @@ use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 use marcopolo::fields::FieldBackend;
 use marcopolo::game::{Game, Summary};
-use marcopolo::service::RemoteOptions;
+use marcopolo::service::{RemoteOptions, RemotePlanner};
 use marcopolo::world::Scenario;
 use rayon::prelude::*;
 use std::cell::RefCell;
@@ -55,8 +55,8 @@ pub(crate) fn run_games(
 /// [`run_games`], handing each result to `done(job index, result)` as it
 /// finishes (in completion order, from the pool's threads). A job whose turn
 /// comes once `stop()` is true is not started; runs in flight finish.
-/// With `server`, every run plans on those marcopolo servers (connections
-/// of its own) and `backend` is not used. The callers check `jobs` and the
+/// With `server`, every run plans on those marcopolo servers (over its
+/// worker's connections) and `backend` is not used. The callers check `jobs` and the
 /// backend choice first.
 pub(crate) fn run_games_each(
     work: &[(&Scenario, u64)],
@@ -74,27 +74,42 @@ pub(crate) fn run_games_each(
         "{bar:40} {pos}/{len} runs, {elapsed} elapsed, eta {eta}",
     )?);
     pool.install(|| {
-        work.par_iter()
-            .enumerate()
-            .for_each(|(i, &(scenario, seed))| {
+        work.par_iter().enumerate().for_each_init(
+            // Each worker's connections, made on its first served run and
+            // kept for the next ones (rayon may make a few per worker).
+            || None,
+            |connected: &mut Option<RemotePlanner>, (i, &(scenario, seed))| {
                 if stop() {
                     return;
                 }
                 let summary = match server {
-                    Some(options) => play_served(scenario, seed, options),
+                    Some(options) => play_served(scenario, seed, options, connected),
                     None => play_local(scenario, seed, backend),
                 };
                 bar.inc(1);
                 done(i, summary.with_context(|| format!("seed {seed}")));
-            })
+            },
+        )
     });
     bar.finish_and_clear();
     Ok(())
 }
 
-/// One game planned on the marcopolo servers, over its own connections.
-fn play_served(scenario: &Scenario, seed: u64, options: &RemoteOptions) -> anyhow::Result<Summary> {
-    let planner = marcopolo::service::RemotePlanner::connect_to(options)?;
+/// One game planned on the marcopolo servers, over the worker's
+/// connections (made now if it has none: a failure is this run's error,
+/// and the next run tries again).
+fn play_served(
+    scenario: &Scenario,
+    seed: u64,
+    options: &RemoteOptions,
+    connected: &mut Option<RemotePlanner>,
+) -> anyhow::Result<Summary> {
+    let planner = match connected {
+        Some(planner) => planner.sibling(),
+        None => connected
+            .insert(RemotePlanner::connect_to(options)?)
+            .sibling(),
+    };
     Ok(Game::with_planner(scenario, Box::new(planner), seed, None)?
         .run()?
         .0)
