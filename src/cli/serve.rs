@@ -4,7 +4,7 @@
 use super::BackendArg;
 use anyhow::Context;
 use marcopolo::service::{
-    serve_secured, snapshot_of, Limits, Security, ServerTls, ServiceConfig, Tokens,
+    serve_secured, snapshot_of, Limits, Security, ServerTls, ServiceConfig, TlsError, Tokens,
 };
 use prost::Message;
 use std::path::{Path, PathBuf};
@@ -160,13 +160,14 @@ pub fn run_serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The TLS files of `serve`, read; a file that cannot be read is an error
-/// naming its flag.
+/// The TLS files of `serve`, read and checked (before the server says it
+/// listens, so that a script never sees it ready and then gone); a file
+/// that cannot be read or used is an error naming its flag.
 fn server_tls(args: &ServeArgs) -> anyhow::Result<Option<ServerTls>> {
     let (Some(cert), Some(key)) = (&args.tls_cert, &args.tls_key) else {
         return Ok(None);
     };
-    Ok(Some(ServerTls {
+    let tls = ServerTls {
         cert_pem: read_pem("--tls-cert", cert)?,
         key_pem: read_pem("--tls-key", key)?,
         client_ca_pem: args
@@ -174,7 +175,26 @@ fn server_tls(args: &ServeArgs) -> anyhow::Result<Option<ServerTls>> {
             .as_deref()
             .map(|ca| read_pem("--tls-client-ca", ca))
             .transpose()?,
-    }))
+    };
+    let shown = |flag: &str, path: &Path| format!("{flag} {}", path.display());
+    tls.check().map_err(|e| {
+        let at_fault = match &e {
+            TlsError::Certificate(_) => shown("--tls-cert", cert),
+            TlsError::Key(_) => shown("--tls-key", key),
+            TlsError::Mismatch(_) => format!(
+                "{} (with {})",
+                shown("--tls-key", key),
+                shown("--tls-cert", cert)
+            ),
+            TlsError::ClientCa(_) => match &args.tls_client_ca {
+                Some(ca) => shown("--tls-client-ca", ca),
+                None => "--tls-client-ca".to_string(),
+            },
+            _ => "--tls-cert / --tls-key".to_string(),
+        };
+        anyhow::anyhow!("{at_fault}: {e}")
+    })?;
+    Ok(Some(tls))
 }
 
 /// A PEM file given by `flag`: readable, and PEM at all.

@@ -34,7 +34,7 @@ pub use limits::Limits;
 pub use remote::RemotePlanner;
 pub use server::{FieldServer, ServiceConfig};
 pub use snapshot::snapshot_of;
-pub use tls::{ClientTls, ServerTls};
+pub use tls::{ClientTls, ServerTls, TlsError};
 
 /// The generated messages and service stubs.
 #[allow(missing_docs, clippy::all)]
@@ -137,6 +137,7 @@ pub async fn serve_secured(
     });
     let mut builder = tonic::transport::Server::builder();
     if let Some(tls) = &security.tls {
+        tls.check()?;
         builder = builder
             .tls_config(tls.config())
             .map_err(|e| format!("TLS certificate or key: {}", error_chain(&e)))?;
