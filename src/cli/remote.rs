@@ -23,10 +23,20 @@ pub struct ServerArgs {
     pub server_ca: Option<PathBuf>,
     /// This client's certificate (PEM), for servers that require one
     /// (mutual TLS); needs --client-key.
-    #[arg(long, value_name = "FILE", requires = "client_key")]
+    #[arg(
+        long,
+        value_name = "FILE",
+        requires = "client_key",
+        requires = "server"
+    )]
     pub client_cert: Option<PathBuf>,
     /// The private key (PEM) of --client-cert.
-    #[arg(long, value_name = "FILE", requires = "client_cert")]
+    #[arg(
+        long,
+        value_name = "FILE",
+        requires = "client_cert",
+        requires = "server"
+    )]
     pub client_key: Option<PathBuf>,
     /// Send the bearer token in this file (its first line that is neither
     /// blank nor a # comment) with every call.
@@ -82,10 +92,38 @@ impl ServerArgs {
             .as_deref()
             .map(|path| first_token(path).context("--token-file"))
             .transpose()?;
+        if token.is_some() {
+            for url in servers.iter().filter(|u| plaintext_beyond_loopback(u)) {
+                tracing::warn!(
+                    server = %url,
+                    "--token-file with a plaintext http:// server beyond loopback: \
+                     the token travels readable by anyone on the path; use https://"
+                );
+            }
+        }
         Ok(Some(RemoteOptions {
             servers,
             tls,
             token,
         }))
     }
+}
+
+/// Whether `url` is `http://` to a host that is not this machine's
+/// loopback (`localhost`, 127.0.0.0/8, `::1`).
+fn plaintext_beyond_loopback(url: &str) -> bool {
+    let Some(rest) = url.strip_prefix("http://") else {
+        return false;
+    };
+    let authority = rest.split('/').next().unwrap_or_default();
+    let host = match authority.strip_prefix('[') {
+        // [v6]:port
+        Some(v6) => v6.split(']').next().unwrap_or_default(),
+        None => authority.rsplit_once(':').map_or(authority, |(h, _)| h),
+    };
+    let loopback = host.eq_ignore_ascii_case("localhost")
+        || host
+            .parse::<std::net::IpAddr>()
+            .is_ok_and(|ip| ip.is_loopback());
+    !loopback
 }
