@@ -137,10 +137,9 @@ pub fn run_serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
         use tokio::signal::unix::{signal, SignalKind};
         let mut term = signal(SignalKind::terminate()).context("SIGTERM handler")?;
         let mut interrupt = signal(SignalKind::interrupt()).context("SIGINT handler")?;
-        if let (Some(tokens), Some(path)) = (&security.tokens, &args.auth_token_file) {
-            let hangup = signal(SignalKind::hangup()).context("SIGHUP handler")?;
-            tokio::spawn(reload_on_hangup(hangup, tokens.clone(), path.clone()));
-        }
+        let hangup = signal(SignalKind::hangup()).context("SIGHUP handler")?;
+        let reload = security.tokens.clone().zip(args.auth_token_file.clone());
+        tokio::spawn(reload_on_hangup(hangup, reload));
         // Scripts and tests read these lines to find the ports.
         eprintln!("listening on {}", listener.local_addr()?);
         if let Some(m) = &metrics {
@@ -210,15 +209,34 @@ pub(crate) fn read_pem(flag: &str, path: &Path) -> anyhow::Result<Vec<u8>> {
 }
 
 /// Re-reads the token file on each SIGHUP; a failed read keeps the old
-/// tokens. Logs the count, never a token.
-async fn reload_on_hangup(mut hangup: tokio::signal::unix::Signal, tokens: Tokens, path: PathBuf) {
+/// tokens. Logs the count, never a token. Without a token file there is
+/// nothing to reload, and SIGHUP (which a supervisor may send to every
+/// process it runs) is logged rather than left to its default action,
+/// which would end the server.
+async fn reload_on_hangup(
+    mut hangup: tokio::signal::unix::Signal,
+    reload: Option<(Tokens, PathBuf)>,
+) {
     while hangup.recv().await.is_some() {
-        match tokens.reload(&path) {
-            Ok(n) => tracing::info!(tokens = n, "SIGHUP: bearer tokens reloaded"),
-            Err(e) => tracing::error!(
+        let Some((tokens, path)) = &reload else {
+            tracing::info!("SIGHUP: nothing to reload (no --auth-token-file)");
+            continue;
+        };
+        // A blocking read, off the threads that serve calls (the file may
+        // sit on a slow or network file system).
+        let (fresh, file) = (tokens.clone(), path.clone());
+        let read = tokio::task::spawn_blocking(move || fresh.reload(&file)).await;
+        match read {
+            Ok(Ok(n)) => tracing::info!(tokens = n, "SIGHUP: bearer tokens reloaded"),
+            Ok(Err(e)) => tracing::error!(
                 error = %e,
                 kept = tokens.len(),
                 "SIGHUP: cannot reload the bearer tokens; keeping the old ones"
+            ),
+            Err(e) => tracing::error!(
+                error = %e,
+                kept = tokens.len(),
+                "SIGHUP: the reload failed; keeping the old tokens"
             ),
         }
     }

@@ -197,7 +197,10 @@ where
                 if let Some(method) = path.strip_prefix(FIELD_SERVICE) {
                     self.layer.metrics.refused(method, Code::Unauthenticated);
                 }
-                tracing::info!(path, "refused: {}", status.message());
+                // Debug, not info: anyone who can connect can make these,
+                // and a scanner must not be able to flood the log. The
+                // metrics count the field service's refusals.
+                tracing::debug!(path, "refused: {}", status.message());
                 Box::pin(std::future::ready(Ok(status.into_http())))
             }
         }
