@@ -1,10 +1,12 @@
 //! What the service tests share: the bundled scenario as a snapshot, a
 //! full `ComputeFields` request, and an in-process server on a free
 //! loopback port (with its metrics on another, if asked); `secure.rs` the
-//! certificates and the server behind TLS and tokens.
+//! certificates and the server behind TLS and tokens, `serve.rs` the
+//! `serve` binary as a child process.
 #![allow(dead_code)]
 
 pub mod secure;
+pub mod serve;
 
 use marcopolo::service::proto::field_service_client::FieldServiceClient;
 use marcopolo::service::proto::{ComputeFieldsRequest, WorldSnapshot};

@@ -72,6 +72,26 @@ pub fn write(dir: &std::path::Path, name: &str, text: &str) -> PathBuf {
     path
 }
 
+/// The PEM files of a fresh [`Pki`] in `dir`.
+pub struct Files {
+    pub ca: String,
+    pub cert: String,
+    pub key: String,
+    /// A key that is not `cert`'s (the client's).
+    pub other_key: String,
+}
+
+pub fn files(dir: &std::path::Path) -> Files {
+    let pki = Pki::new();
+    let path = |name: &str, text: &str| write(dir, name, text).display().to_string();
+    Files {
+        ca: path("ca.pem", &pki.ca),
+        cert: path("server.pem", &pki.server.cert),
+        key: path("server.key", &pki.server.key),
+        other_key: path("client.key", &pki.client.key),
+    }
+}
+
 /// A server in this process behind `security`, on a free loopback port.
 pub struct SecureServer {
     pub addr: std::net::SocketAddr,
