@@ -1,6 +1,7 @@
 //! The service behind TLS, mutual TLS and bearer tokens, in this process
 //! with certificates made by the test: the right CA works, plaintext and a
-//! wrong CA are refused, a client certificate is required when asked for;
+//! wrong CA are refused, a client certificate is required when asked for
+//! (each refusal with its reason);
 //! without a valid token every call but health's is UNAUTHENTICATED, and
 //! counted so. `service_tls_cli.rs` drives the `serve` binary.
 
@@ -87,10 +88,34 @@ async fn tls_works_with_the_right_ca_and_refuses_plaintext_and_a_wrong_ca() {
     let right = https(&server, client_tls(&pki.ca, None));
     call(&right).await.expect("a TLS call with the right CA");
 
+    // The server answers plaintext with a TLS alert and closes. What
+    // tonic makes of that races with the close (the alert read as an
+    // HTTP/2 frame of absurd size, a closed connection, a broken pipe),
+    // but it is always the connection failing, never the service.
     let plaintext = RemoteOptions::plain(&format!("http://{}", server.addr));
+    let (code, message) = call(&plaintext)
+        .await
+        .expect_err("a plaintext client got an answer from a TLS server");
     assert!(
-        call(&plaintext).await.is_err(),
-        "a plaintext client got an answer from a TLS server"
+        message.contains("transport error"),
+        "not a connection failure: {code:?} {message}"
+    );
+    // Without the race: the preface alone, in one write, gets the alert.
+    let addr = server.addr;
+    let reply = tokio::task::spawn_blocking(move || {
+        use std::io::{Read, Write};
+        let mut tcp = std::net::TcpStream::connect(addr).unwrap();
+        tcp.write_all(b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n").unwrap();
+        let mut reply = Vec::new();
+        let _ = tcp.read_to_end(&mut reply);
+        reply
+    })
+    .await
+    .unwrap();
+    assert_eq!(
+        reply.first(),
+        Some(&0x15),
+        "not a TLS alert record: {reply:?}"
     );
 
     let wrong = https(&server, client_tls(&pki.other_ca, None));
@@ -129,21 +154,80 @@ async fn mutual_tls_requires_a_certificate_from_the_client_ca() {
         tokens: None,
     };
     let server = start_secured(ServiceConfig::default(), security).await;
-    let anonymous = https(&server, client_tls(&pki.ca, None));
-    assert!(
-        call(&anonymous).await.is_err(),
-        "a client without a certificate got an answer"
-    );
-    let stranger = https(&server, client_tls(&pki.ca, Some(&pki.stranger)));
-    assert!(
-        call(&stranger).await.is_err(),
-        "a certificate from another CA was accepted"
-    );
+    // In TLS 1.3 the client's handshake is done before the server has
+    // judged its certificate: tonic sees the connection closed, and the
+    // server's reason is the alert it sent, which a bare client reads.
+    for (who, identity, alert) in [
+        ("no certificate", None, "CertificateRequired"),
+        ("another CA's certificate", Some(&pki.stranger), "UnknownCA"),
+    ] {
+        let options = https(&server, client_tls(&pki.ca, identity));
+        assert!(
+            call(&options).await.is_err(),
+            "a client with {who} got an answer"
+        );
+        let (addr, ca, identity) = (server.addr, pki.ca.clone(), identity.cloned());
+        let reason = tokio::task::spawn_blocking(move || tls_refusal(addr, &ca, identity.as_ref()))
+            .await
+            .unwrap();
+        assert_eq!(reason, format!("received fatal alert: {alert}"), "{who}");
+    }
     let known = https(&server, client_tls(&pki.ca, Some(&pki.client)));
     call(&known)
         .await
         .expect("a client certificate from the client CA");
     server.stop().await;
+}
+
+/// What a bare TLS client with `identity` reads from `addr` after its
+/// handshake: the error, or what went wrong instead.
+fn tls_refusal(addr: std::net::SocketAddr, ca: &str, identity: Option<&Pem>) -> String {
+    use rustls::pki_types::pem::PemObject;
+    use rustls::pki_types::{CertificateDer, PrivateKeyDer, ServerName};
+    use std::io::Read;
+    let certs = |pem: &str| {
+        CertificateDer::pem_slice_iter(pem.as_bytes())
+            .collect::<Result<Vec<_>, _>>()
+            .unwrap()
+    };
+    let mut roots = rustls::RootCertStore::empty();
+    roots.add_parsable_certificates(certs(ca));
+    // The provider tonic's `tls-ring` uses; deprecated for its lack of
+    // post-quantum key exchange, which is beside the point here.
+    #[allow(deprecated)]
+    let provider = std::sync::Arc::new(rustls::crypto::ring::default_provider());
+    let builder = rustls::ClientConfig::builder_with_provider(provider)
+        .with_safe_default_protocol_versions()
+        .unwrap()
+        .with_root_certificates(roots);
+    let mut config = match identity {
+        Some(p) => builder
+            .with_client_auth_cert(
+                certs(&p.cert),
+                PrivateKeyDer::from_pem_slice(p.key.as_bytes()).unwrap(),
+            )
+            .unwrap(),
+        None => builder.with_no_client_auth(),
+    };
+    config.alpn_protocols = vec![b"h2".to_vec()];
+    let name = ServerName::try_from("localhost").unwrap();
+    let connection = rustls::ClientConnection::new(config.into(), name).unwrap();
+    let tcp = std::net::TcpStream::connect(addr).unwrap();
+    // A server that accepted would wait for more: bounded, and said so.
+    tcp.set_read_timeout(Some(std::time::Duration::from_secs(20)))
+        .unwrap();
+    // Only read, sending nothing after the handshake: the server then
+    // closes with nothing of ours unread, so its alert is not lost to a
+    // reset.
+    let mut tls = rustls::StreamOwned::new(connection, tcp);
+    let mut buf = [0u8; 4096];
+    loop {
+        match tls.read(&mut buf) {
+            Ok(0) => return "closed without an alert".into(),
+            Ok(_) => continue,
+            Err(e) => return e.to_string(),
+        }
+    }
 }
 
 /// The reflection service's list of services, asked without or with `token`.
