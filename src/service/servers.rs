@@ -198,4 +198,55 @@ mod tests {
         assert!(server_went_away(&status));
         assert_eq!(describe(&status), "reset by peer");
     }
+
+    /// A server that vanished without a reset: its port takes connections
+    /// (the kernel completes them) and nothing ever answers. The call
+    /// picked for it ends by keepalive as UNAVAILABLE and goes to the
+    /// other server, whose answer (INVALID_ARGUMENT for an empty request)
+    /// shows it got there.
+    #[test]
+    fn a_silent_server_is_found_by_keepalive_and_the_call_goes_elsewhere() {
+        let silent = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+        let runtime = tokio::runtime::Runtime::new().unwrap();
+        let listener = runtime
+            .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
+            .unwrap();
+        let addr = listener.local_addr().unwrap();
+        let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+        let served = runtime.spawn(super::super::serve(
+            listener,
+            super::super::ServiceConfig::default(),
+            async {
+                let _ = stopped.await;
+            },
+        ));
+        let options = RemoteOptions {
+            servers: vec![
+                format!("http://{}", silent.local_addr().unwrap()),
+                format!("http://{addr}"),
+            ],
+            ..RemoteOptions::default()
+        };
+        let mut servers = Servers::connect(&options).unwrap();
+        // On a thread of its own, so that a hang fails the test instead of
+        // stalling it: the bound is far above keepalive's 15 s.
+        let (done, result) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let request = super::super::proto::ComputeFieldsRequest::default();
+            let _ = done.send(servers.call(async |c| c.compute_fields(request.clone()).await));
+        });
+        let got = result
+            .recv_timeout(Duration::from_secs(120))
+            .expect("the call to a silent server hung");
+        match got {
+            Err(PlanError::Remote { server, code, .. }) => {
+                assert_eq!(server, options.servers[1]);
+                assert_eq!(code, "InvalidArgument");
+            }
+            Err(other) => panic!("expected the other server's answer, got {other}"),
+            Ok(_) => panic!("an empty request was answered"),
+        }
+        let _ = stop.send(());
+        runtime.block_on(served).unwrap().unwrap();
+    }
 }
