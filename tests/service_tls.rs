@@ -11,7 +11,7 @@ use marcopolo::service::{
     Client, ClientTls, RemoteOptions, RemotePlanner, Security, ServerTls, ServiceConfig, Tokens,
 };
 use service_common::good;
-use service_common::secure::{sample, scrape, start_secured, write, Pem, Pki};
+use service_common::secure::{sample, scrape, start_secured, tls_refusal, write, Pem, Pki};
 use tonic::Code;
 
 mod service_common;
@@ -177,57 +177,6 @@ async fn mutual_tls_requires_a_certificate_from_the_client_ca() {
         .await
         .expect("a client certificate from the client CA");
     server.stop().await;
-}
-
-/// What a bare TLS client with `identity` reads from `addr` after its
-/// handshake: the error, or what went wrong instead.
-fn tls_refusal(addr: std::net::SocketAddr, ca: &str, identity: Option<&Pem>) -> String {
-    use rustls::pki_types::pem::PemObject;
-    use rustls::pki_types::{CertificateDer, PrivateKeyDer, ServerName};
-    use std::io::Read;
-    let certs = |pem: &str| {
-        CertificateDer::pem_slice_iter(pem.as_bytes())
-            .collect::<Result<Vec<_>, _>>()
-            .unwrap()
-    };
-    let mut roots = rustls::RootCertStore::empty();
-    roots.add_parsable_certificates(certs(ca));
-    // The provider tonic's `tls-ring` uses; deprecated for its lack of
-    // post-quantum key exchange, which is beside the point here.
-    #[allow(deprecated)]
-    let provider = std::sync::Arc::new(rustls::crypto::ring::default_provider());
-    let builder = rustls::ClientConfig::builder_with_provider(provider)
-        .with_safe_default_protocol_versions()
-        .unwrap()
-        .with_root_certificates(roots);
-    let mut config = match identity {
-        Some(p) => builder
-            .with_client_auth_cert(
-                certs(&p.cert),
-                PrivateKeyDer::from_pem_slice(p.key.as_bytes()).unwrap(),
-            )
-            .unwrap(),
-        None => builder.with_no_client_auth(),
-    };
-    config.alpn_protocols = vec![b"h2".to_vec()];
-    let name = ServerName::try_from("localhost").unwrap();
-    let connection = rustls::ClientConnection::new(config.into(), name).unwrap();
-    let tcp = std::net::TcpStream::connect(addr).unwrap();
-    // A server that accepted would wait for more: bounded, and said so.
-    tcp.set_read_timeout(Some(std::time::Duration::from_secs(20)))
-        .unwrap();
-    // Only read, sending nothing after the handshake: the server then
-    // closes with nothing of ours unread, so its alert is not lost to a
-    // reset.
-    let mut tls = rustls::StreamOwned::new(connection, tcp);
-    let mut buf = [0u8; 4096];
-    loop {
-        match tls.read(&mut buf) {
-            Ok(0) => return "closed without an alert".into(),
-            Ok(_) => continue,
-            Err(e) => return e.to_string(),
-        }
-    }
 }
 
 /// The reflection service's list of services, asked without or with `token`.

@@ -1,7 +1,8 @@
 //! What the TLS and token tests share: certificates made on the spot (a CA,
 //! a server certificate for localhost / 127.0.0.1 signed by it, a client CA
-//! and a client certificate, an unrelated CA), PEM files of them, and an
-//! in-process server behind a [`Security`].
+//! and a client certificate, an unrelated CA), PEM files of them, an
+//! in-process server behind a [`Security`], and a bare TLS client that
+//! reads why a server refused it.
 
 use marcopolo::service::{serve_secured, Security, ServiceConfig};
 use rcgen::{BasicConstraints, CertificateParams, CertifiedIssuer, IsCa, KeyPair};
@@ -154,4 +155,55 @@ pub fn sample(text: &str, name: &str) -> Option<f64> {
     text.lines()
         .filter(|l| !l.starts_with('#'))
         .find_map(|l| l.strip_prefix(name)?.strip_prefix(' ')?.parse().ok())
+}
+
+/// What a bare TLS client with `identity` reads from `addr` after its
+/// handshake: the error, or what went wrong instead.
+pub fn tls_refusal(addr: std::net::SocketAddr, ca: &str, identity: Option<&Pem>) -> String {
+    use rustls::pki_types::pem::PemObject;
+    use rustls::pki_types::{CertificateDer, PrivateKeyDer, ServerName};
+    use std::io::Read;
+    let certs = |pem: &str| {
+        CertificateDer::pem_slice_iter(pem.as_bytes())
+            .collect::<Result<Vec<_>, _>>()
+            .unwrap()
+    };
+    let mut roots = rustls::RootCertStore::empty();
+    roots.add_parsable_certificates(certs(ca));
+    // The provider tonic's `tls-ring` uses; deprecated for its lack of
+    // post-quantum key exchange, which is beside the point here.
+    #[allow(deprecated)]
+    let provider = std::sync::Arc::new(rustls::crypto::ring::default_provider());
+    let builder = rustls::ClientConfig::builder_with_provider(provider)
+        .with_safe_default_protocol_versions()
+        .unwrap()
+        .with_root_certificates(roots);
+    let mut config = match identity {
+        Some(p) => builder
+            .with_client_auth_cert(
+                certs(&p.cert),
+                PrivateKeyDer::from_pem_slice(p.key.as_bytes()).unwrap(),
+            )
+            .unwrap(),
+        None => builder.with_no_client_auth(),
+    };
+    config.alpn_protocols = vec![b"h2".to_vec()];
+    let name = ServerName::try_from("localhost").unwrap();
+    let connection = rustls::ClientConnection::new(config.into(), name).unwrap();
+    let tcp = std::net::TcpStream::connect(addr).unwrap();
+    // A server that accepted would wait for more: bounded, and said so.
+    tcp.set_read_timeout(Some(std::time::Duration::from_secs(20)))
+        .unwrap();
+    // Only read, sending nothing after the handshake: the server then
+    // closes with nothing of ours unread, so its alert is not lost to a
+    // reset.
+    let mut tls = rustls::StreamOwned::new(connection, tcp);
+    let mut buf = [0u8; 4096];
+    loop {
+        match tls.read(&mut buf) {
+            Ok(0) => return "closed without an alert".into(),
+            Ok(_) => continue,
+            Err(e) => return e.to_string(),
+        }
+    }
 }
