@@ -1,6 +1,7 @@
 //! The service behind TLS, mutual TLS and bearer tokens, in this process
 //! with certificates made by the test: the right CA works, plaintext and a
-//! wrong CA are refused, a client certificate is required when asked for;
+//! wrong CA are refused, a client certificate is required when asked for
+//! (each refusal with its reason);
 //! without a valid token every call but health's is UNAUTHENTICATED, and
 //! counted so. `service_tls_cli.rs` drives the `serve` binary.
 
@@ -10,7 +11,7 @@ use marcopolo::service::{
     Client, ClientTls, RemoteOptions, RemotePlanner, Security, ServerTls, ServiceConfig, Tokens,
 };
 use service_common::good;
-use service_common::secure::{sample, scrape, start_secured, write, Pem, Pki};
+use service_common::secure::{sample, scrape, start_secured, tls_refusal, write, Pem, Pki};
 use tonic::Code;
 
 mod service_common;
@@ -87,10 +88,34 @@ async fn tls_works_with_the_right_ca_and_refuses_plaintext_and_a_wrong_ca() {
     let right = https(&server, client_tls(&pki.ca, None));
     call(&right).await.expect("a TLS call with the right CA");
 
+    // The server answers plaintext with a TLS alert and closes. What
+    // tonic makes of that races with the close (the alert read as an
+    // HTTP/2 frame of absurd size, a closed connection, a broken pipe),
+    // but it is always the connection failing, never the service.
     let plaintext = RemoteOptions::plain(&format!("http://{}", server.addr));
+    let (code, message) = call(&plaintext)
+        .await
+        .expect_err("a plaintext client got an answer from a TLS server");
     assert!(
-        call(&plaintext).await.is_err(),
-        "a plaintext client got an answer from a TLS server"
+        message.contains("transport error"),
+        "not a connection failure: {code:?} {message}"
+    );
+    // Without the race: the preface alone, in one write, gets the alert.
+    let addr = server.addr;
+    let reply = tokio::task::spawn_blocking(move || {
+        use std::io::{Read, Write};
+        let mut tcp = std::net::TcpStream::connect(addr).unwrap();
+        tcp.write_all(b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n").unwrap();
+        let mut reply = Vec::new();
+        let _ = tcp.read_to_end(&mut reply);
+        reply
+    })
+    .await
+    .unwrap();
+    assert_eq!(
+        reply.first(),
+        Some(&0x15),
+        "not a TLS alert record: {reply:?}"
     );
 
     let wrong = https(&server, client_tls(&pki.other_ca, None));
@@ -129,16 +154,24 @@ async fn mutual_tls_requires_a_certificate_from_the_client_ca() {
         tokens: None,
     };
     let server = start_secured(ServiceConfig::default(), security).await;
-    let anonymous = https(&server, client_tls(&pki.ca, None));
-    assert!(
-        call(&anonymous).await.is_err(),
-        "a client without a certificate got an answer"
-    );
-    let stranger = https(&server, client_tls(&pki.ca, Some(&pki.stranger)));
-    assert!(
-        call(&stranger).await.is_err(),
-        "a certificate from another CA was accepted"
-    );
+    // In TLS 1.3 the client's handshake is done before the server has
+    // judged its certificate: tonic sees the connection closed, and the
+    // server's reason is the alert it sent, which a bare client reads.
+    for (who, identity, alert) in [
+        ("no certificate", None, "CertificateRequired"),
+        ("another CA's certificate", Some(&pki.stranger), "UnknownCA"),
+    ] {
+        let options = https(&server, client_tls(&pki.ca, identity));
+        assert!(
+            call(&options).await.is_err(),
+            "a client with {who} got an answer"
+        );
+        let (addr, ca, identity) = (server.addr, pki.ca.clone(), identity.cloned());
+        let reason = tokio::task::spawn_blocking(move || tls_refusal(addr, &ca, identity.as_ref()))
+            .await
+            .unwrap();
+        assert_eq!(reason, format!("received fatal alert: {alert}"), "{who}");
+    }
     let known = https(&server, client_tls(&pki.ca, Some(&pki.client)));
     call(&known)
         .await

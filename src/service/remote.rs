@@ -12,18 +12,21 @@
 //! come as little-endian bytes. This is not a field backend: the service
 //! takes world snapshots, not plain-data problems.
 
-use super::client::{RemoteOptions, Servers};
+use super::client::RemoteOptions;
 use super::field_encoding::values_of;
 use super::proto;
+use super::servers::Servers;
 use super::snapshot::snapshot_of;
 use crate::fields::FieldSet;
 use crate::plan::task::{Assignment, TaskKind};
 use crate::plan::{FieldCache, PlanError, Planner, Situation};
 use glam::Vec2;
+use std::sync::{Arc, Mutex, MutexGuard};
 
 /// Planning over gRPC.
 pub struct RemotePlanner {
-    servers: Servers,
+    /// Shared with the planner's siblings ([`RemotePlanner::sibling`]).
+    servers: Arc<Mutex<Servers>>,
     /// The servers' URLs, comma-separated, for errors found in a reply.
     label: String,
     cache: FieldCache,
@@ -39,10 +42,10 @@ impl RemotePlanner {
     }
 
     /// Connects to the servers of `options`, which share the calls round
-    /// robin and take over each other's when one goes away (`client.rs`).
+    /// robin and take over each other's when one goes away (`servers.rs`).
     pub fn connect_to(options: &RemoteOptions) -> Result<RemotePlanner, PlanError> {
         Ok(RemotePlanner {
-            servers: Servers::connect(options)?,
+            servers: Arc::new(Mutex::new(Servers::connect(options)?)),
             label: options.servers.join(","),
             cache: FieldCache::default(),
             ask_p_r: false,
@@ -56,6 +59,24 @@ impl RemotePlanner {
     pub fn asking_p_r(mut self, ask: bool) -> RemotePlanner {
         self.ask_p_r = ask;
         self
+    }
+
+    /// A planner over the same connections with a cache of its own, for
+    /// another game: a batch connects once per worker instead of once per
+    /// run, and keeps what it learnt of a server that went away.
+    pub fn sibling(&self) -> RemotePlanner {
+        RemotePlanner {
+            servers: self.servers.clone(),
+            label: self.label.clone(),
+            cache: FieldCache::default(),
+            ask_p_r: self.ask_p_r,
+        }
+    }
+
+    fn servers(&self) -> MutexGuard<'_, Servers> {
+        // A panic while a call was made leaves nothing half-done in the
+        // rotation worth refusing the next call for.
+        self.servers.lock().unwrap_or_else(|p| p.into_inner())
     }
 }
 
@@ -107,13 +128,16 @@ impl Planner for RemotePlanner {
     }
 
     fn fields(&mut self, s: &Situation<'_>) -> Result<&FieldSet, PlanError> {
-        let (servers, label) = (&mut self.servers, &self.label);
+        let (servers, label) = (&self.servers, &self.label);
         let (scenario, ask_p_r) = (s.scenario, self.ask_p_r);
         let (_, fields) = self.cache.get(s, |_| {
             // Fields do not depend on the time; `snapshot_of` raises 0 to the
             // last detection, which the server requires.
             let request = fields_request(snapshot_of(scenario, s.world, 0.0), ask_p_r);
-            let reply = servers.call(async |c| c.compute_fields(request.clone()).await)?;
+            let reply = servers
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .call(async |c| c.compute_fields(request.clone()).await)?;
             fields_from_reply(reply).map_err(|message| PlanError::Remote {
                 server: label.clone(),
                 code: "Internal".into(),
@@ -144,7 +168,7 @@ impl Planner for RemotePlanner {
             nearest_free_goal: true,
         };
         let reply = self
-            .servers
+            .servers()
             .call(async |c| c.plan_path(request.clone()).await)?;
         Ok(reply.found.then(|| reply.path.iter().map(point).collect()))
     }
@@ -166,7 +190,7 @@ impl Planner for RemotePlanner {
                 .collect(),
         };
         let reply = self
-            .servers
+            .servers()
             .call(async |c| c.deploy(request.clone()).await)?;
         let kind = match reply.task() {
             proto::Task::Investigate => TaskKind::Investigate,
