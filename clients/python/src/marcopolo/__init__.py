@@ -1,0 +1,32 @@
+"""marcopolo: a Python client of the marcopolo.v1 gRPC service.
+
+Build a `World` (or load one with `World.from_snapshot` /
+`World.from_scenario`), send it with a `Client` to `marcopolo serve`, and
+read the fields as NumPy arrays (`fields.gain[j, iy, ix]`, cell centres
+`fields.x[ix]`, `fields.y[iy]`) and paths as (n, 2) arrays. The proto,
+proto/marcopolo/v1/marcopolo.proto, is the reference for units and
+defaults; its generated modules are `marcopolo.v1.marcopolo_pb2{,_grpc}`.
+"""
+
+from .binary import find_binary
+from .client import Client
+from .errors import BinaryError, ServiceError
+from .replies import Association, Candidate, Deployment, Fields, PathPlan, Task
+from .world import Detection, Sensor, Track, World
+
+__all__ = [
+    "Association",
+    "BinaryError",
+    "Candidate",
+    "Client",
+    "Deployment",
+    "Detection",
+    "Fields",
+    "PathPlan",
+    "Sensor",
+    "ServiceError",
+    "Task",
+    "Track",
+    "World",
+    "find_binary",
+]

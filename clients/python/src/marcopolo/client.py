@@ -1,0 +1,218 @@
+"""`Client`: the marcopolo.v1 FieldService (and gRPC health) over one
+channel, with a default deadline, an optional bearer token, and errors
+raised as `ServiceError`. Requests are built from `World`s and replies
+returned as `replies` types; the channel itself is `channel`'s."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from os import PathLike
+from typing import Any, TypeVar
+
+import grpc
+from grpc_health.v1 import health_pb2, health_pb2_grpc
+
+from ._proto import pb, rpc
+from .channel import Endpoint, open_channel, parse_address
+from .errors import ServiceError
+from .replies import Association, Deployment, Fields, PathPlan
+from .world import Detection, Track, World, detection_message, point, track_message
+
+Reply = TypeVar("Reply")
+
+
+class _Default:
+    """The `timeout` of a call that gives none: the client's default."""
+
+    def __repr__(self) -> str:
+        return "DEFAULT"
+
+
+DEFAULT: Any = _Default()
+
+_PATH_COSTS = {"reward": pb.PATH_COST_REWARD, "length": pb.PATH_COST_LENGTH}
+
+
+class Client:
+    """A client of one marcopolo server, or of several.
+
+    Args:
+        address: `HOST:PORT`, optionally after `http://` or `https://`; or
+            a list of them, over which calls are spread round robin (a call
+            that meets a server going away is retried on another).
+        ca_file: PEM roots to check the server's certificate against
+            (implies TLS); with `https://` and no `ca_file`, the system's.
+        client_cert_file, client_key_file: PEM certificate and key for
+            mutual TLS.
+        token: sent as `authorization: Bearer TOKEN` on every call.
+        timeout: the default deadline of a call, s; None for none. Every
+            method takes `timeout=` to override it for one call. A call
+            past its deadline raises `ServiceError` with DEADLINE_EXCEEDED.
+
+    Use it as a context manager, or call `close`.
+    """
+
+    def __init__(
+        self,
+        address: str | Sequence[str],
+        *,
+        ca_file: str | PathLike[str] | None = None,
+        client_cert_file: str | PathLike[str] | None = None,
+        client_key_file: str | PathLike[str] | None = None,
+        token: str | None = None,
+        timeout: float | None = None,
+    ) -> None:
+        if isinstance(address, str):
+            endpoints = [parse_address(address, "address")]
+        else:
+            endpoints = [parse_address(a, f"address[{i}]") for i, a in enumerate(address)]
+            if not endpoints:
+                raise ValueError("address: the list is empty")
+        if token is not None and (not isinstance(token, str) or not token or any(c in token for c in "\r\n")):
+            raise ValueError("token: must be a non-empty string on one line")
+        self._timeout = _checked_timeout(timeout, "timeout")
+        self._endpoints: tuple[Endpoint, ...] = tuple(endpoints)
+        self._metadata = (("authorization", f"Bearer {token}"),) if token is not None else ()
+        self._channel, self._tls = open_channel(
+            endpoints,
+            ca_file=ca_file,
+            client_cert_file=client_cert_file,
+            client_key_file=client_key_file,
+        )
+        self._stub = rpc.FieldServiceStub(self._channel)
+        self._health = health_pb2_grpc.HealthStub(self._channel)
+
+    def compute_fields(
+        self,
+        world: World,
+        *,
+        gain: bool = True,
+        p_r: bool = False,
+        observation: bool = False,
+        ctarget: bool = False,
+        timeout: float | None = DEFAULT,
+    ) -> Fields:
+        """`ComputeFields`: P_S^k and area coverage, and the fields asked for."""
+        request = pb.ComputeFieldsRequest(
+            snapshot=_snapshot(world),
+            gain=gain,
+            p_r=p_r,
+            observation=observation,
+            ctarget=ctarget,
+        )
+        return Fields.from_proto(self._call(self._stub.ComputeFields, request, timeout))
+
+    def plan_path(
+        self,
+        world: World,
+        sensor: int,
+        goal: Sequence[float],
+        *,
+        cost: str = "reward",
+        nearest_free_goal: bool = False,
+        timeout: float | None = DEFAULT,
+    ) -> PathPlan:
+        """`PlanPath`: sensor `sensor`'s A* path to `goal` (x, y) m, priced by
+        its reward field (`cost="reward"`) or by length alone (`"length"`).
+        With `nearest_free_goal`, a goal off the sensor's free cells moves
+        to the nearest free cell instead of being refused."""
+        if cost not in _PATH_COSTS:
+            raise ValueError(f"cost: expected 'reward' or 'length', got {cost!r}")
+        request = pb.PlanPathRequest(
+            snapshot=_snapshot(world),
+            sensor=sensor,
+            goal=point(goal, "goal"),
+            cost=_PATH_COSTS[cost],
+            nearest_free_goal=nearest_free_goal,
+        )
+        return PathPlan.from_proto(self._call(self._stub.PlanPath, request, timeout))
+
+    def deploy(
+        self,
+        world: World,
+        target: int,
+        *,
+        busy: Iterable[int] = (),
+        timeout: float | None = DEFAULT,
+    ) -> Deployment:
+        """`Deploy`: the task the track of `target` needs and who takes it;
+        sensors in `busy` (ids) are no candidates."""
+        request = pb.DeployRequest(snapshot=_snapshot(world), target=target, busy=list(busy))
+        return Deployment.from_proto(self._call(self._stub.Deploy, request, timeout))
+
+    def associate(
+        self,
+        tracks: Iterable[Track],
+        detections: Iterable[Detection],
+        *,
+        gate: Mapping[str, float] | None = None,
+        timeout: float | None = DEFAULT,
+    ) -> Association:
+        """`Associate`: files `detections` (their order kept) into `tracks`
+        by the game's gated-nearest rule; `gate` holds `AssociationGate`
+        fields (unset ones take the scenario file's defaults)."""
+        request = pb.AssociateRequest(
+            tracks=[track_message(t, f"tracks[{i}]") for i, t in enumerate(tracks)],
+            detections=[detection_message(d, f"detections[{i}]") for i, d in enumerate(detections)],
+        )
+        if gate is not None:
+            try:
+                request.gate.CopyFrom(pb.AssociationGate(**gate))
+            except (ValueError, TypeError) as e:
+                raise type(e)(f"gate: {e}") from None
+        return Association.from_proto(self._call(self._stub.Associate, request, timeout))
+
+    def health(self, service: str = "", *, timeout: float | None = DEFAULT) -> str:
+        """gRPC health of `service` ("" for the server): "SERVING",
+        "NOT_SERVING", ..."""
+        reply = self._call(self._health.Check, health_pb2.HealthCheckRequest(service=service), timeout)
+        return health_pb2.HealthCheckResponse.ServingStatus.Name(reply.status)
+
+    def close(self) -> None:
+        """Closes the channel; calls in flight are cancelled."""
+        self._channel.close()
+
+    def __enter__(self) -> Client:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        addresses = [e.hostport for e in self._endpoints]
+        shown = addresses[0] if len(addresses) == 1 else addresses
+        # The token itself never appears: only whether there is one.
+        token = ", token=<set>" if self._metadata else ""
+        return f"Client({shown!r}, tls={self._tls}{token}, timeout={self._timeout})"
+
+    def _call(self, method: Callable[..., Reply], request: Any, timeout: float | None) -> Reply:
+        deadline = self._timeout if timeout is DEFAULT else _checked_timeout(timeout, "timeout")
+        started = time.monotonic()
+        try:
+            return method(request, timeout=deadline, metadata=self._metadata)
+        except grpc.RpcError as e:
+            error = ServiceError.from_rpc_error(e)
+            # The server keeps the deadline too (grpc-timeout) and answers
+            # its passing with CANCELLED, which can arrive before grpcio's
+            # own timer fires: past the deadline, that is DEADLINE_EXCEEDED
+            # whichever side noticed first.
+            past = deadline is not None and time.monotonic() - started >= deadline
+            if error.code == grpc.StatusCode.CANCELLED and past:
+                error = ServiceError(grpc.StatusCode.DEADLINE_EXCEEDED, error.message)
+            raise error from e
+
+
+def _snapshot(world: World) -> pb.WorldSnapshot:
+    if not isinstance(world, World):
+        raise TypeError(f"world: expected a marcopolo.World, got {type(world).__name__}")
+    return world._snapshot
+
+
+def _checked_timeout(value: float | None, name: str) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        raise ValueError(f"{name}: must be a positive number of seconds or None, got {value!r}")
+    return float(value)

@@ -1,0 +1,287 @@
+"""The service's replies as Python values: fields as NumPy arrays with the
+grid's cell centres, paths and waypoints as (n, 2) arrays, the task as an
+enum. Each reply type has a `from_proto` that reads the response message;
+nothing here talks to the network (that is `client`).
+
+Arrays follow the proto: fields are row-major with cells last, so
+`fields.gain[j, iy, ix]` is sensor j's gain in the cell whose centre is
+`(fields.x[ix], fields.y[iy])`. Positions are float32, as the proto's
+`float`s (so they compare exactly with the centres)."""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ._proto import pb
+from .world import Detection, Track
+
+
+class Task(enum.IntEnum):
+    """What a track needs (the proto's `Task`)."""
+
+    #: Fewer than k-1 sensors saw it: nothing to do.
+    NONE = pb.TASK_NONE
+    #: Seen by k-1 of k sensors: a sensor goes to get the k-th detection.
+    INVESTIGATE = pb.TASK_INVESTIGATE
+    #: Seen by k sensors: a UGV pursues it.
+    PURSUE = pb.TASK_PURSUE
+
+
+@dataclass(frozen=True, eq=False)
+class Fields:
+    """A `ComputeFields` reply.
+
+    Attributes:
+        backend: the field backend that computed them ("cpu", "gpu").
+        p_track_k: P_S^k, the probability that a track is covered k times.
+        area_coverage: the share of the area inside some sensor's disc.
+        nx, ny: columns and rows of the grid over the area's bounding box.
+        cell: the cells' side, m.
+        origin: the bounding box's lower-left corner (x, y), m.
+        x: float32 (nx,): the cell centres' x, `x[ix] = origin.x + (ix + 1/2) cell`.
+        y: float32 (ny,): the cell centres' y, `y[iy] = origin.y + (iy + 1/2) cell`.
+        gain: float32 (n_sensors, ny, nx): G_j, the change of P_S^k were
+            sensor j in that cell; NaN off the sensor's free cells. None
+            unless asked for.
+        p_r: float32 (n_tracks, n_sensors, ny, nx): P_R per track and sensor,
+            in [0, 1]. None unless asked for.
+        observation: bool (n_sensors, ny, nx): the observation cells. None
+            unless asked for.
+        ctarget: bool (n_tracks, n_sensors, ny, nx): C-target membership.
+            None unless asked for.
+    """
+
+    backend: str
+    p_track_k: float
+    area_coverage: float
+    nx: int
+    ny: int
+    cell: float
+    origin: tuple[float, float]
+    x: np.ndarray
+    y: np.ndarray
+    gain: np.ndarray | None
+    p_r: np.ndarray | None
+    observation: np.ndarray | None
+    ctarget: np.ndarray | None
+
+    @classmethod
+    def from_proto(cls, reply: pb.ComputeFieldsResponse) -> Fields:
+        """Reads a `ComputeFieldsResponse`; ValueError if a field's values
+        do not fill its shape."""
+        cell = np.float32(reply.cell)
+        # The grid's own arithmetic (src/grid: origin + (i + 0.5) * cell,
+        # all in f32), so that the centres equal the server's bit for bit.
+        x = np.float32(reply.origin.x) + (np.arange(reply.nx, dtype=np.float32) + np.float32(0.5)) * cell
+        y = np.float32(reply.origin.y) + (np.arange(reply.ny, dtype=np.float32) + np.float32(0.5)) * cell
+
+        def values(name: str) -> np.ndarray | None:
+            return field_array(getattr(reply, name), name) if reply.HasField(name) else None
+
+        observation = values("observation")
+        ctarget = values("ctarget")
+        return cls(
+            backend=reply.backend,
+            p_track_k=reply.p_track_k,
+            area_coverage=reply.area_coverage,
+            nx=reply.nx,
+            ny=reply.ny,
+            cell=float(cell),
+            origin=(reply.origin.x, reply.origin.y),
+            x=x,
+            y=y,
+            gain=values("gain"),
+            p_r=values("p_r"),
+            observation=None if observation is None else observation != 0,
+            ctarget=None if ctarget is None else ctarget != 0,
+        )
+
+    def __repr__(self) -> str:
+        given = [n for n in ("gain", "p_r", "observation", "ctarget") if getattr(self, n) is not None]
+        return (
+            f"Fields(backend={self.backend!r}, p_track_k={self.p_track_k:.6g}, "
+            f"area_coverage={self.area_coverage:.6g}, grid {self.nx}x{self.ny} of "
+            f"{self.cell:g} m, fields {given})"
+        )
+
+
+def field_array(field: pb.Field, name: str) -> np.ndarray:
+    """A `Field` as a float32 array of its shape (row-major)."""
+    shape = tuple(field.shape)
+    values = _float_values(field)
+    if values.size != math.prod(shape):
+        raise ValueError(f"{name}: {values.size} values do not fill the shape {shape}")
+    return values.reshape(shape)
+
+
+def _float_values(field: pb.Field) -> np.ndarray:
+    """`field.values` as a float32 array, read from the message's wire form.
+
+    Reading the repeated field element by element costs a Python float per
+    value (over a second for 16 M); its packed encoding is the array
+    itself, little-endian, so the values are taken from there instead.
+    """
+    data = field.SerializeToString()
+    chunks, pos = [], 0
+    while pos < len(data):
+        key, pos = _varint(data, pos)
+        number, wire = key >> 3, key & 7
+        if wire == 2:  # length-delimited: packed `shape` or packed `values`
+            length, pos = _varint(data, pos)
+            if number == 2:
+                chunks.append(np.frombuffer(data, dtype="<f4", count=length // 4, offset=pos))
+            pos += length
+        elif wire == 5:  # one unpacked float
+            if number == 2:
+                chunks.append(np.frombuffer(data, dtype="<f4", count=1, offset=pos))
+            pos += 4
+        elif wire == 0:  # one unpacked varint (a `shape` entry)
+            _, pos = _varint(data, pos)
+        elif wire == 1:
+            pos += 8
+        else:
+            raise ValueError(f"unexpected wire type {wire} in a marcopolo.v1.Field")
+    if not chunks:
+        return np.empty(0, dtype=np.float32)
+    # A copy, native order: writable, and independent of `data`.
+    return np.concatenate(chunks).astype(np.float32)
+
+
+def _varint(data: bytes, pos: int) -> tuple[int, int]:
+    value, shift = 0, 0
+    while True:
+        byte = data[pos]
+        pos += 1
+        value |= (byte & 0x7F) << shift
+        if byte < 0x80:
+            return value, pos
+        shift += 7
+
+
+def points(message_points: Any) -> np.ndarray:
+    """Repeated `Point`s as a float32 (n, 2) array of (x, y)."""
+    return np.array([(p.x, p.y) for p in message_points], dtype=np.float32).reshape(-1, 2)
+
+
+@dataclass(frozen=True, eq=False)
+class PathPlan:
+    """A `PlanPath` reply.
+
+    Attributes:
+        found: whether A* reached the goal.
+        path: float32 (n, 2): cell centres from the sensor's cell to the goal's, m.
+        cost: the sum of the A* edge costs (by length: the length, m).
+        reward: the sum of R along the path (0 when planned by length).
+        length: the path's length, m.
+        expansions: the cells the search expanded.
+    """
+
+    found: bool
+    path: np.ndarray
+    cost: float
+    reward: float
+    length: float
+    expansions: int
+
+    @classmethod
+    def from_proto(cls, reply: pb.PlanPathResponse) -> PathPlan:
+        """Reads a `PlanPathResponse`."""
+        return cls(
+            found=reply.found,
+            path=points(reply.path),
+            cost=reply.cost,
+            reward=reply.reward,
+            length=reply.length,
+            expansions=reply.expansions,
+        )
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One sensor as a `Deploy` candidate: whether it could take the task
+    (`eligible`), whether it has a path to a feasible goal (`has_path`),
+    the reward of that path, and why not (`reason`, "" otherwise)."""
+
+    sensor: int
+    eligible: bool
+    has_path: bool
+    reward: float
+    reason: str
+
+
+@dataclass(frozen=True, eq=False)
+class Deployment:
+    """A `Deploy` reply.
+
+    Attributes:
+        task: what the track needs.
+        chosen: the sensor that takes it, or None (no candidate has a path,
+            or the task is NONE).
+        path: float32 (n, 2): the chosen sensor's path, cell centres, m.
+        waypoints: float32 (m, 2): after the path, the investigation's sweep
+            or the pursuit strategy's waypoints, m.
+        reward: the sum of R along the path.
+        length: the path's length, m.
+        candidates: every sensor by id (empty for NONE).
+    """
+
+    task: Task
+    chosen: int | None
+    path: np.ndarray
+    waypoints: np.ndarray
+    reward: float
+    length: float
+    candidates: tuple[Candidate, ...]
+
+    @classmethod
+    def from_proto(cls, reply: pb.DeployResponse) -> Deployment:
+        """Reads a `DeployResponse`."""
+        return cls(
+            task=Task(reply.task),
+            chosen=reply.chosen if reply.HasField("chosen") else None,
+            path=points(reply.path),
+            waypoints=points(reply.waypoints),
+            reward=reply.reward,
+            length=reply.length,
+            candidates=tuple(
+                Candidate(c.sensor, c.eligible, c.has_path, c.reward, c.reason)
+                for c in reply.candidates
+            ),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Association:
+    """An `Associate` reply.
+
+    Attributes:
+        tracks: every track by id: those given, extended, and those started.
+        track: uint64 (n,): per detection sent, in order, the id of its track.
+        started: bool (n,): per detection sent, whether it started that track.
+    """
+
+    tracks: tuple[Track, ...]
+    track: np.ndarray
+    started: np.ndarray
+
+    @classmethod
+    def from_proto(cls, reply: pb.AssociateResponse) -> Association:
+        """Reads an `AssociateResponse`."""
+        return cls(
+            tracks=tuple(
+                Track(
+                    target=t.target,
+                    detections=tuple(
+                        Detection(d.t, (d.position.x, d.position.y), d.sensor) for d in t.detections
+                    ),
+                )
+                for t in reply.tracks
+            ),
+            track=np.array(reply.track, dtype=np.uint64),
+            started=np.array(reply.started, dtype=bool),
+        )
