@@ -1,0 +1,57 @@
+"""Several servers in one Client: calls spread round robin (counted by
+each server's own metrics, read with prometheus_client's parser), and a
+server that goes away costs retries, not calls: stopped between calls
+(SIGTERM) or killed in the middle of a concurrent batch (SIGKILL)."""
+
+from __future__ import annotations
+
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+from worlds import small_world
+
+from marcopolo import Client
+
+
+def test_calls_spread_over_both_servers_and_survive_one_stopping(start_server):
+    a, b = start_server(metrics=True), start_server(metrics=True)
+    world = small_world()
+    with Client([a.address, b.address], timeout=60) as c:
+        for _ in range(12):
+            c.compute_fields(world, gain=False)
+        on_a, on_b = a.requests_ok("ComputeFields"), b.requests_ok("ComputeFields")
+        # Every call answered once, and round robin gave each server its
+        # share (the first calls may all go to whichever connected first).
+        assert on_a + on_b == 12
+        assert on_a >= 3 and on_b >= 3, (on_a, on_b)
+        b.stop()
+        for _ in range(12):
+            assert c.compute_fields(world, gain=False).nx == 50
+        assert a.requests_ok("ComputeFields") == on_a + 12
+
+
+def test_a_server_killed_mid_batch_costs_retries_not_the_batch(start_server):
+    a, b = start_server(metrics=True), start_server(metrics=True)
+    # Fine cells: each call computes long enough to be caught in flight.
+    world = small_world(cell=0.5)
+    calls = 32
+    with Client([a.address, b.address], timeout=120) as c, ThreadPoolExecutor(4) as pool:
+        futures = [pool.submit(c.compute_fields, world) for _ in range(calls)]
+        # Kill b while it computes (its in-flight gauge says so): those
+        # calls die with the connection and must be retried on a.
+        end = time.monotonic() + 60
+        while b.metric("marcopolo_requests_in_flight") == 0 or b.requests_ok("ComputeFields") == 0:
+            assert time.monotonic() < end, "b was never seen computing"
+            assert not all(f.done() for f in futures), "the batch ended before b was caught computing"
+        b.process.kill()
+        b.process.wait()
+        replies = [f.result() for f in futures]
+    assert all(r.gain.shape == (3, 160, 200) for r in replies)
+    assert all(r.p_track_k == replies[0].p_track_k for r in replies)
+    # Every call b did not finish before it died was answered by a.
+    assert a.requests_ok("ComputeFields") >= calls - b_answered_at_most(b, calls)
+
+
+def b_answered_at_most(b, calls: int) -> int:
+    """What b can have answered: its log has one line per answered request."""
+    return min(calls, b.stderr().count(" ok request="))
