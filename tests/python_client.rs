@@ -1,76 +1,64 @@
-//! The Python client (clients/python, grpcio with stubs generated from proto/)
-//! against a server this test starts on loopback. Skips, saying so, without
-//! grpcio; MARCOPOLO_REQUIRE_PYTHON=1 (set by CI) makes that a failure.
+//! The Python package (`clients/python`, `marcopolo`) by its own pytest
+//! suite, `clients/python/tests`, run with this build's binary as
+//! `MARCOPOLO_BIN`: the suite starts its servers (`marcopolo serve` on
+//! loopback, port 0) and stops them. The interpreter is `MARCOPOLO_PYTHON`
+//! (default `python3`), with the package installed
+//! (`python3 -m pip install "./clients/python[test]"`). Without it this test
+//! says it skipped; MARCOPOLO_REQUIRE_PYTHON=1 (set by CI) makes that a
+//! failure, and the suite then fails its own skips too (TLS without the
+//! server's TLS flags).
 
-use marcopolo::service::ServiceConfig;
-use prost::Message;
-use service_common::{good, start};
 use std::process::Command;
 
-mod service_common;
+/// What the suite imports: the package and its `[test]` extra.
+const MODULES: &str = "marcopolo, numpy, pytest, trustme, prometheus_client, matplotlib";
 
-fn python_ready() -> Result<(), String> {
-    let out = Command::new("python3")
-        .args(["-c", "import grpc, grpc_tools"])
+fn python() -> String {
+    std::env::var("MARCOPOLO_PYTHON").unwrap_or_else(|_| "python3".into())
+}
+
+/// Ok when `python` imports every module of [`MODULES`]; else why not.
+fn python_ready(python: &str) -> Result<(), String> {
+    let out = Command::new(python)
+        .args(["-c", &format!("import {MODULES}")])
         .output()
-        .map_err(|e| format!("python3: {e}"))?;
+        .map_err(|e| format!("{python}: {e}"))?;
     if out.status.success() {
-        Ok(())
-    } else {
-        Err("grpcio / grpcio-tools are not installed (pip install -r clients/python/requirements.txt)".into())
+        return Ok(());
     }
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let last = stderr.lines().last().unwrap_or_default();
+    Err(format!(
+        "{python} cannot import the package and its test extra ({last}); \
+         python3 -m pip install \"./clients/python[test]\""
+    ))
 }
 
 #[test]
-fn python_client_computes_fields_and_plans_a_path() {
-    if let Err(why) = python_ready() {
+fn python_package_passes_its_pytest_suite() {
+    let python = python();
+    if let Err(why) = python_ready(&python) {
         if std::env::var("MARCOPOLO_REQUIRE_PYTHON").as_deref() == Ok("1") {
             panic!("MARCOPOLO_REQUIRE_PYTHON=1 but {why}");
         }
         eprintln!("SKIPPED: {why}; set MARCOPOLO_REQUIRE_PYTHON=1 to make this a failure");
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
-    let snapshot = dir.path().join("world.binpb");
-    std::fs::write(&snapshot, good().encode_to_vec()).unwrap();
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
-    let server = runtime.block_on(start(ServiceConfig::default()));
-    let addr = server.addr;
-    let script = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/clients/python/marcopolo_client.py"
-    );
-    let out = Command::new("python3")
-        .args([
-            script,
-            "--addr",
-            &addr.to_string(),
-            "--snapshot",
-            snapshot.to_str().unwrap(),
-            "--sensor",
-            "0",
-            "--to",
-            "180,140",
-        ])
+    let out = Command::new(&python)
+        // -rs: each skip's reason in the summary; no cache dir in the tree.
+        .args(["-m", "pytest", "clients/python/tests", "-q", "-rs"])
+        .args(["-p", "no:cacheprovider"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("MARCOPOLO_BIN", env!("CARGO_BIN_EXE_marcopolo"))
+        .env("MPLBACKEND", "Agg")
         .output()
         .unwrap();
-    runtime.block_on(server.stop());
     let text = format!(
         "{}{}",
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(out.status.success(), "{text}");
-    assert!(
-        text.contains("P_S^k = 0.") && text.contains("gain shape [10, 75, 100]"),
-        "{text}"
-    );
-    assert!(
-        text.contains("path of ") && text.contains("(181.0,141.0)"),
-        "{text}"
-    );
+    eprintln!("{text}");
+    assert!(out.status.success(), "pytest failed:\n{text}");
+    assert!(text.contains(" passed"), "pytest ran no test:\n{text}");
 }

@@ -57,7 +57,7 @@ fn parse_with_python(text: &str) -> Result<BTreeMap<Key, f64>, String> {
         .map_err(|e| format!("python3: {e}"))?;
     if !ready.status.success() {
         return Err(
-            "prometheus_client is not installed (pip install -r clients/python/requirements.txt)"
+            "prometheus_client is not installed (python3 -m pip install \"./clients/python[test]\")"
                 .into(),
         );
     }

@@ -5,6 +5,7 @@ and a fixture that starts more of them for one test."""
 
 from __future__ import annotations
 
+import hashlib
 import os
 import re
 import signal
@@ -18,6 +19,32 @@ from pathlib import Path
 import pytest
 
 import marcopolo
+
+
+SOURCE = Path(__file__).resolve().parents[1] / "src" / "marcopolo"
+PROTO = Path(__file__).resolve().parents[3] / "proto" / "marcopolo" / "v1" / "marcopolo.proto"
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Refuses to test an installed package that is not this checkout's:
+    its modules differ from src/, or its stubs come from another proto."""
+    installed = Path(marcopolo.__file__).resolve().parent
+    stale = [
+        str(p.relative_to(SOURCE))
+        for p in sorted(SOURCE.rglob("*.py"))
+        if "_pb2" not in p.name and p.name != "_proto_source.py"
+        and (not (installed / p.relative_to(SOURCE)).is_file()
+             or (installed / p.relative_to(SOURCE)).read_bytes() != p.read_bytes())
+    ]
+    from marcopolo.v1._proto_source import PROTO_SHA256
+
+    if hashlib.sha256(PROTO.read_bytes()).hexdigest() != PROTO_SHA256:
+        stale.append(f"the stubs (made from another {PROTO.name})")
+    if stale:
+        raise pytest.UsageError(
+            f"the installed marcopolo ({installed}) is not this checkout's: {', '.join(stale)} "
+            "differ; reinstall it: python3 -m pip install './clients/python[test]'"
+        )
 
 
 def binary() -> Path:
