@@ -20,7 +20,6 @@ import pytest
 
 import marcopolo
 
-
 SOURCE = Path(__file__).resolve().parents[1] / "src" / "marcopolo"
 PROTO = Path(__file__).resolve().parents[3] / "proto" / "marcopolo" / "v1" / "marcopolo.proto"
 
@@ -32,9 +31,12 @@ def pytest_configure(config: pytest.Config) -> None:
     stale = [
         str(p.relative_to(SOURCE))
         for p in sorted(SOURCE.rglob("*.py"))
-        if "_pb2" not in p.name and p.name != "_proto_source.py"
-        and (not (installed / p.relative_to(SOURCE)).is_file()
-             or (installed / p.relative_to(SOURCE)).read_bytes() != p.read_bytes())
+        if "_pb2" not in p.name
+        and p.name != "_proto_source.py"
+        and (
+            not (installed / p.relative_to(SOURCE)).is_file()
+            or (installed / p.relative_to(SOURCE)).read_bytes() != p.read_bytes()
+        )
     ]
     from marcopolo.v1._proto_source import PROTO_SHA256
 

@@ -10,10 +10,11 @@ import time
 
 import grpc
 import pytest
-from worlds import AREA, SENSORS, small_world
 
 import marcopolo
 from marcopolo import Client, Sensor, World
+
+from worlds import AREA, SENSORS, small_world
 
 
 def refused(call) -> marcopolo.ServiceError:
@@ -129,12 +130,16 @@ def test_the_token_never_shows(server):
 def test_from_scenario_says_why_it_failed(tmp_path, monkeypatch):
     bad = tmp_path / "bad.toml"
     bad.write_text(
-        '[area]\npolygon = [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]]\n[grid]\ncell = 1.0\n'
+        "[area]\npolygon = [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]]\n[grid]\ncell = 1.0\n"
         '[[sensors]]\nkind = "ugv"\nposition = [2.0, 1.0]\nradius = -1.0\nspeed = 1.0\n'
     )
-    with pytest.raises(marcopolo.BinaryError, match=r"exit status 2: .*sensors\[0\]\.radius: must be greater than 0"):
+    with pytest.raises(
+        marcopolo.BinaryError, match=r"exit status 2: .*sensors\[0\]\.radius: must be greater than 0"
+    ):
         World.from_scenario(bad)
-    with pytest.raises(marcopolo.BinaryError, match=r"exit status 2: .*cannot read the file: No such file or directory"):
+    with pytest.raises(
+        marcopolo.BinaryError, match=r"exit status 2: .*cannot read the file: No such file or directory"
+    ):
         World.from_scenario(tmp_path / "missing.toml")
     monkeypatch.setenv("MARCOPOLO_BIN", str(tmp_path / "no-binary"))
     with pytest.raises(marcopolo.BinaryError, match=r"^MARCOPOLO_BIN=.*no-binary is not an executable file$"):

@@ -9,10 +9,11 @@ import math
 
 import numpy as np
 import pytest
-from worlds import AREA, OBSTACLE, SMALL_WORLD_TOML, ZONE, small_world
 
 import marcopolo
 from marcopolo import Sensor, World
+
+from worlds import AREA, OBSTACLE, SMALL_WORLD_TOML, ZONE, small_world
 
 NX, NY = 50, 40  # the small world: 100 m x 80 m in 2 m cells
 

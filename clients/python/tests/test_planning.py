@@ -6,10 +6,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from worlds import SENSORS, TRACK, small_world
 
 from marcopolo import Detection, Sensor, Task, Track
 from marcopolo.v1 import marcopolo_pb2 as pb
+
+from worlds import SENSORS, TRACK, small_world
 
 
 def polyline_length(path: np.ndarray) -> float:
@@ -77,4 +78,3 @@ def test_associate_extends_a_track_and_starts_another(client):
     assert [t.target for t in a.tracks] == [1, 2]
     assert a.tracks[0].detections[-1] == Detection(20.0, (42.0, 38.0), 1)
     assert len(a.tracks[1].detections) == 1
-

@@ -16,10 +16,11 @@ from pathlib import Path
 import grpc
 import pytest
 import trustme
-from worlds import small_world
 
 import marcopolo
 from marcopolo import Client
+
+from worlds import small_world
 
 
 @pytest.fixture(scope="module", autouse=True)

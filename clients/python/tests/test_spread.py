@@ -8,9 +8,9 @@ from __future__ import annotations
 import time
 from concurrent.futures import ThreadPoolExecutor
 
-from worlds import small_world
-
 from marcopolo import Client
+
+from worlds import small_world
 
 
 def test_calls_spread_over_both_servers_and_survive_one_stopping(start_server):

@@ -48,15 +48,11 @@ def run_binary(*args: str, timeout: float = 300.0) -> subprocess.CompletedProces
     binary = find_binary()
     command = " ".join([str(binary), *args])
     try:
-        done = subprocess.run(
-            [str(binary), *args], capture_output=True, text=True, timeout=timeout
-        )
+        done = subprocess.run([str(binary), *args], capture_output=True, text=True, timeout=timeout)
     except OSError as e:
         raise BinaryError(f"`{command}` could not start: {e}") from e
     except subprocess.TimeoutExpired as e:
         raise BinaryError(f"`{command}` ran for more than {timeout} s") from e
     if done.returncode != 0:
-        raise BinaryError(
-            f"`{command}` failed with exit status {done.returncode}: {done.stderr.strip()}"
-        )
+        raise BinaryError(f"`{command}` failed with exit status {done.returncode}: {done.stderr.strip()}")
     return done

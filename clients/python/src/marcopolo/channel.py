@@ -71,7 +71,7 @@ def parse_address(text: str, name: str) -> Endpoint:
     rest, tls = text.strip(), None
     for scheme, scheme_tls in (("http://", False), ("https://", True)):
         if rest.lower().startswith(scheme):
-            rest, tls = rest[len(scheme):], scheme_tls
+            rest, tls = rest[len(scheme) :], scheme_tls
     rest = rest.rstrip("/")
     if rest.startswith("["):
         host, sep, port = rest[1:].partition("]:")
@@ -117,7 +117,7 @@ def _resolve(host: str, port: int, family: int) -> str | None:
         infos = socket.getaddrinfo(host, port, family, socket.SOCK_STREAM)
     except socket.gaierror:
         return None
-    return infos[0][4][0] if infos else None
+    return str(infos[0][4][0]) if infos else None
 
 
 def open_channel(

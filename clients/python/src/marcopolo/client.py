@@ -213,6 +213,11 @@ def _snapshot(world: World) -> pb.WorldSnapshot:
 def _checked_timeout(value: float | None, name: str) -> float | None:
     if value is None:
         return None
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not math.isfinite(value)
+        or value <= 0
+    ):
         raise ValueError(f"{name}: must be a positive number of seconds or None, got {value!r}")
     return float(value)

@@ -249,8 +249,7 @@ class Deployment:
             reward=reply.reward,
             length=reply.length,
             candidates=tuple(
-                Candidate(c.sensor, c.eligible, c.has_path, c.reward, c.reason)
-                for c in reply.candidates
+                Candidate(c.sensor, c.eligible, c.has_path, c.reward, c.reason) for c in reply.candidates
             ),
         )
 

@@ -16,21 +16,22 @@ from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
 from tempfile import TemporaryDirectory
-from typing import Any, Union
+from typing import Any, TypeAlias
 
 from google.protobuf.message import DecodeError, Message
 
 from ._proto import pb
 from .binary import run_binary
 
-#: A point of the world frame, m: `(x, y)`, any sequence of two numbers.
-PointLike = Union[Sequence[float], Any]
+#: A point of the world frame, m: `(x, y)`, any sequence of two numbers
+#: (a NumPy array of two too).
+PointLike: TypeAlias = Sequence[float]
 #: A polygon: its vertices in order around the boundary, `[(x, y), ...]`
 #: or an (n, 2) array.
-PolygonLike = Iterable[PointLike]
+PolygonLike: TypeAlias = Iterable[PointLike]
 #: A proto section given as a dict of its field names (`{"k": 2}`) or as
 #: the message itself (`marcopolo.v1.marcopolo_pb2.Coverage(k=2)`).
-SectionLike = Union[Mapping[str, Any], Message]
+SectionLike: TypeAlias = Mapping[str, Any] | Message
 
 
 @dataclass(frozen=True)
@@ -283,7 +284,7 @@ def _section(message_type: type[Message], values: SectionLike, name: str) -> Mes
         raise type(e)(f"{name}: {e}") from None
 
 
-def _enum(value: str | int, enum_type: Any, prefix: str, name: str) -> int:
+def _enum(value: str | int, enum_type: Any, prefix: str, name: str) -> Any:
     """A proto enum value from its short name ("ugv"), full name or number."""
     names = [n for n in enum_type.keys() if not n.endswith("_UNSPECIFIED")]
     short = ", ".join(n.removeprefix(prefix).lower() for n in names)
@@ -312,4 +313,3 @@ def _integer(value: Any, name: str) -> int:
     if number < 0:
         raise ValueError(f"{name}: must not be negative, got {number}")
     return number
-
