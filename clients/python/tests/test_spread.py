@@ -16,7 +16,8 @@ from worlds import small_world
 def test_calls_spread_over_both_servers_and_survive_one_stopping(start_server):
     a, b = start_server(metrics=True), start_server(metrics=True)
     world = small_world()
-    with Client([a.address, b.address], timeout=60) as c:
+    # One by name: a list resolves host names itself.
+    with Client([a.address, b.address.replace("127.0.0.1", "localhost")], timeout=60) as c:
         for _ in range(12):
             c.compute_fields(world, gain=False)
         on_a, on_b = a.requests_ok("ComputeFields"), b.requests_ok("ComputeFields")
