@@ -34,6 +34,14 @@ DEFAULT: Any = _Default()
 
 _PATH_COSTS = {"reward": pb.PATH_COST_REWARD, "length": pb.PATH_COST_LENGTH}
 
+#: `FieldEncoding.FIELD_ENCODING_LITTLE_ENDIAN` when these stubs have
+#: `ComputeFieldsRequest.encoding` (branch `perf`'s proto), else None.
+_LITTLE_ENDIAN = (
+    getattr(pb, "FIELD_ENCODING_LITTLE_ENDIAN", None)
+    if "encoding" in pb.ComputeFieldsRequest.DESCRIPTOR.fields_by_name
+    else None
+)
+
 
 class Client:
     """A client of one marcopolo server, or of several.
@@ -102,6 +110,10 @@ class Client:
             observation=observation,
             ctarget=ctarget,
         )
+        if _LITTLE_ENDIAN is not None:
+            # Raw bytes when the proto offers them: a server that predates
+            # the option ignores it and answers in `values`, which reads too.
+            request.encoding = _LITTLE_ENDIAN
         return Fields.from_proto(self._call(self._stub.ComputeFields, request, timeout))
 
     def plan_path(

@@ -119,12 +119,19 @@ def field_array(field: pb.Field, name: str) -> np.ndarray:
     return values.reshape(shape)
 
 
+#: `Field.values` (packed floats) and `Field.little_endian_values` (bytes).
+VALUES, LITTLE_ENDIAN_VALUES = 2, 3
+
+
 def _float_values(field: pb.Field) -> np.ndarray:
-    """`field.values` as a float32 array, read from the message's wire form.
+    """The values of `field` as a float32 array, read from its wire form.
 
     Reading the repeated field element by element costs a Python float per
     value (over a second for 16 M); its packed encoding is the array
-    itself, little-endian, so the values are taken from there instead.
+    itself, little-endian, so the values are taken from there instead. The
+    same holds for field 3, `little_endian_values` (bytes), the encoding
+    that branch `perf` adds to the proto: read from the wire, it decodes
+    even with stubs that predate it (protobuf keeps unknown fields).
     """
     data = field.SerializeToString()
     chunks, pos = [], 0
@@ -133,11 +140,13 @@ def _float_values(field: pb.Field) -> np.ndarray:
         number, wire = key >> 3, key & 7
         if wire == 2:  # length-delimited: packed `shape` or packed `values`
             length, pos = _varint(data, pos)
-            if number == 2:
+            if number in (VALUES, LITTLE_ENDIAN_VALUES):
+                if length % 4:
+                    raise ValueError(f"a marcopolo.v1.Field's values take {length} bytes, not 4 per value")
                 chunks.append(np.frombuffer(data, dtype="<f4", count=length // 4, offset=pos))
             pos += length
         elif wire == 5:  # one unpacked float
-            if number == 2:
+            if number == VALUES:
                 chunks.append(np.frombuffer(data, dtype="<f4", count=1, offset=pos))
             pos += 4
         elif wire == 0:  # one unpacked varint (a `shape` entry)
