@@ -6,6 +6,7 @@ sent, naming the argument; a missing or failing binary says so."""
 from __future__ import annotations
 
 import math
+import pickle
 import time
 
 import grpc
@@ -32,6 +33,13 @@ def test_an_invalid_snapshot_is_refused_naming_the_field(client):
     assert e.description == "must be greater than 0, got -1"
     assert e.message == "sensors[1].radius: must be greater than 0, got -1"
     assert str(e) == "INVALID_ARGUMENT: sensors[1].radius: must be greater than 0, got -1"
+    again = pickle.loads(pickle.dumps(e))
+    assert (again.code, again.message, again.field, again.description) == (
+        e.code,
+        e.message,
+        e.field,
+        e.description,
+    )
 
     area = list(AREA)
     area[1] = (math.inf, 0.0)

@@ -39,6 +39,10 @@ class ServiceError(Exception):
         self.field = field
         self.description = description
 
+    def __reduce__(self) -> tuple[type[ServiceError], tuple[object, ...]]:
+        # Pickled whole (a process pool sends it back to its parent).
+        return (type(self), (self.code, self.message, self.field, self.description))
+
     @classmethod
     def from_rpc_error(cls, error: grpc.RpcError) -> ServiceError:
         """The status of a failed grpcio call, with its details decoded."""
