@@ -18,13 +18,20 @@ def test_calls_spread_over_both_servers_and_survive_one_stopping(start_server):
     world = small_world()
     # One by name: a list resolves host names itself.
     with Client([a.address, b.address.replace("127.0.0.1", "localhost")], timeout=60) as c:
+        # Until both are connected, calls go to whichever is: warm up
+        # until each has answered one (round robin reaches b soon or never).
+        warm_up = 0
+        while a.requests_ok("ComputeFields") == 0 or b.requests_ok("ComputeFields") == 0:
+            assert warm_up < 200, "200 calls and one server still got none"
+            c.compute_fields(world, gain=False)
+            warm_up += 1
+        before_a, before_b = a.requests_ok("ComputeFields"), b.requests_ok("ComputeFields")
         for _ in range(12):
             c.compute_fields(world, gain=False)
         on_a, on_b = a.requests_ok("ComputeFields"), b.requests_ok("ComputeFields")
-        # Every call answered once, and round robin gave each server its
-        # share (the first calls may all go to whichever connected first).
-        assert on_a + on_b == 12
-        assert on_a >= 3 and on_b >= 3, (on_a, on_b)
+        # Every call answered once; both connected, round robin alternates.
+        assert on_a + on_b == warm_up + 12
+        assert abs((on_a - before_a) - (on_b - before_b)) <= 2, (on_a - before_a, on_b - before_b)
         b.stop()
         for _ in range(12):
             assert c.compute_fields(world, gain=False).nx == 50

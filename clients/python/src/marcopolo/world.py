@@ -92,7 +92,8 @@ class World:
             dict of field names (`coverage={"k": 2, "n_theta": 90}`; enums
             by their proto name, `{"strategy": "PURSUIT_STRATEGY_INTERCEPT"}`)
             or as the message; None leaves the section unset.
-        time: the current time, s.
+        time: the current time, s: not before any track's last detection
+            (else the server refuses it, on `time`).
     """
 
     def __init__(
