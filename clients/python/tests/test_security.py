@@ -132,3 +132,18 @@ def test_a_server_with_tokens_wants_one_of_them(start_server, pki, tmp_path):
         assert c.compute_fields(world, gain=False).nx == 50
     with Client(plain.address, timeout=60) as c:
         assert refused(lambda: c.compute_fields(world, gain=False)).code == grpc.StatusCode.UNAUTHENTICATED
+
+
+def test_a_list_of_tls_servers_is_checked_against_the_first_name(start_server, pki):
+    # Both serve the certificate for 127.0.0.1 and localhost; the list's
+    # channel checks each against the first address's host, localhost.
+    a = start_server(*pki.server_args(), metrics=True)
+    b = start_server(*pki.server_args(), metrics=True)
+    with Client([f"localhost:{port_of(a)}", b.address], ca_file=pki.ca, timeout=60) as c:
+        # A server whose handshake failed would get no call: both must.
+        calls = 0
+        while a.requests_ok("ComputeFields") == 0 or b.requests_ok("ComputeFields") == 0:
+            assert calls < 200, "200 calls and one TLS server still got none"
+            assert c.compute_fields(small_world(), gain=False).nx == 50
+            calls += 1
+    assert a.requests_ok("ComputeFields") + b.requests_ok("ComputeFields") == calls
