@@ -96,23 +96,56 @@ fn fields_request(snapshot: proto::WorldSnapshot, p_r: bool) -> proto::ComputeFi
     }
 }
 
+/// What a reply must hold for the situation it answers: the client's own
+/// grid and sensor count, so that nothing downstream indexes past a field.
+#[derive(Debug, Clone, Copy)]
+struct Expected {
+    nx: usize,
+    ny: usize,
+    n_sensors: usize,
+}
+
 /// The fields of `world` from `ComputeFields`; `Err` names the field whose
-/// values are malformed.
-fn fields_from_reply(reply: proto::ComputeFieldsResponse) -> Result<FieldSet, String> {
+/// values are malformed or do not fit `expected` (a server of another
+/// build, or no marcopolo server at all, must not make the game panic).
+fn fields_from_reply(
+    reply: proto::ComputeFieldsResponse,
+    expected: Expected,
+) -> Result<FieldSet, String> {
     let (nx, ny) = (reply.nx as usize, reply.ny as usize);
+    if (nx, ny) != (expected.nx, expected.ny) {
+        return Err(format!(
+            "nx, ny: the reply's grid is {nx} × {ny} cells, this client's {} × {}",
+            expected.nx, expected.ny
+        ));
+    }
     let take = |name: &str, f: Option<proto::Field>| match f {
         Some(f) => values_of(f).map_err(|e| format!("{name}: {e}")),
         None => Ok(Vec::new()),
     };
-    let cells = (nx * ny).max(1);
+    let per_sensor = nx * ny;
     let gain = take("gain", reply.gain)?;
     let p_r = take("p_r", reply.p_r)?;
-    let n_sensors = gain.len() / cells;
+    if gain.len() != expected.n_sensors * per_sensor {
+        return Err(format!(
+            "gain: {} values, expected {} sensors × {per_sensor} cells",
+            gain.len(),
+            expected.n_sensors
+        ));
+    }
+    let per_track = expected.n_sensors * per_sensor;
+    if per_track > 0 && p_r.len() % per_track != 0 {
+        return Err(format!(
+            "p_r: {} values, not a whole number of tracks × {} sensors × {per_sensor} cells",
+            p_r.len(),
+            expected.n_sensors
+        ));
+    }
     Ok(FieldSet {
         nx,
         ny,
-        n_sensors,
-        n_tracks: (p_r.len() / cells).checked_div(n_sensors).unwrap_or(0),
+        n_sensors: expected.n_sensors,
+        n_tracks: p_r.len().checked_div(per_track).unwrap_or(0),
         p_track_k: reply.p_track_k,
         area_coverage: reply.area_coverage,
         gain,
@@ -138,7 +171,12 @@ impl Planner for RemotePlanner {
                 .lock()
                 .unwrap_or_else(|p| p.into_inner())
                 .call(async |c| c.compute_fields(request.clone()).await)?;
-            fields_from_reply(reply).map_err(|message| PlanError::Remote {
+            let expected = Expected {
+                nx: s.grid.shape.nx,
+                ny: s.grid.shape.ny,
+                n_sensors: s.world.sensors.len(),
+            };
+            fields_from_reply(reply, expected).map_err(|message| PlanError::Remote {
                 server: label.clone(),
                 code: "Internal".into(),
                 message: format!("malformed ComputeFields reply: {message}"),
@@ -225,6 +263,36 @@ mod tests {
             assert!(!request.observation && !request.ctarget);
             assert_eq!(request.encoding(), proto::FieldEncoding::LittleEndian);
         }
+    }
+
+    fn reply(nx: u32, ny: u32, gain: usize, p_r: usize) -> proto::ComputeFieldsResponse {
+        let field = |n: usize| proto::Field {
+            values: vec![0.5; n],
+            ..Default::default()
+        };
+        proto::ComputeFieldsResponse {
+            nx,
+            ny,
+            gain: Some(field(gain)),
+            p_r: Some(field(p_r)),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn a_reply_that_does_not_fit_the_clients_grid_and_sensors_is_an_error_naming_the_field() {
+        let expected = Expected {
+            nx: 4,
+            ny: 3,
+            n_sensors: 2,
+        };
+        let fields = fields_from_reply(reply(4, 3, 24, 48), expected).expect("a fitting reply");
+        assert_eq!((fields.n_sensors, fields.n_tracks), (2, 2));
+        let refused = |r| fields_from_reply(r, expected).expect_err("a misfit reply");
+        assert!(refused(reply(3, 4, 24, 0)).starts_with("nx, ny:"));
+        assert!(refused(reply(4, 3, 12, 0)).starts_with("gain:"));
+        assert!(refused(reply(4, 3, 25, 0)).starts_with("gain:"));
+        assert!(refused(reply(4, 3, 24, 30)).starts_with("p_r:"));
     }
 
     #[test]
