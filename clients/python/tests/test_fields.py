@@ -139,19 +139,16 @@ def test_large_fields_decode_exactly():
 
 
 def test_little_endian_bytes_decode_like_floats():
-    # Field 3, `little_endian_values` (branch perf's encoding), written by
-    # hand on the wire: stubs without the field keep it as an unknown
-    # field, and the reader takes it from there.
     from marcopolo.replies import field_array
     from marcopolo.v1 import marcopolo_pb2 as pb
 
     values = np.array([1.5, np.nan, -0.0, 3.25e-7, -np.inf, 7.0], dtype="<f4")
-    raw = values.tobytes()
-    wire = pb.Field(shape=[2, 3]).SerializeToString() + bytes([3 << 3 | 2, len(raw)]) + raw
-    got = field_array(pb.Field.FromString(wire), "p_r")
+    got = field_array(pb.Field(shape=[2, 3], little_endian_values=values.tobytes()), "p_r")
     assert got.shape == (2, 3) and got.dtype == np.float32
     np.testing.assert_array_equal(got.ravel(), values)
     assert np.signbit(got.ravel()[2])
-    odd = pb.Field(shape=[1]).SerializeToString() + bytes([3 << 3 | 2, 3]) + b"abc"
-    with pytest.raises(ValueError, match="take 3 bytes, not 4 per value"):
-        field_array(pb.Field.FromString(odd), "p_r")
+    with pytest.raises(ValueError, match="p_r: little_endian_values take 3 bytes, not 4 per value"):
+        field_array(pb.Field(shape=[1], little_endian_values=b"abc"), "p_r")
+    both = pb.Field(shape=[2], values=[1.0], little_endian_values=values[:1].tobytes())
+    with pytest.raises(ValueError, match="gain: both values and little_endian_values are set"):
+        field_array(both, "gain")

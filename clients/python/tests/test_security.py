@@ -2,15 +2,10 @@
 [--tls-client-ca] [--auth-token-file]`), with certificates made by
 trustme: the right CA works and a wrong one fails, mutual TLS needs the
 client's certificate, and a server with tokens refuses a call without the
-right one (UNAUTHENTICATED) while health stays open.
-
-A binary whose `serve` has no --tls-cert yet skips these, saying so, and
-MARCOPOLO_REQUIRE_PYTHON=1 makes that a failure."""
+right one (UNAUTHENTICATED) while health stays open."""
 
 from __future__ import annotations
 
-import os
-import subprocess
 from pathlib import Path
 
 import grpc
@@ -21,20 +16,6 @@ import marcopolo
 from marcopolo import Client
 
 from worlds import small_world
-
-
-@pytest.fixture(scope="module", autouse=True)
-def serve_has_tls() -> None:
-    """Skips (or fails under MARCOPOLO_REQUIRE_PYTHON=1) without the flags."""
-    help_text = subprocess.run(
-        [str(marcopolo.find_binary()), "serve", "--help"], capture_output=True, text=True, check=True
-    ).stdout
-    if "--tls-cert" not in help_text:
-        why = "this marcopolo binary's `serve` has no --tls-cert (the TLS server flags are not in this build)"
-        if os.environ.get("MARCOPOLO_REQUIRE_PYTHON") == "1":
-            pytest.fail(f"MARCOPOLO_REQUIRE_PYTHON=1 but {why}")
-        print(f"SKIPPED: {why}")
-        pytest.skip(why)
 
 
 class Pki:

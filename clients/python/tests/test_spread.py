@@ -42,18 +42,22 @@ def test_a_server_killed_mid_batch_costs_retries_not_the_batch(start_server):
     a, b = start_server(metrics=True), start_server(metrics=True)
     # Fine cells: each call computes long enough to be caught in flight.
     world = small_world(cell=0.5)
-    calls = 32
     with Client([a.address, b.address], timeout=120) as c, ThreadPoolExecutor(4) as pool:
-        futures = [pool.submit(c.compute_fields, world) for _ in range(calls)]
-        # Kill b while it computes (its in-flight gauge says so): those
-        # calls die with the connection and must be retried on a.
+        # Keep four calls in flight until b is caught computing (its
+        # in-flight gauge says so), however fast the machine: those calls
+        # die with the connection and must be retried on a.
+        futures = []
         end = time.monotonic() + 60
         while b.metric("marcopolo_requests_in_flight") == 0 or b.requests_ok("ComputeFields") == 0:
             assert time.monotonic() < end, "b was never seen computing"
-            assert not all(f.done() for f in futures), "the batch ended before b was caught computing"
+            while sum(not f.done() for f in futures) < 4:
+                futures.append(pool.submit(c.compute_fields, world))
+            time.sleep(0.005)
         b.process.kill()
         b.process.wait()
+        futures += [pool.submit(c.compute_fields, world) for _ in range(8)]
         replies = [f.result() for f in futures]
+    calls = len(futures)
     assert all(r.gain.shape == (3, 160, 200) for r in replies)
     assert all(r.p_track_k == replies[0].p_track_k for r in replies)
     # Every call b did not finish before it died was answered by a.

@@ -34,13 +34,9 @@ DEFAULT: Any = _Default()
 
 _PATH_COSTS = {"reward": pb.PATH_COST_REWARD, "length": pb.PATH_COST_LENGTH}
 
-#: `FieldEncoding.FIELD_ENCODING_LITTLE_ENDIAN` when these stubs have
-#: `ComputeFieldsRequest.encoding` (branch `perf`'s proto), else None.
-_LITTLE_ENDIAN = (
-    getattr(pb, "FIELD_ENCODING_LITTLE_ENDIAN", None)
-    if "encoding" in pb.ComputeFieldsRequest.DESCRIPTOR.fields_by_name
-    else None
-)
+#: Tries of a call that met UNAVAILABLE after gRPC's own retries (see
+#: `Client._call`), and the first pause between them (doubling).
+_ATTEMPTS, _FIRST_BACKOFF_S = 3, 0.1
 
 
 class Client:
@@ -109,11 +105,11 @@ class Client:
             p_r=p_r,
             observation=observation,
             ctarget=ctarget,
+            # Raw bytes, read without a loop (NumPy's frombuffer); a server
+            # that predates the option ignores it and answers in `values`,
+            # which reads too.
+            encoding=pb.FIELD_ENCODING_LITTLE_ENDIAN,
         )
-        if _LITTLE_ENDIAN is not None:
-            # Raw bytes when the proto offers them: a server that predates
-            # the option ignores it and answers in `values`, which reads too.
-            request.encoding = _LITTLE_ENDIAN
         return Fields.from_proto(self._call(self._stub.ComputeFields, request, timeout))
 
     def plan_path(
@@ -202,18 +198,30 @@ class Client:
     def _call(self, method: Callable[..., Reply], request: Any, timeout: float | None) -> Reply:
         deadline = self._timeout if timeout is DEFAULT else _checked_timeout(timeout, "timeout")
         started = time.monotonic()
-        try:
-            return method(request, timeout=deadline, metadata=self._metadata)
-        except grpc.RpcError as e:
-            error = ServiceError.from_rpc_error(e)
-            # The server keeps the deadline too (grpc-timeout) and answers
-            # its passing with CANCELLED, which can arrive before grpcio's
-            # own timer fires: past the deadline, that is DEADLINE_EXCEEDED
-            # whichever side noticed first.
-            past = deadline is not None and time.monotonic() - started >= deadline
-            if error.code == grpc.StatusCode.CANCELLED and past:
-                error = ServiceError(grpc.StatusCode.DEADLINE_EXCEEDED, error.message)
-            raise error from e
+        backoff = _FIRST_BACKOFF_S
+        for attempt in range(1, _ATTEMPTS + 1):
+            left = None if deadline is None else deadline - (time.monotonic() - started)
+            try:
+                return method(request, timeout=left, metadata=self._metadata)
+            except grpc.RpcError as e:
+                error = ServiceError.from_rpc_error(e)
+                past = deadline is not None and time.monotonic() - started >= deadline
+                # gRPC's own retry policy covers a call that never reached a
+                # server; one cut off after its reply began (a server killed
+                # while sending) surfaces as UNAVAILABLE, and every RPC is
+                # stateless, so it is sent again (to the next server of a list).
+                if error.code == grpc.StatusCode.UNAVAILABLE and attempt < _ATTEMPTS and not past:
+                    time.sleep(backoff if left is None else min(backoff, max(left, 0.0)))
+                    backoff *= 2
+                    continue
+                # The server keeps the deadline too (grpc-timeout) and answers
+                # its passing with CANCELLED, which can arrive before grpcio's
+                # own timer fires: past the deadline, that is DEADLINE_EXCEEDED
+                # whichever side noticed first.
+                if error.code == grpc.StatusCode.CANCELLED and past:
+                    error = ServiceError(grpc.StatusCode.DEADLINE_EXCEEDED, error.message)
+                raise error from e
+        raise AssertionError("unreachable: the last attempt returns or raises")
 
 
 def _snapshot(world: World) -> pb.WorldSnapshot:

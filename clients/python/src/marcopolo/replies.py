@@ -111,36 +111,47 @@ class Fields:
 
 
 def field_array(field: pb.Field, name: str) -> np.ndarray:
-    """A `Field` as a float32 array of its shape (row-major)."""
+    """A `Field` as a float32 array of its shape (row-major).
+
+    Its values come in one of two encodings, `values` (packed floats) or
+    `little_endian_values` (bytes); a field with both is refused, as the
+    Rust client refuses it, since no reading of it would be the server's.
+    """
     shape = tuple(field.shape)
-    values = _float_values(field)
+    if field.little_endian_values and len(field.values):
+        raise ValueError(f"{name}: both values and little_endian_values are set")
+    if field.little_endian_values:
+        raw = field.little_endian_values
+        if len(raw) % 4:
+            raise ValueError(f"{name}: little_endian_values take {len(raw)} bytes, not 4 per value")
+        # A copy, native order: writable, and independent of the message.
+        values = np.frombuffer(raw, dtype="<f4").astype(np.float32)
+    else:
+        values = _packed_floats(field)
     if values.size != math.prod(shape):
         raise ValueError(f"{name}: {values.size} values do not fill the shape {shape}")
     return values.reshape(shape)
 
 
-#: `Field.values` (packed floats) and `Field.little_endian_values` (bytes).
-VALUES, LITTLE_ENDIAN_VALUES = 2, 3
+#: The field number of `Field.values` (packed floats).
+VALUES = 2
 
 
-def _float_values(field: pb.Field) -> np.ndarray:
-    """The values of `field` as a float32 array, read from its wire form.
+def _packed_floats(field: pb.Field) -> np.ndarray:
+    """`field.values` as a float32 array, read from its wire form.
 
     Reading the repeated field element by element costs a Python float per
     value (over a second for 16 M); its packed encoding is the array
-    itself, little-endian, so the values are taken from there instead. The
-    same holds for field 3, `little_endian_values` (bytes), the encoding
-    that branch `perf` adds to the proto: read from the wire, it decodes
-    even with stubs that predate it (protobuf keeps unknown fields).
+    itself, little-endian, so the values are taken from there instead.
     """
     data = field.SerializeToString()
     chunks, pos = [], 0
     while pos < len(data):
         key, pos = _varint(data, pos)
         number, wire = key >> 3, key & 7
-        if wire == 2:  # length-delimited: packed `shape` or packed `values`
+        if wire == 2:  # length-delimited: packed `shape`, packed `values`, or the bytes
             length, pos = _varint(data, pos)
-            if number in (VALUES, LITTLE_ENDIAN_VALUES):
+            if number == VALUES:
                 if length % 4:
                     raise ValueError(f"a marcopolo.v1.Field's values take {length} bytes, not 4 per value")
                 chunks.append(np.frombuffer(data, dtype="<f4", count=length // 4, offset=pos))
@@ -157,8 +168,8 @@ def _float_values(field: pb.Field) -> np.ndarray:
             raise ValueError(f"unexpected wire type {wire} in a marcopolo.v1.Field")
     if not chunks:
         return np.empty(0, dtype=np.float32)
-    # A copy, native order: writable, and independent of `data`.
-    return np.concatenate(chunks).astype(np.float32)
+    # One copy, native order: writable, and independent of `data`.
+    return np.concatenate(chunks).astype(np.float32, copy=False)
 
 
 def _varint(data: bytes, pos: int) -> tuple[int, int]:
