@@ -37,6 +37,7 @@
 //! of [v_min, v_max] is reflected back into it.
 
 mod capture;
+pub mod control;
 mod deploy;
 mod run;
 pub mod sensing;
@@ -50,6 +51,6 @@ mod third_kind;
 pub mod trace;
 pub mod trace_fields;
 
-pub use run::{Game, GameError};
+pub use run::{Game, GameError, Interval};
 pub use state::{FinalState, SensorView, TargetView};
 pub use trace::{Record, SensingStats, Summary};

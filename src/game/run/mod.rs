@@ -6,7 +6,10 @@
 //! Every field, route and deployment decision is asked of the planner
 //! (`ask`).
 
+mod control;
 mod phases;
+
+pub use control::Interval;
 
 use super::deploy::Deployments;
 use super::sensor::SensorAutomaton;
@@ -65,6 +68,8 @@ pub struct Game<'a> {
     /// written (so unchanged fields are not written again).
     trace_fields: bool,
     last_fields: Option<Snapshot>,
+    /// Outside control (`control.rs`); `None` for the game `sim` runs.
+    control: Option<control::Controlled>,
 }
 
 impl<'a> Game<'a> {
@@ -130,6 +135,7 @@ impl<'a> Game<'a> {
             trace,
             trace_fields: false,
             last_fields: None,
+            control: None,
         };
         let header = game.header(seed);
         game.emit(&header)?;
@@ -144,6 +150,9 @@ impl<'a> Game<'a> {
             serde_json::to_value(record).unwrap()["type"],
             <&str>::from(record)
         );
+        if let Some(control) = &mut self.control {
+            control.witness(record);
+        }
         if let Some(out) = self.trace.as_deref_mut() {
             serde_json::to_writer(&mut *out, record).map_err(std::io::Error::from)?;
             out.write_all(b"\n")?;

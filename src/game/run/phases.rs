@@ -163,6 +163,9 @@ impl Game<'_> {
     /// The control u of sensor j: a route to its next goal when it has
     /// none, terminal homing, then full speed along the route.
     fn control(&mut self, j: usize, dt: f64) -> Result<Vec2, GameError> {
+        if let Some(u) = self.outside_control(j, dt)? {
+            return Ok(u);
+        }
         let strategy = self.scenario.game.strategy;
         if strategy == SensorStrategy::Static {
             return Ok(Vec2::ZERO);

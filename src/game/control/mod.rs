@@ -1,0 +1,174 @@
+//! Control of a game from outside, one decision interval at a time: the
+//! actions a client may give a sensor ([`Action`]), their checks
+//! ([`ControlError`]), what a sensor observes ([`observation`]) and what it
+//! is rewarded ([`reward`]).
+//!
+//! This module holds the plain data and the rules; the game applies them
+//! (`run/control.rs`: `Game::take_control`, `Game::set_actions`,
+//! `Game::advance`), where the loop's sensor-decision phase would
+//! otherwise ask the planner. It is not a second game: a game nobody takes
+//! control of never reads any of it, and [`Action::Auto`] is the loop's
+//! own decision.
+
+pub mod observation;
+pub mod reward;
+
+use glam::Vec2;
+
+/// What a controlled sensor does during the next interval.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Action {
+    /// The paper's planner decides, as in `sim`.
+    #[default]
+    Auto,
+    /// Holds where it is.
+    Stay,
+    /// Full speed in one of eight directions, each step held where the
+    /// game's motion holds a sensor (the next point not free for its kind).
+    Move(Direction),
+    /// An A* route over its kind's free cells to the cell containing this
+    /// point (world frame, m), planned once at the start of the interval.
+    Goto(Vec2),
+}
+
+/// The eight directions of [`Action::Move`], counter-clockwise from +x.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    /// +x.
+    East,
+    /// +x +y.
+    NorthEast,
+    /// +y.
+    North,
+    /// −x +y.
+    NorthWest,
+    /// −x.
+    West,
+    /// −x −y.
+    SouthWest,
+    /// −y.
+    South,
+    /// +x −y.
+    SouthEast,
+}
+
+impl Direction {
+    /// All eight, in the order of their proto values (1 to 8).
+    pub const ALL: [Direction; 8] = [
+        Direction::East,
+        Direction::NorthEast,
+        Direction::North,
+        Direction::NorthWest,
+        Direction::West,
+        Direction::SouthWest,
+        Direction::South,
+        Direction::SouthEast,
+    ];
+
+    /// The unit vector of the direction.
+    pub fn unit(self) -> Vec2 {
+        let i = Direction::ALL
+            .iter()
+            .position(|&d| d == self)
+            .expect("listed");
+        let angle = i as f32 * std::f32::consts::FRAC_PI_4;
+        // Exact axes: cos(π/2) in f32 is not 0.
+        match i {
+            0 => Vec2::X,
+            2 => Vec2::Y,
+            4 => -Vec2::X,
+            6 => -Vec2::Y,
+            _ => Vec2::new(angle.cos(), angle.sin()),
+        }
+    }
+}
+
+/// Why a set of actions was refused; the game is left as it was. `index`
+/// is the action's place in the list given.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ControlError {
+    /// No sensor with that id.
+    #[error("actions[{index}].sensor: no sensor {sensor} (the game has {sensors})")]
+    UnknownSensor {
+        /// Place in the list.
+        index: usize,
+        /// The id given.
+        sensor: usize,
+        /// Sensors in the game.
+        sensors: usize,
+    },
+    /// A sensor the client did not take control of.
+    #[error("actions[{index}].sensor: sensor {sensor} is not controlled by the client")]
+    NotControlled {
+        /// Place in the list.
+        index: usize,
+        /// The id given.
+        sensor: usize,
+    },
+    /// A second action for one sensor.
+    #[error("actions[{index}].sensor: a second action for sensor {sensor}")]
+    Duplicate {
+        /// Place in the list.
+        index: usize,
+        /// The id given.
+        sensor: usize,
+    },
+    /// A controlled sensor without an action.
+    #[error("actions: no action for controlled sensor {sensor}")]
+    Missing {
+        /// The sensor.
+        sensor: usize,
+    },
+    /// A GOTO coordinate that is NaN or infinite.
+    #[error("actions[{index}].goto.{axis}: {value} is not finite")]
+    NotFinite {
+        /// Place in the list.
+        index: usize,
+        /// `"x"` or `"y"`.
+        axis: &'static str,
+        /// The value given.
+        value: f32,
+    },
+    /// A GOTO point outside the sensor's free cells.
+    #[error("actions[{index}].goto: ({x}, {y}) is not on a free cell of sensor {sensor}'s kind")]
+    NotFree {
+        /// Place in the list.
+        index: usize,
+        /// The sensor.
+        sensor: usize,
+        /// The point given.
+        x: f32,
+        /// The point given.
+        y: f32,
+    },
+}
+
+impl ControlError {
+    /// The field at fault, as a client wrote it (`actions[2].goto.x`).
+    pub fn field(&self) -> String {
+        match self {
+            ControlError::UnknownSensor { index, .. }
+            | ControlError::NotControlled { index, .. }
+            | ControlError::Duplicate { index, .. } => format!("actions[{index}].sensor"),
+            ControlError::Missing { .. } => "actions".to_string(),
+            ControlError::NotFinite { index, axis, .. } => format!("actions[{index}].goto.{axis}"),
+            ControlError::NotFree { index, .. } => format!("actions[{index}].goto"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn directions_are_unit_and_counter_clockwise() {
+        for (i, d) in Direction::ALL.iter().enumerate() {
+            let u = d.unit();
+            assert!((u.length() - 1.0).abs() < 1e-6, "{d:?}");
+            let angle = u.y.atan2(u.x).rem_euclid(std::f32::consts::TAU);
+            assert!((angle - i as f32 * std::f32::consts::FRAC_PI_4).abs() < 1e-5);
+        }
+    }
+}

@@ -1,0 +1,262 @@
+//! The game under outside control (see [`crate::game::control`]): which
+//! sensors a client controls, the actions it gave them, and the events of
+//! the interval being played. A game nobody took control of has no such
+//! state (`Game::control` is `None`), and its loop is the one `sim` runs.
+
+use super::{Game, GameError};
+use crate::game::control::observation::{
+    ObservationOptions, Scene, SensorObservation, TeamObservation,
+};
+use crate::game::control::{Action, ControlError};
+use crate::game::sensor::Task;
+use crate::game::Record;
+use glam::Vec2;
+use std::collections::VecDeque;
+
+/// The state of outside control.
+pub(super) struct Controlled {
+    /// `Some` for the sensors the client controls.
+    actions: Vec<Option<Action>>,
+    /// GOTOs whose route is still to plan (at the interval's first step).
+    pending_goto: Vec<bool>,
+    /// Whether the client's action also overrides a deployment.
+    full_control: bool,
+    /// This interval's detections, deployments, captures and escapes.
+    events: Vec<Record>,
+}
+
+impl Controlled {
+    /// Books `record` if it is an event of the interval.
+    pub(super) fn witness(&mut self, record: &Record) {
+        if matches!(
+            record,
+            Record::Detection { .. }
+                | Record::Deploy { .. }
+                | Record::Capture { .. }
+                | Record::Escape { .. }
+        ) {
+            self.events.push(record.clone());
+        }
+    }
+}
+
+/// What an interval played: its events in order, and the metres each
+/// sensor moved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Interval {
+    /// Detections, deployments, captures and escapes, as the trace writes them.
+    pub events: Vec<Record>,
+    /// Metres moved per sensor during the interval.
+    pub moved: Vec<f64>,
+    /// Steps of `dt` played.
+    pub steps: u64,
+}
+
+impl Game<'_> {
+    /// Hands `controlled` sensors to the caller, each on [`Action::Auto`]
+    /// until [`Game::set_actions`]. With `full_control` an action also
+    /// overrides a sensor's investigation or pursuit; without, a deployed
+    /// sensor follows its task and its action applies again once idle.
+    pub fn take_control(
+        &mut self,
+        controlled: &[usize],
+        full_control: bool,
+    ) -> Result<(), ControlError> {
+        let n = self.team.agents.len();
+        let mut actions = vec![None; n];
+        for (index, &sensor) in controlled.iter().enumerate() {
+            if sensor >= n {
+                return Err(ControlError::UnknownSensor {
+                    index,
+                    sensor,
+                    sensors: n,
+                });
+            }
+            if actions[sensor].replace(Action::Auto).is_some() {
+                return Err(ControlError::Duplicate { index, sensor });
+            }
+        }
+        self.control = Some(Controlled {
+            actions,
+            pending_goto: vec![false; n],
+            full_control,
+            events: Vec::new(),
+        });
+        Ok(())
+    }
+
+    /// Sets the actions of the next interval: one per controlled sensor.
+    /// Every action is checked before any applies, so a refused set leaves
+    /// the game as it was.
+    pub fn set_actions(&mut self, given: &[(usize, Action)]) -> Result<(), ControlError> {
+        let n = self.team.agents.len();
+        let Some(control) = &self.control else {
+            return match given.first() {
+                Some(&(sensor, _)) => Err(ControlError::NotControlled { index: 0, sensor }),
+                None => Ok(()),
+            };
+        };
+        let mut seen = vec![false; n];
+        for (index, &(sensor, action)) in given.iter().enumerate() {
+            if sensor >= n {
+                return Err(ControlError::UnknownSensor {
+                    index,
+                    sensor,
+                    sensors: n,
+                });
+            }
+            if control.actions[sensor].is_none() {
+                return Err(ControlError::NotControlled { index, sensor });
+            }
+            if std::mem::replace(&mut seen[sensor], true) {
+                return Err(ControlError::Duplicate { index, sensor });
+            }
+            if let Action::Goto(p) = action {
+                for (axis, value) in [("x", p.x), ("y", p.y)] {
+                    if !value.is_finite() {
+                        return Err(ControlError::NotFinite { index, axis, value });
+                    }
+                }
+                let kind = self.team.agents[sensor].automaton.kind;
+                let cell = self.grid.shape.cell_at(p);
+                if !cell.is_some_and(|c| self.grid.is_free(kind, c)) {
+                    return Err(ControlError::NotFree {
+                        index,
+                        sensor,
+                        x: p.x,
+                        y: p.y,
+                    });
+                }
+            }
+        }
+        if let Some(sensor) = (0..n).find(|&j| control.actions[j].is_some() && !seen[j]) {
+            return Err(ControlError::Missing { sensor });
+        }
+        let control = self.control.as_mut().expect("checked above");
+        for &(sensor, action) in given {
+            let before = control.actions[sensor].replace(action);
+            // A route of another action is not this one's.
+            if before != Some(action) && self.team.agents[sensor].task == Task::Idle {
+                self.team.agents[sensor].route.clear();
+            }
+            control.pending_goto[sensor] = matches!(action, Action::Goto(_));
+        }
+        Ok(())
+    }
+
+    /// Whether the game has reached its duration (the end `run` stops at).
+    pub fn is_over(&self) -> bool {
+        self.t + 1e-9 >= self.scenario.game.duration
+    }
+
+    /// Plays up to `steps` steps of `dt` (fewer when the duration comes
+    /// first) — the loop's own [`Game::step`] — and returns what happened.
+    pub fn advance(&mut self, steps: u64) -> Result<Interval, GameError> {
+        let before = self.odometers();
+        if let Some(c) = &mut self.control {
+            c.events.clear();
+        }
+        let mut played = 0;
+        while played < steps && !self.is_over() {
+            self.step()?;
+            played += 1;
+        }
+        let moved = self
+            .odometers()
+            .iter()
+            .zip(&before)
+            .map(|(a, b)| a - b)
+            .collect();
+        let events = self
+            .control
+            .as_mut()
+            .map(|c| std::mem::take(&mut c.events))
+            .unwrap_or_default();
+        Ok(Interval {
+            events,
+            moved,
+            steps: played,
+        })
+    }
+
+    fn odometers(&self) -> Vec<f64> {
+        self.team
+            .agents
+            .iter()
+            .map(|s| s.run.state.distance)
+            .collect()
+    }
+
+    /// The observations of `sensors` now.
+    pub fn observe(&self, sensors: &[usize], options: &ObservationOptions) -> TeamObservation {
+        let discs: Vec<(Vec2, f32)> = self
+            .team
+            .agents
+            .iter()
+            .map(|s| (s.run.state.position, s.radius))
+            .collect();
+        let detections = self
+            .team
+            .known
+            .values()
+            .flat_map(|t| t.detections.iter().map(|d| d.position));
+        let scene = Scene::new(&self.grid, self.planner.latest_fields(), &discs, detections);
+        let (p_track_k, area_coverage) =
+            self.coverage_samples.last().copied().unwrap_or((0.0, 0.0));
+        let sensors = sensors
+            .iter()
+            .map(|&j| {
+                let s = &self.team.agents[j];
+                SensorObservation {
+                    sensor: j,
+                    kind: s.automaton.kind,
+                    mode: s.run.mode,
+                    position: s.run.state.position,
+                    radius: s.radius,
+                    speed: s.speed,
+                    window: scene.window(j, s.automaton.kind, options.window),
+                }
+            })
+            .collect();
+        TeamObservation {
+            time: self.t,
+            p_track_k,
+            area_coverage,
+            sensors,
+        }
+    }
+
+    /// The control of sensor j under an action other than AUTO, or `None`
+    /// where the loop decides (no outside control, AUTO, or a deployment
+    /// keeping control).
+    pub(super) fn outside_control(&mut self, j: usize, dt: f64) -> Result<Option<Vec2>, GameError> {
+        let Some(control) = &mut self.control else {
+            return Ok(None);
+        };
+        let action = match control.actions[j] {
+            None | Some(Action::Auto) => return Ok(None),
+            Some(_) if self.team.agents[j].task != Task::Idle && !control.full_control => {
+                return Ok(None)
+            }
+            Some(action) => action,
+        };
+        let pending = std::mem::take(&mut control.pending_goto[j]);
+        match action {
+            Action::Auto => unreachable!("decided above"),
+            Action::Stay => return Ok(Some(Vec2::ZERO)),
+            Action::Move(direction) => {
+                let s = &mut self.team.agents[j];
+                let reach = s.speed * dt as f32;
+                s.route = VecDeque::from([s.run.state.position + direction.unit() * reach]);
+            }
+            Action::Goto(goal) if pending => {
+                let route = self.ask(|planner, s| planner.route(s, j, goal))?;
+                self.team.agents[j].route = route.unwrap_or_default().into_iter().collect();
+            }
+            Action::Goto(_) => {}
+        }
+        // The game's own motion rule: full speed along the route, held
+        // where the next point is not free for the sensor's kind.
+        Ok(Some(self.team.velocity(j, dt, &self.scenario.world)))
+    }
+}
