@@ -79,7 +79,10 @@ fn move_goes_dt_speed_per_step_and_holds_at_the_area_edge() {
     let (path, _) = held(&s, 0, Action::Move(Direction::East), 10);
     for w in path.windows(2) {
         let step = w[1] - w[0];
-        assert!((step - Vec2::new(dt * speed, 0.0)).length() < 1e-4, "{step:?}");
+        assert!(
+            (step - Vec2::new(dt * speed, 0.0)).length() < 1e-4,
+            "{step:?}"
+        );
     }
     let (path, _) = held(&s, 0, Action::Move(Direction::SouthWest), 40);
     let end = *path.last().unwrap();
@@ -88,7 +91,10 @@ fn move_goes_dt_speed_per_step_and_holds_at_the_area_edge() {
     assert!(world.is_free(kind, end, 0.0));
     // It stopped where the next step would leave the area, not before.
     let next = end + Direction::SouthWest.unit() * dt * speed;
-    assert!(!world.is_free(kind, next, 0.0), "held at {end:?} with {next:?} free");
+    assert!(
+        !world.is_free(kind, next, 0.0),
+        "held at {end:?} with {next:?} free"
+    );
     assert_eq!(path[path.len() - 1], path[path.len() - 2]);
 }
 
@@ -102,7 +108,10 @@ fn goto_follows_an_a_star_route_around_the_obstacle() {
     let end = *path.last().unwrap();
     let grid = marcopolo::grid::CellGrid::new(&s);
     let cell = grid.shape.cell_at(goal).unwrap();
-    assert!(end.distance(grid.shape.centre_of(cell)) < 1e-3, "ended at {end:?}");
+    assert!(
+        end.distance(grid.shape.centre_of(cell)) < 1e-3,
+        "ended at {end:?}"
+    );
     let kind = s.world.sensors[0].kind;
     assert!(path.iter().all(|&p| s.world.is_free(kind, p, 0.0)));
 }
@@ -127,14 +136,35 @@ fn a_refused_set_of_actions_changes_nothing() {
     let (_, interval, seen) = play(None);
     let goto = |x: f32, y: f32| Action::Goto(Vec2::new(x, y));
     let cases: Vec<(Vec<(usize, Action)>, &str)> = vec![
-        (vec![(0, Action::Stay), (9, Action::Stay)], "actions[1].sensor"),
-        (vec![(0, Action::Stay), (1, Action::Stay)], "actions[1].sensor"),
-        (vec![(0, Action::Stay), (0, Action::Stay)], "actions[1].sensor"),
+        (
+            vec![(0, Action::Stay), (9, Action::Stay)],
+            "actions[1].sensor",
+        ),
+        (
+            vec![(0, Action::Stay), (1, Action::Stay)],
+            "actions[1].sensor",
+        ),
+        (
+            vec![(0, Action::Stay), (0, Action::Stay)],
+            "actions[1].sensor",
+        ),
         (vec![(0, Action::Stay)], "actions"),
-        (vec![(0, Action::Stay), (2, goto(f32::NAN, 3.0))], "actions[1].goto.x"),
-        (vec![(2, goto(3.0, f32::INFINITY)), (0, Action::Stay)], "actions[0].goto.y"),
-        (vec![(0, Action::Stay), (2, goto(50.0, 50.0))], "actions[1].goto"),
-        (vec![(0, goto(-5.0, 50.0)), (2, Action::Stay)], "actions[0].goto"),
+        (
+            vec![(0, Action::Stay), (2, goto(f32::NAN, 3.0))],
+            "actions[1].goto.x",
+        ),
+        (
+            vec![(2, goto(3.0, f32::INFINITY)), (0, Action::Stay)],
+            "actions[0].goto.y",
+        ),
+        (
+            vec![(0, Action::Stay), (2, goto(50.0, 50.0))],
+            "actions[1].goto",
+        ),
+        (
+            vec![(0, goto(-5.0, 50.0)), (2, Action::Stay)],
+            "actions[0].goto",
+        ),
     ];
     for (bad, field) in cases {
         let (refused, i, o) = play(Some(&bad));
@@ -162,7 +192,10 @@ fn the_window_is_w_by_w_by_channels_and_its_free_channel_is_the_grid() {
             let free = grid.free_mask(o.kind);
             for row in 0..w {
                 for col in 0..w {
-                    let (x, y) = (ix - (w / 2) as i64 + col as i64, iy - (w / 2) as i64 + row as i64);
+                    let (x, y) = (
+                        ix - (w / 2) as i64 + col as i64,
+                        iy - (w / 2) as i64 + row as i64,
+                    );
                     let inside = x >= 0 && y >= 0 && x < shape.nx as i64 && y < shape.ny as i64;
                     let expected = if inside {
                         free[y as usize * shape.nx + x as usize] as f32

@@ -4,7 +4,8 @@
 use super::BackendArg;
 use anyhow::Context;
 use marcopolo::service::{
-    serve_secured, snapshot_of, Limits, Security, ServerTls, ServiceConfig, TlsError, Tokens,
+    serve_secured, snapshot_of, GameLimits, Limits, Security, ServerTls, ServiceConfig, TlsError,
+    Tokens,
 };
 use prost::Message;
 use std::path::{Path, PathBuf};
@@ -62,6 +63,13 @@ pub struct ServeArgs {
     /// ignored). SIGHUP re-reads it.
     #[arg(long, value_name = "FILE")]
     pub auth_token_file: Option<PathBuf>,
+    /// Most games the GameService holds at once; CreateGame beyond is
+    /// RESOURCE_EXHAUSTED until one is closed.
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub max_games: u32,
+    /// Close a held game after this long without a call (seconds).
+    #[arg(long, value_name = "SECONDS", default_value_t = 600.0, value_parser = positive_seconds)]
+    pub game_idle_timeout: f64,
 }
 
 fn positive_seconds(text: &str) -> Result<f64, String> {
@@ -98,6 +106,10 @@ pub fn run_serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
         max_message_bytes: (args.max_message_mib as usize) << 20,
         max_concurrent: args.max_concurrent as usize,
         request_timeout: args.request_timeout.map(std::time::Duration::from_secs_f64),
+        games: GameLimits {
+            max_games: args.max_games as usize,
+            idle_timeout: std::time::Duration::from_secs_f64(args.game_idle_timeout),
+        },
     };
     let security = Security {
         tls: server_tls(&args)?,

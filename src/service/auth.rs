@@ -171,8 +171,8 @@ pub(crate) struct Auth<S> {
 
 /// The health service's path prefix: open to all.
 const HEALTH: &str = "/grpc.health.v1.Health/";
-/// The field service's path prefix, whose refusals the metrics count.
-const FIELD_SERVICE: &str = "/marcopolo.v1.FieldService/";
+/// The services' path prefixes, whose refusals the metrics count.
+const COUNTED: [&str; 2] = ["/marcopolo.v1.FieldService/", "/marcopolo.v1.GameService/"];
 
 impl<S, B> Service<http::Request<B>> for Auth<S>
 where
@@ -194,12 +194,12 @@ where
             None => Box::pin(self.inner.call(request)),
             Some(status) => {
                 let path = request.uri().path();
-                if let Some(method) = path.strip_prefix(FIELD_SERVICE) {
+                if let Some(method) = COUNTED.iter().find_map(|p| path.strip_prefix(p)) {
                     self.layer.metrics.refused(method, Code::Unauthenticated);
                 }
                 // Debug, not info: anyone who can connect can make these,
                 // and a scanner must not be able to flood the log. The
-                // metrics count the field service's refusals.
+                // metrics count the marcopolo services' refusals.
                 tracing::debug!(path, "refused: {}", status.message());
                 Box::pin(std::future::ready(Ok(status.into_http())))
             }

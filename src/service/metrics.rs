@@ -28,7 +28,15 @@ use tonic::Code;
 
 /// The RPCs, so each method's histogram and byte counters exist (at 0) from
 /// the start: a rate over a series that appears late misses its first step.
-const METHODS: [&str; 4] = ["ComputeFields", "PlanPath", "Deploy", "Associate"];
+const METHODS: [&str; 7] = [
+    "ComputeFields",
+    "PlanPath",
+    "Deploy",
+    "Associate",
+    "CreateGame",
+    "Step",
+    "CloseGame",
+];
 
 /// Upper bounds of the latency buckets, seconds: a refusal takes
 /// microseconds, a large field set on the CPU a minute.

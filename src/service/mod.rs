@@ -17,6 +17,7 @@ mod client;
 mod convert;
 mod field_encoding;
 mod field_message;
+mod games;
 mod grid_cache;
 mod limits;
 mod linger;
@@ -33,6 +34,7 @@ pub use associate::MAX_ASSOCIATION_DETECTIONS;
 pub use auth::{first_token, TokenError, Tokens};
 pub use client::{Bearer, Client, RemoteOptions};
 pub use convert::{scenario_from_snapshot, SnapshotError};
+pub use games::{GameLimits, GameServer, MAX_GAME_STEPS};
 pub use limits::Limits;
 pub use remote::RemotePlanner;
 pub use server::{FieldServer, ServiceConfig};
@@ -53,6 +55,7 @@ pub mod proto {
 }
 
 use proto::field_service_server::FieldServiceServer;
+use proto::game_service_server::GameServiceServer;
 use std::future::Future;
 
 /// Serves on `listener` until `shutdown` completes: health turns NOT_SERVING
@@ -99,7 +102,11 @@ pub async fn serve_secured(
 ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let max = config.max_message_bytes;
     let timeout = config.request_timeout;
+    let (game_limits, snapshot_limits) = (config.games, config.limits.clone());
     let server = FieldServer::new(config)?;
+    let games = GameServer::new(game_limits, snapshot_limits, server.metrics());
+    // Aborted when this function returns, whichever way.
+    let _reaper = AbortOnDrop(tokio::spawn(games.reaper()));
     let auth = auth::AuthLayer {
         tokens: security.tokens,
         metrics: server.metrics(),
@@ -112,6 +119,9 @@ pub async fn serve_secured(
         )))
     });
     let service = FieldServiceServer::new(server)
+        .max_decoding_message_size(max)
+        .max_encoding_message_size(max);
+    let games = GameServiceServer::new(games)
         .max_decoding_message_size(max)
         .max_encoding_message_size(max);
     let (health_reporter, health) = tonic_health::server::health_reporter();
@@ -160,6 +170,7 @@ pub async fn serve_secured(
         .add_service(reflection_v1)
         .add_service(reflection_v1alpha)
         .add_service(service)
+        .add_service(games)
         .serve_with_incoming_shutdown(incoming, signal)
         .await?;
     Ok(())

@@ -38,6 +38,8 @@ pub struct ServiceConfig {
     /// client's deadline; the earlier of the two applies. `None`: only the
     /// client's.
     pub request_timeout: Option<std::time::Duration>,
+    /// How many games the `GameService` holds, and for how long.
+    pub games: super::games::GameLimits,
 }
 
 impl Default for ServiceConfig {
@@ -49,6 +51,7 @@ impl Default for ServiceConfig {
             max_message_bytes: 512 << 20,
             max_concurrent: 4,
             request_timeout: None,
+            games: super::games::GameLimits::default(),
         }
     }
 }

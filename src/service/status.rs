@@ -18,6 +18,12 @@ pub(super) enum ServiceError {
         field: &'static str,
         message: String,
     },
+    /// A field whose name is built (`actions[2].goto.x`).
+    #[error("{field}: {message}")]
+    Field { field: String, message: String },
+    /// A limit of the server, with the field to change.
+    #[error("{field}: {message}")]
+    Quota { field: String, message: String },
     #[error(transparent)]
     Fields(#[from] FieldError),
     #[error(transparent)]
@@ -58,6 +64,14 @@ impl From<ServiceError> for Status {
                 field,
                 message: problem,
             } => bad(field, problem.clone()),
+            ServiceError::Field {
+                field,
+                message: problem,
+            } => bad(field, problem.clone()),
+            ServiceError::Quota {
+                field,
+                message: problem,
+            } => quota(message.clone(), field, problem.clone()),
             ServiceError::Plan(p @ PlanError::NotFree { what, .. }) => bad(what, p.to_string()),
             ServiceError::Plan(p @ PlanError::UnknownSensor { .. }) => bad("sensor", p.to_string()),
             ServiceError::Plan(p @ PlanError::UnknownTrack(_)) => bad("target", p.to_string()),

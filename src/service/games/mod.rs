@@ -1,0 +1,256 @@
+//! The `GameService`: games held by the server, each in its own thread
+//! (`session.rs`), stepped by clients. This module keeps the books — the
+//! map of games behind one mutex (held only to look up, insert or remove;
+//! a game's own calls queue in its thread), the slot limit, the idle reaper
+//! — and answers the RPCs; `wire.rs` turns messages into the library's
+//! types. The game itself is `crate::game`'s: nothing here decides a move.
+//!
+//! The one part of `service` that imports `game`: `FieldService` stays
+//! stateless and game-free.
+
+mod session;
+mod wire;
+
+pub use wire::MAX_GAME_STEPS;
+
+use super::limits::Limits;
+use super::metrics::Metrics;
+use super::proto::{self, game_service_server::GameService};
+use session::{Session, SessionError};
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use tokio::sync::{OwnedSemaphorePermit, Semaphore};
+use tonic::{Code, Request, Response, Status};
+use tonic_types::{ErrorDetails, StatusExt};
+
+/// How many games the server holds and for how long.
+#[derive(Debug, Clone, Copy)]
+pub struct GameLimits {
+    /// Games held at once.
+    pub max_games: usize,
+    /// A game without a call for this long is closed.
+    pub idle_timeout: Duration,
+}
+
+impl Default for GameLimits {
+    fn default() -> Self {
+        GameLimits {
+            max_games: 64,
+            idle_timeout: Duration::from_secs(600),
+        }
+    }
+}
+
+/// One held game.
+struct Held {
+    session: Session,
+    last_call: Mutex<Instant>,
+    /// Calls in progress: a game is never reaped in the middle of one.
+    calls: AtomicU64,
+    /// Its slot of `max_games`, given back when the game is closed.
+    slot: Mutex<Option<OwnedSemaphorePermit>>,
+}
+
+impl Held {
+    fn touch(&self) {
+        *self.last_call.lock().unwrap_or_else(|p| p.into_inner()) = Instant::now();
+    }
+}
+
+/// Marks a call in progress on a game until dropped.
+struct InCall(Arc<Held>);
+
+impl Drop for InCall {
+    fn drop(&mut self) {
+        self.0.touch();
+        self.0.calls.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+/// The service.
+pub struct GameServer {
+    games: Arc<Mutex<HashMap<String, Arc<Held>>>>,
+    slots: Arc<Semaphore>,
+    limits: GameLimits,
+    snapshot_limits: Limits,
+    next_id: AtomicU64,
+    metrics: Arc<Metrics>,
+}
+
+impl GameServer {
+    pub(crate) fn new(
+        limits: GameLimits,
+        snapshot_limits: Limits,
+        metrics: Arc<Metrics>,
+    ) -> GameServer {
+        GameServer {
+            games: Arc::default(),
+            slots: Arc::new(Semaphore::new(limits.max_games)),
+            limits,
+            snapshot_limits,
+            next_id: AtomicU64::new(1),
+            metrics,
+        }
+    }
+
+    /// The reaper: every so often closes the games idle past the timeout.
+    /// Runs until dropped (the server aborts it when it stops).
+    pub(crate) fn reaper(&self) -> impl std::future::Future<Output = ()> + Send + 'static {
+        let games = self.games.clone();
+        let timeout = self.limits.idle_timeout;
+        let every = (timeout / 4).clamp(Duration::from_millis(10), Duration::from_secs(5));
+        async move {
+            loop {
+                tokio::time::sleep(every).await;
+                let mut map = games.lock().unwrap_or_else(|p| p.into_inner());
+                map.retain(|id, held| {
+                    let idle = held.calls.load(Ordering::SeqCst) == 0
+                        && held
+                            .last_call
+                            .lock()
+                            .unwrap_or_else(|p| p.into_inner())
+                            .elapsed()
+                            >= timeout;
+                    if idle {
+                        tracing::info!(game = %id, "closed after {timeout:?} without a call");
+                        held.slot.lock().unwrap_or_else(|p| p.into_inner()).take();
+                    }
+                    !idle
+                });
+            }
+        }
+    }
+
+    /// The game `id`, marked as in a call.
+    fn game(&self, id: &str) -> Result<InCall, Status> {
+        let map = self.games.lock().unwrap_or_else(|p| p.into_inner());
+        let held = map.get(id).cloned().ok_or_else(|| not_found(id))?;
+        held.calls.fetch_add(1, Ordering::SeqCst);
+        Ok(InCall(held))
+    }
+
+    async fn create(
+        &self,
+        r: proto::CreateGameRequest,
+    ) -> Result<proto::CreateGameResponse, Status> {
+        let setup = wire::setup(&r, &self.snapshot_limits).map_err(Status::from)?;
+        let slot = self.slots.clone().try_acquire_owned().map_err(|_| {
+            let max = self.limits.max_games;
+            Status::with_error_details(
+                Code::ResourceExhausted,
+                format!("the server holds {max} games, its limit: close one (CloseGame) first"),
+                ErrorDetails::with_quota_failure_violation(
+                    "max_games",
+                    format!("{max} games at once"),
+                ),
+            )
+        })?;
+        let (observation_space, action_space) = wire::spaces(&setup);
+        let (session, first) = Session::start(setup).await.map_err(session_status)?;
+        let game_id = format!("g{}", self.next_id.fetch_add(1, Ordering::Relaxed));
+        let held = Arc::new(Held {
+            session,
+            last_call: Mutex::new(Instant::now()),
+            calls: AtomicU64::new(0),
+            slot: Mutex::new(Some(slot)),
+        });
+        self.games
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(game_id.clone(), held);
+        Ok(proto::CreateGameResponse {
+            game_id,
+            observation_space: Some(observation_space),
+            action_space: Some(action_space),
+            observation: Some(wire::observation(first, &[])),
+        })
+    }
+
+    async fn step(&self, r: proto::StepRequest) -> Result<proto::StepResponse, Status> {
+        let call = self.game(&r.game_id)?;
+        let actions = wire::actions(&r.actions).map_err(Status::from)?;
+        let played = call.0.session.step(actions).await.map_err(session_status)?;
+        Ok(proto::StepResponse {
+            observation: Some(wire::observation(played.observation, &played.rewards)),
+            terminated: false,
+            truncated: played.summary.is_some(),
+            events: played.events.iter().map(wire::event).collect(),
+            steps: played.steps,
+            summary_json: played.summary.unwrap_or_default(),
+        })
+    }
+
+    async fn close(&self, r: proto::CloseGameRequest) -> Result<proto::CloseGameResponse, Status> {
+        let held = self
+            .games
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .remove(&r.game_id)
+            .ok_or_else(|| not_found(&r.game_id))?;
+        // The slot is free once the game is out of the map, whatever its
+        // thread still does.
+        held.slot.lock().unwrap_or_else(|p| p.into_inner()).take();
+        let summary_json = held.session.close().await.map_err(session_status)?;
+        Ok(proto::CloseGameResponse { summary_json })
+    }
+}
+
+fn not_found(id: &str) -> Status {
+    Status::with_error_details(
+        Code::NotFound,
+        format!(
+            "game_id: no game {id:?} (never created, closed, or closed after its idle timeout)"
+        ),
+        ErrorDetails::with_bad_request_violation("game_id", "no such game"),
+    )
+}
+
+fn session_status(e: SessionError) -> Status {
+    let message = e.to_string();
+    match e {
+        SessionError::Control(c) => Status::with_error_details(
+            Code::InvalidArgument,
+            message,
+            ErrorDetails::with_bad_request_violation(c.field(), c.to_string()),
+        ),
+        SessionError::Over => Status::failed_precondition(message),
+        SessionError::Gone => Status::not_found(format!("game_id: {message} (closed meanwhile)")),
+        SessionError::Game(_) | SessionError::Spawn(_) => Status::internal(message),
+    }
+}
+
+#[tonic::async_trait]
+impl GameService for GameServer {
+    async fn create_game(
+        &self,
+        request: Request<proto::CreateGameRequest>,
+    ) -> Result<Response<proto::CreateGameResponse>, Status> {
+        let r = request.into_inner();
+        let call = self
+            .metrics
+            .call("CreateGame", prost::Message::encoded_len(&r));
+        call.finish(self.create(r).await)
+    }
+
+    async fn step(
+        &self,
+        request: Request<proto::StepRequest>,
+    ) -> Result<Response<proto::StepResponse>, Status> {
+        let r = request.into_inner();
+        let call = self.metrics.call("Step", prost::Message::encoded_len(&r));
+        call.finish(GameServer::step(self, r).await)
+    }
+
+    async fn close_game(
+        &self,
+        request: Request<proto::CloseGameRequest>,
+    ) -> Result<Response<proto::CloseGameResponse>, Status> {
+        let r = request.into_inner();
+        let call = self
+            .metrics
+            .call("CloseGame", prost::Message::encoded_len(&r));
+        call.finish(self.close(r).await)
+    }
+}
