@@ -231,7 +231,14 @@ async fn a_bad_step_names_the_field_and_changes_nothing() {
     let good = |i: usize| {
         vec![
             act(0, A::Move(1 + (i % 8) as i32)),
-            act(1, if i % 2 == 0 { goto(80.0, 20.0) } else { stay() }),
+            act(
+                1,
+                if i.is_multiple_of(2) {
+                    goto(80.0, 20.0)
+                } else {
+                    stay()
+                },
+            ),
         ]
     };
     // The game that never got a bad step.
@@ -305,14 +312,15 @@ async fn a_bad_step_names_the_field_and_changes_nothing() {
 async fn a_bad_create_names_the_field() {
     let server = start(ServiceConfig::default()).await;
     let mut c = client(&server).await;
-    let mut cases: Vec<(CreateGameRequest, &str)> = Vec::new();
-    cases.push((create(OPEN_FIELD, 1, vec![0, 4], 1.0), "controlled[1]"));
-    cases.push((create(OPEN_FIELD, 1, vec![2, 2], 1.0), "controlled[1]"));
-    cases.push((create(OPEN_FIELD, 1, vec![0], 0.75), "decision_interval"));
-    cases.push((
-        create(OPEN_FIELD, 1, vec![0], f64::NAN),
-        "decision_interval",
-    ));
+    let mut cases: Vec<(CreateGameRequest, &str)> = vec![
+        (create(OPEN_FIELD, 1, vec![0, 4], 1.0), "controlled[1]"),
+        (create(OPEN_FIELD, 1, vec![2, 2], 1.0), "controlled[1]"),
+        (create(OPEN_FIELD, 1, vec![0], 0.75), "decision_interval"),
+        (
+            create(OPEN_FIELD, 1, vec![0], f64::NAN),
+            "decision_interval",
+        ),
+    ];
     let mut r = create(OPEN_FIELD, 1, vec![0], 1.0);
     r.observation = Some(proto::ObservationOptions { window: Some(0) });
     cases.push((r, "observation.window"));
@@ -432,7 +440,7 @@ async fn move_and_the_reward_follow_the_documented_rules() {
     assert_eq!(space.channels.len(), 5);
     assert_eq!(space.steps_per_decision, (2.0 / space.dt).round() as u64);
     let first = made.observation.unwrap();
-    let at = |o: &proto::GameObservation, i: usize| o.sensors[i].position.clone().unwrap();
+    let at = |o: &proto::GameObservation, i: usize| o.sensors[i].position.unwrap();
     for s in &first.sensors {
         assert_eq!(s.window.len(), (w * w * 5) as usize);
     }

@@ -102,7 +102,7 @@ pub async fn serve_secured(
 ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let max = config.max_message_bytes;
     let timeout = config.request_timeout;
-    let (game_limits, snapshot_limits) = (config.games, config.limits.clone());
+    let (game_limits, snapshot_limits) = (config.games, config.limits);
     let server = FieldServer::new(config)?;
     let games = GameServer::new(game_limits, snapshot_limits, server.metrics());
     // Aborted when this function returns, whichever way.
