@@ -80,6 +80,24 @@ fn random_actions(rng: &mut rand_chacha::ChaCha8Rng) -> Vec<proto::Action> {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_snapshot_with_the_files_game_sections_is_the_same_game() {
+    let server = start(ServiceConfig::default()).await;
+    let mut c = client(&server).await;
+    let mut request = create(FIGURE2, 4, vec![0, 5], 20.0);
+    request.scenario = Some(snapshot_game(FIGURE2));
+    let made = c.create_game(request).await.unwrap().into_inner();
+    let auto = vec![
+        act(0, A::Auto(proto::Auto {})),
+        act(5, A::Auto(proto::Auto {})),
+    ];
+    let replies = play_out(&mut c, &made.game_id, |_| auto.clone()).await;
+    let got: serde_json::Value =
+        serde_json::from_str(&replies.last().unwrap().summary_json).unwrap();
+    assert_eq!(got, sim_summary(4));
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_same_seed_and_actions_replay_the_same_episode() {
     let server = start(ServiceConfig::default()).await;
     let mut c = client(&server).await;

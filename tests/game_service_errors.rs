@@ -158,6 +158,29 @@ async fn a_bad_create_names_the_field() {
         source: Some(proto::game_scenario::Source::ScenarioToml("[area]".into())),
     });
     cases.push((r, "scenario.scenario_toml"));
+    let snapshot = |settings: &str, radius: f32| {
+        let mut game = snapshot_game(OPEN_FIELD);
+        let Some(proto::game_scenario::Source::Snapshot(g)) = &mut game.source else {
+            unreachable!("snapshot_game makes the snapshot form")
+        };
+        g.settings_toml = settings.into();
+        g.world.as_mut().unwrap().sensors[1].radius = radius;
+        let mut r = create(OPEN_FIELD, 1, vec![0], 1.0);
+        r.scenario = Some(game);
+        r
+    };
+    cases.push((
+        snapshot("[area]\npolygon = []", 8.0),
+        "scenario.snapshot.settings_toml",
+    ));
+    cases.push((
+        snapshot("[game]\ndt = -1.0", 8.0),
+        "scenario.snapshot.settings_toml",
+    ));
+    cases.push((
+        snapshot("", -1.0),
+        "scenario.snapshot.world.sensors[1].radius",
+    ));
     for (r, field) in cases {
         let status = c.create_game(r).await.unwrap_err();
         assert_eq!(status.code(), Code::InvalidArgument, "{field}: {status:?}");

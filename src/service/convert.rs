@@ -18,7 +18,9 @@
 //!
 //! A snapshot has no `[targets]`: the service simulates none, so its
 //! scenario has `targets.count = 0` (and a boundary that no target could
-//! enter is no reason to refuse it).
+//! enter is no reason to refuse it). A game's scenario
+//! ([`game_scenario_from_snapshot`]) takes those sections from the text
+//! beside the snapshot, through the same validation.
 
 use super::limits::{check_caps, Limits, Sizes};
 use super::proto;
@@ -96,6 +98,51 @@ pub fn scenario_from_snapshot(
     s: &proto::WorldSnapshot,
     limits: &Limits,
 ) -> Result<Scenario, SnapshotError> {
+    scenario_with(s, limits, |_| Ok(()))
+}
+
+/// The game sections a snapshot lacks, as a scenario file writes them.
+#[derive(Debug, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GameSections {
+    #[serde(default)]
+    targets: TargetsFile,
+    #[serde(default)]
+    game: crate::world::scenario_file::GameFile,
+    #[serde(default)]
+    noise: crate::world::scenario_file::NoiseFile,
+    #[serde(default)]
+    sensing: crate::world::scenario_file::SensingFile,
+}
+
+/// A game's scenario: the snapshot's world with `sections`, the TOML text
+/// of a scenario file's `[targets]`, `[game]`, `[noise]` and `[sensing]`
+/// tables (each key left out takes the file's default; any other table is
+/// refused). The snapshot's tracks, like a file's `[[tracks]]`, play no
+/// part in a game (its team starts knowing none), as in `sim`.
+pub(crate) fn game_scenario_from_snapshot(
+    s: &proto::WorldSnapshot,
+    sections: &str,
+    limits: &Limits,
+) -> Result<Scenario, SnapshotError> {
+    let sections: GameSections = toml::from_str(sections)
+        .map_err(|e| invalid("settings_toml", e.to_string().trim_end().to_string()))?;
+    let mut sections = Some(sections);
+    scenario_with(s, limits, move |file| {
+        let g = sections.take().expect("called once");
+        file.targets = g.targets;
+        file.game = g.game;
+        file.noise = g.noise;
+        file.sensing = g.sensing;
+        Ok(())
+    })
+}
+
+fn scenario_with(
+    s: &proto::WorldSnapshot,
+    limits: &Limits,
+    patch: impl FnOnce(&mut ScenarioFile) -> Result<(), SnapshotError>,
+) -> Result<Scenario, SnapshotError> {
     let area = s.area.as_ref().ok_or_else(|| invalid("area", "missing"))?;
     let grid = s
         .grid
@@ -119,7 +166,9 @@ pub fn scenario_from_snapshot(
         }
         .into());
     }
-    let scenario = scenario_file(s, area, grid, coverage)?.validate()?;
+    let mut file = scenario_file(s, area, grid, coverage)?;
+    patch(&mut file)?;
+    let scenario = file.validate()?;
     check_time(s.time, &scenario)?;
     Ok(scenario)
 }

@@ -106,3 +106,24 @@ pub fn with_games(max_games: usize, idle: Duration) -> ServiceConfig {
         ..ServiceConfig::default()
     }
 }
+
+/// `path`'s game sections (`[targets]`, `[game]`, `[noise]`, `[sensing]`)
+/// as TOML text, and its world as a snapshot: the snapshot form of
+/// CreateGame's scenario.
+pub fn snapshot_game(path: &str) -> proto::GameScenario {
+    let table: toml::Table = toml(path).parse().unwrap();
+    let sections: toml::Table = table
+        .into_iter()
+        .filter(|(k, _)| ["targets", "game", "noise", "sensing"].contains(&k.as_str()))
+        .collect();
+    let scenario = marcopolo::world::Scenario::load(std::path::Path::new(path)).unwrap();
+    let world = marcopolo::service::snapshot_of(&scenario, &scenario.world, 0.0);
+    proto::GameScenario {
+        source: Some(proto::game_scenario::Source::Snapshot(
+            proto::SnapshotGame {
+                world: Some(world),
+                settings_toml: toml::to_string(&sections).unwrap(),
+            },
+        )),
+    }
+}

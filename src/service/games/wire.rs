@@ -12,6 +12,7 @@ use crate::game::control::{Action, Direction};
 use crate::game::sensor::SensorMode;
 use crate::game::Record;
 use crate::grid::CellGrid;
+use crate::service::convert::{game_scenario_from_snapshot, SnapshotError};
 use crate::service::limits::Limits;
 use crate::service::proto;
 use crate::service::status::ServiceError;
@@ -31,12 +32,23 @@ fn bad(field: impl Into<String>, message: impl Into<String>) -> ServiceError {
 
 /// The checked set-up of a CreateGame request, and its grid.
 pub(super) fn setup(r: &proto::CreateGameRequest, limits: &Limits) -> Result<Setup, ServiceError> {
+    use proto::game_scenario::Source;
     let source = r.scenario.as_ref().and_then(|s| s.source.as_ref());
-    let Some(proto::game_scenario::Source::ScenarioToml(text)) = source else {
-        return Err(bad("scenario", "missing (it needs `scenario_toml`)"));
+    let scenario = match source {
+        None => return Err(bad("scenario", "missing (`scenario_toml` or `snapshot`)")),
+        Some(Source::ScenarioToml(text)) => Scenario::from_toml_str(text, "scenario_toml")
+            .map_err(|e| bad("scenario.scenario_toml", e.to_string()))?,
+        Some(Source::Snapshot(g)) => {
+            let world = g
+                .world
+                .as_ref()
+                .ok_or_else(|| bad("scenario.snapshot.world", "missing"))?;
+            game_scenario_from_snapshot(world, &g.settings_toml, limits).map_err(|e| match e {
+                SnapshotError::Invalid { field, message } => settings_or_world(&field, message),
+                other => other.into(),
+            })?
+        }
     };
-    let scenario = Scenario::from_toml_str(text, "scenario_toml")
-        .map_err(|e| bad("scenario.scenario_toml", e.to_string()))?;
     check_size(&scenario, limits)?;
     let n = scenario.world.sensors.len();
     let mut controlled = Vec::with_capacity(r.controlled.len());
@@ -102,6 +114,22 @@ pub(super) fn setup(r: &proto::CreateGameRequest, limits: &Limits) -> Result<Set
         reward,
         full_control: r.full_control,
     })
+}
+
+/// A snapshot-form refusal under its field: the game sections'
+/// (`game.dt`) are keys of `settings_toml`, the rest the world's.
+fn settings_or_world(field: &str, message: String) -> ServiceError {
+    let section = field.split(['.', '[']).next().unwrap_or_default();
+    if field == "settings_toml" {
+        bad("scenario.snapshot.settings_toml", message)
+    } else if ["targets", "game", "noise", "sensing"].contains(&section) {
+        bad(
+            "scenario.snapshot.settings_toml",
+            format!("{field}: {message}"),
+        )
+    } else {
+        bad(format!("scenario.snapshot.world.{field}"), message)
+    }
 }
 
 /// The caps on what one game may hold: the snapshot caps on its world, at
