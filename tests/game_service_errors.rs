@@ -315,3 +315,27 @@ async fn the_token_guard_covers_the_game_service_and_the_metrics_count_it() {
     );
     server.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn steps_of_one_game_sent_at_once_are_played_one_after_the_other() {
+    let server = start(ServiceConfig::default()).await;
+    let mut c = client(&server).await;
+    let made = c
+        .create_game(create(OPEN_FIELD, 1, vec![0], 5.0))
+        .await
+        .unwrap()
+        .into_inner();
+    let step = || StepRequest {
+        game_id: made.game_id.clone(),
+        actions: vec![act(0, A::Move(proto::Direction::East as i32))],
+    };
+    let (mut a, mut b) = (c.clone(), c.clone());
+    let (ra, rb) = tokio::join!(a.step(step()), b.step(step()));
+    let mut times: Vec<f64> = [ra, rb]
+        .into_iter()
+        .map(|r| r.unwrap().into_inner().observation.unwrap().time)
+        .collect();
+    times.sort_by(f64::total_cmp);
+    assert_eq!(times, vec![5.0, 10.0]);
+    server.stop().await;
+}
