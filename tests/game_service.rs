@@ -18,10 +18,12 @@ async fn an_all_auto_episode_is_sims_for_three_seeds() {
     let server = start(ServiceConfig::default()).await;
     let mut c = client(&server).await;
     let sensors = service_common::figure2().world.sensors.len() as u32;
+    // Every sensor on AUTO for three seeds, and a game controlling none.
     for (seed, controlled) in [
-        (1, vec![]),
+        (1, (0..sensors).collect()),
         (2, (0..sensors).collect()),
-        (3, (0..sensors).collect::<Vec<_>>()),
+        (3, (0..sensors).collect()),
+        (4, Vec::<u32>::new()),
     ] {
         let auto: Vec<proto::Action> = controlled
             .iter()

@@ -226,6 +226,9 @@ async fn games_beyond_the_limit_are_refused_until_one_is_closed() {
 async fn an_idle_game_is_closed() {
     let server = start(with_games(1, Duration::from_millis(300))).await;
     let mut c = client(&server).await;
+    // Before the call: `a`'s idle clock starts when the server holds it,
+    // which is before its reply arrives.
+    let started = Instant::now();
     let a = c
         .create_game(create(OPEN_FIELD, 1, vec![], 1.0))
         .await
@@ -233,7 +236,6 @@ async fn an_idle_game_is_closed() {
         .into_inner();
     // The one slot comes free only when the server closed `a`; asking for
     // it does not touch `a`.
-    let started = Instant::now();
     loop {
         match c.create_game(create(OPEN_FIELD, 2, vec![], 1.0)).await {
             Ok(_) => break,
@@ -245,7 +247,7 @@ async fn an_idle_game_is_closed() {
         );
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
-    assert!(started.elapsed() >= Duration::from_millis(250));
+    assert!(started.elapsed() >= Duration::from_millis(300));
     let status = c
         .step(StepRequest {
             game_id: a.game_id,

@@ -104,7 +104,7 @@ pub async fn serve_secured(
     let timeout = config.request_timeout;
     let (game_limits, snapshot_limits) = (config.games, config.limits);
     let server = FieldServer::new(config)?;
-    let games = GameServer::new(game_limits, snapshot_limits, server.metrics());
+    let games = GameServer::new(game_limits, snapshot_limits, max, server.metrics());
     // Aborted when this function returns, whichever way.
     let _reaper = AbortOnDrop(tokio::spawn(games.reaper()));
     let auth = auth::AuthLayer {

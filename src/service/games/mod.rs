@@ -16,6 +16,7 @@ pub use wire::MAX_GAME_STEPS;
 use super::limits::Limits;
 use super::metrics::Metrics;
 use super::proto::{self, game_service_server::GameService};
+use super::status::ServiceError;
 use session::{Session, SessionError};
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -24,6 +25,10 @@ use std::time::{Duration, Instant};
 use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 use tonic::{Code, Request, Response, Status};
 use tonic_types::{ErrorDetails, StatusExt};
+
+/// Room left in a Step reply for all but the windows (time, scalars,
+/// rewards, the interval's events), bytes.
+const REPLY_MARGIN: usize = 1 << 20;
 
 /// How many games the server holds and for how long.
 #[derive(Debug, Clone, Copy)]
@@ -75,7 +80,8 @@ pub struct GameServer {
     slots: Arc<Semaphore>,
     limits: GameLimits,
     snapshot_limits: Limits,
-    next_id: AtomicU64,
+    /// The largest reply the server may send (`--max-message-mib`).
+    max_reply_bytes: usize,
     metrics: Arc<Metrics>,
 }
 
@@ -83,6 +89,7 @@ impl GameServer {
     pub(crate) fn new(
         limits: GameLimits,
         snapshot_limits: Limits,
+        max_reply_bytes: usize,
         metrics: Arc<Metrics>,
     ) -> GameServer {
         GameServer {
@@ -90,7 +97,7 @@ impl GameServer {
             slots: Arc::new(Semaphore::new(limits.max_games)),
             limits,
             snapshot_limits,
-            next_id: AtomicU64::new(1),
+            max_reply_bytes,
             metrics,
         }
     }
@@ -135,7 +142,36 @@ impl GameServer {
         &self,
         r: proto::CreateGameRequest,
     ) -> Result<proto::CreateGameResponse, Status> {
-        let setup = wire::setup(&r, &self.snapshot_limits).map_err(Status::from)?;
+        // Parsing, validating and the grid of the spaces are CPU work: off
+        // the async workers.
+        let limits = self.snapshot_limits;
+        let (setup, (observation_space, action_space)) = tokio::task::spawn_blocking(move || {
+            let setup = wire::setup(&r, &limits)?;
+            let spaces = wire::spaces(&setup);
+            Ok::<_, ServiceError>((setup, spaces))
+        })
+        .await
+        .map_err(|e| Status::internal(format!("setting the game up: {e}")))?
+        .map_err(Status::from)?;
+        // Every reply carries the controlled sensors' windows: refused now
+        // rather than played and then not sent.
+        let window_bytes = wire::window_bytes(&setup);
+        if window_bytes.saturating_add(REPLY_MARGIN) > self.max_reply_bytes {
+            return Err(Status::with_error_details(
+                Code::ResourceExhausted,
+                format!(
+                    "observation.window: the windows of {} controlled sensors take {window_bytes} \
+                     bytes a reply, over the server's {} (--max-message-mib) less {REPLY_MARGIN} \
+                     for the rest: a smaller window or fewer sensors",
+                    setup.controlled.len(),
+                    self.max_reply_bytes
+                ),
+                ErrorDetails::with_quota_failure_violation(
+                    "observation.window",
+                    format!("{} bytes a reply", self.max_reply_bytes),
+                ),
+            ));
+        }
         let slot = self.slots.clone().try_acquire_owned().map_err(|_| {
             let max = self.limits.max_games;
             Status::with_error_details(
@@ -147,9 +183,10 @@ impl GameServer {
                 ),
             )
         })?;
-        let (observation_space, action_space) = wire::spaces(&setup);
         let (session, first) = Session::start(setup).await.map_err(session_status)?;
-        let game_id = format!("g{}", self.next_id.fetch_add(1, Ordering::Relaxed));
+        // Unguessable: a client holding the shared token cannot reach
+        // another client's game by counting.
+        let game_id = format!("g{:032x}", rand::random::<u128>());
         let held = Arc::new(Held {
             session,
             last_call: Mutex::new(Instant::now()),
@@ -171,7 +208,11 @@ impl GameServer {
     async fn step(&self, r: proto::StepRequest) -> Result<proto::StepResponse, Status> {
         let call = self.game(&r.game_id)?;
         let actions = wire::actions(&r.actions).map_err(Status::from)?;
-        let played = call.0.session.step(actions).await.map_err(session_status)?;
+        let played = match call.0.session.step(actions).await {
+            Ok(played) => played,
+            Err(SessionError::Gone) => return Err(self.lost(&r.game_id, &call.0)),
+            Err(e) => return Err(session_status(e)),
+        };
         Ok(proto::StepResponse {
             observation: Some(wire::observation(played.observation, &played.rewards)),
             terminated: false,
@@ -180,6 +221,22 @@ impl GameServer {
             steps: played.steps,
             summary_json: played.summary.unwrap_or_default(),
         })
+    }
+
+    /// A game whose thread ended under a call: closed meanwhile (NOT_FOUND),
+    /// or, when it is still held, its thread failed: the game is dropped
+    /// and its slot freed (INTERNAL) rather than left holding both.
+    fn lost(&self, id: &str, held: &Arc<Held>) -> Status {
+        let mut map = self.games.lock().unwrap_or_else(|p| p.into_inner());
+        if !map.get(id).is_some_and(|h| Arc::ptr_eq(h, held)) {
+            return not_found(id);
+        }
+        map.remove(id);
+        held.slot.lock().unwrap_or_else(|p| p.into_inner()).take();
+        tracing::error!(game = %id, "the game's thread ended; game dropped");
+        Status::internal(format!(
+            "game {id:?}: its thread ended unexpectedly; the game is closed"
+        ))
     }
 
     async fn close(&self, r: proto::CloseGameRequest) -> Result<proto::CloseGameResponse, Status> {

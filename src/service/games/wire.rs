@@ -259,6 +259,13 @@ pub(super) fn event(r: &Record) -> proto::GameEvent {
 }
 
 /// The spaces a client builds its agent on.
+/// The bytes of the windows in one reply: W² cells × channels × 4 for
+/// each controlled sensor.
+pub(super) fn window_bytes(setup: &Setup) -> usize {
+    let w = setup.observation.window;
+    setup.controlled.len() * w * w * CHANNELS.len() * 4
+}
+
 pub(super) fn spaces(setup: &Setup) -> (proto::ObservationSpace, proto::ActionSpace) {
     let grid = CellGrid::new(&setup.scenario);
     let shape = &grid.shape;
