@@ -11,7 +11,7 @@ use crate::game::control::reward::RewardWeights;
 use crate::game::control::{Action, Direction};
 use crate::game::sensor::SensorMode;
 use crate::game::Record;
-use crate::grid::CellGrid;
+use crate::grid::GridShape;
 use crate::service::convert::{game_scenario_from_snapshot, SnapshotError};
 use crate::service::limits::Limits;
 use crate::service::proto;
@@ -267,8 +267,10 @@ pub(super) fn window_bytes(setup: &Setup) -> usize {
 }
 
 pub(super) fn spaces(setup: &Setup) -> (proto::ObservationSpace, proto::ActionSpace) {
-    let grid = CellGrid::new(&setup.scenario);
-    let shape = &grid.shape;
+    // The spaces need the grid's shape only, not its masks (which the
+    // game's own thread builds): the same shape `CellGrid::new` takes.
+    let (min, max) = setup.scenario.world.area.bounds();
+    let shape = &GridShape::over(min, max, setup.scenario.grid.cell);
     let origin = shape.origin;
     let far = origin + Vec2::new(shape.nx as f32, shape.ny as f32) * shape.cell;
     let game = &setup.scenario.game;
