@@ -17,6 +17,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ".marcopolo.v1.Field",
             "crate::service::field_message::Field",
         )
+        // Moved into the reply without a copy (a `Bytes` owning the vector).
+        .bytes(".marcopolo.v1.SensorObservation.window_little_endian")
         .compile_fds(fds)?;
     Ok(())
 }

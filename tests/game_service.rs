@@ -106,7 +106,10 @@ async fn the_same_seed_and_actions_replay_the_same_episode() {
     let mut episodes = Vec::new();
     for _ in 0..2 {
         let mut request = create(OPEN_FIELD, 9, vec![0, 1, 3], 2.0);
-        request.observation = Some(proto::ObservationOptions { window: Some(7) });
+        request.observation = Some(proto::ObservationOptions {
+            window: Some(7),
+            ..Default::default()
+        });
         let made = c.create_game(request).await.unwrap().into_inner();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let replies = play_out(&mut c, &made.game_id, |_| random_actions(&mut rng)).await;
@@ -131,7 +134,10 @@ async fn move_and_the_reward_follow_the_documented_rules() {
     let mut c = client(&server).await;
     let w = 5u32;
     let mut r = create(OPEN_FIELD, 1, vec![0, 1], 2.0);
-    r.observation = Some(proto::ObservationOptions { window: Some(w) });
+    r.observation = Some(proto::ObservationOptions {
+        window: Some(w),
+        ..Default::default()
+    });
     r.reward = Some(proto::RewardOptions {
         w_d: Some(0.25),
         ..Default::default()

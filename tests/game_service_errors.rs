@@ -142,7 +142,10 @@ async fn a_bad_create_names_the_field() {
         ),
     ];
     let mut r = create(OPEN_FIELD, 1, vec![0], 1.0);
-    r.observation = Some(proto::ObservationOptions { window: Some(0) });
+    r.observation = Some(proto::ObservationOptions {
+        window: Some(0),
+        ..Default::default()
+    });
     cases.push((r, "observation.window"));
     let mut r = create(OPEN_FIELD, 1, vec![0], 1.0);
     r.reward = Some(proto::RewardOptions {

@@ -21,7 +21,10 @@ async fn windows_over_the_message_limit_are_refused_at_create_holding_no_slot() 
     let server = start(config).await;
     let mut c = client(&server).await;
     let mut big = create(OPEN_FIELD, 1, vec![0, 1, 2, 3], 1.0);
-    big.observation = Some(proto::ObservationOptions { window: Some(255) });
+    big.observation = Some(proto::ObservationOptions {
+        window: Some(255),
+        ..Default::default()
+    });
     let status = c.create_game(big).await.unwrap_err();
     assert_eq!(status.code(), Code::ResourceExhausted, "{status:?}");
     assert!(
@@ -33,7 +36,10 @@ async fn windows_over_the_message_limit_are_refused_at_create_holding_no_slot() 
     assert_eq!(quota.violations[0].subject, "observation.window");
     // The one slot is still free, and a game of small windows plays.
     let mut small = create(OPEN_FIELD, 1, vec![0, 1, 2, 3], 1.0);
-    small.observation = Some(proto::ObservationOptions { window: Some(32) });
+    small.observation = Some(proto::ObservationOptions {
+        window: Some(32),
+        ..Default::default()
+    });
     let made = c.create_game(small).await.unwrap().into_inner();
     assert!(
         made.game_id.len() > 16,

@@ -67,6 +67,11 @@ impl FieldCache {
     pub fn latest(&self) -> Option<&FieldSet> {
         self.entry.as_ref().map(|e| &e.2)
     }
+
+    /// The problem the latest fields were computed for.
+    pub fn latest_problem(&self) -> Option<&FieldProblem> {
+        self.entry.as_ref().map(|e| &e.1)
+    }
 }
 
 /// Everything the game and placement compute, behind one interface.
@@ -80,6 +85,10 @@ pub trait Planner {
     /// The fields of the last [`fields`](Planner::fields) or
     /// [`deploy`](Planner::deploy) call, if any.
     fn latest_fields(&self) -> Option<&FieldSet>;
+
+    /// The problem of [`latest_fields`](Planner::latest_fields): which
+    /// tracks its P_R planes are of, and whether each is partial.
+    fn latest_problem(&self) -> Option<&FieldProblem>;
 
     /// The shortest route (cell centres) for `sensor` from the free cell
     /// nearest its position to the free cell nearest `goal`; `None` without one.
@@ -141,6 +150,10 @@ impl<B: FieldBackend> Planner for LocalPlanner<B> {
 
     fn latest_fields(&self) -> Option<&FieldSet> {
         self.cache.latest()
+    }
+
+    fn latest_problem(&self) -> Option<&FieldProblem> {
+        self.cache.latest_problem()
     }
 
     fn route(

@@ -15,14 +15,20 @@ pub const FAMILY: &str = "DejaVu Sans";
 /// A font database holding only the embedded font, which also answers the
 /// generic families (`sans-serif`, `serif`, …) the SVG writers use.
 pub(super) fn database() -> Arc<fontdb::Database> {
-    let mut db = fontdb::Database::new();
-    db.load_font_data(DEJAVU_SANS.to_vec());
-    db.set_sans_serif_family(FAMILY);
-    db.set_serif_family(FAMILY);
-    db.set_monospace_family(FAMILY);
-    db.set_cursive_family(FAMILY);
-    db.set_fantasy_family(FAMILY);
-    Arc::new(db)
+    // Parsed once: a game's pictures may be drawn every step.
+    static DATABASE: std::sync::OnceLock<Arc<fontdb::Database>> = std::sync::OnceLock::new();
+    DATABASE
+        .get_or_init(|| {
+            let mut db = fontdb::Database::new();
+            db.load_font_data(DEJAVU_SANS.to_vec());
+            db.set_sans_serif_family(FAMILY);
+            db.set_serif_family(FAMILY);
+            db.set_monospace_family(FAMILY);
+            db.set_cursive_family(FAMILY);
+            db.set_fantasy_family(FAMILY);
+            Arc::new(db)
+        })
+        .clone()
 }
 
 #[cfg(test)]

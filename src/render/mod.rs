@@ -92,6 +92,40 @@ pub fn render_file(
 /// Rasterises SVG text to PNG bytes, `width` pixels wide (0: the SVG's own
 /// width), its text set in the embedded font whatever family it names.
 pub fn png(svg: &str, width: u32) -> Result<Vec<u8>, RenderError> {
+    raster(svg, width)?
+        .encode_png()
+        .map_err(|e| RenderError::Raster(e.to_string()))
+}
+
+/// A picture as pixels: 8-bit RGB, row-major from the top row.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Rgb {
+    /// Pixels per row.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+    /// `height × width × 3` bytes.
+    pub pixels: Vec<u8>,
+}
+
+/// Rasterises SVG text to RGB pixels, as [`png`] does.
+pub fn rgb(svg: &str, width: u32) -> Result<Rgb, RenderError> {
+    let pixmap = raster(svg, width)?;
+    // The background is opaque white, so every pixel is opaque and its
+    // premultiplied colour is its colour.
+    let pixels = pixmap
+        .pixels()
+        .iter()
+        .flat_map(|p| [p.red(), p.green(), p.blue()])
+        .collect();
+    Ok(Rgb {
+        width: pixmap.width(),
+        height: pixmap.height(),
+        pixels,
+    })
+}
+
+fn raster(svg: &str, width: u32) -> Result<resvg::tiny_skia::Pixmap, RenderError> {
     let options = resvg::usvg::Options {
         font_family: font::FAMILY.to_string(),
         fontdb: font::database(),
@@ -105,7 +139,12 @@ pub fn png(svg: &str, width: u32) -> Result<Vec<u8>, RenderError> {
     } else {
         width as f32 / size.width()
     };
-    let width = (size.width() * scale).ceil() as u32;
+    // Exactly the width asked for: a scale's rounding must not add a column.
+    let width = if width == 0 {
+        size.width().ceil() as u32
+    } else {
+        width
+    };
     let height = (size.height() * scale).ceil() as u32;
     let mut pixmap = resvg::tiny_skia::Pixmap::new(width, height.max(1))
         .ok_or_else(|| RenderError::Raster("empty picture".into()))?;
@@ -115,9 +154,7 @@ pub fn png(svg: &str, width: u32) -> Result<Vec<u8>, RenderError> {
         resvg::tiny_skia::Transform::from_scale(scale, scale),
         &mut pixmap.as_mut(),
     );
-    pixmap
-        .encode_png()
-        .map_err(|e| RenderError::Raster(e.to_string()))
+    Ok(pixmap)
 }
 
 /// A value as the legends print it: three significant digits, no exponent

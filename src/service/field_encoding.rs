@@ -28,17 +28,22 @@ pub(super) enum Encoding {
 impl Encoding {
     /// The request's `encoding`, unset meaning packed floats.
     pub(super) fn of(request: &proto::ComputeFieldsRequest) -> Result<Encoding, ServiceError> {
-        match proto::FieldEncoding::try_from(request.encoding) {
+        Encoding::named(request.encoding, "encoding")
+    }
+
+    /// An encoding's wire value, unset meaning packed floats; a refusal
+    /// names `field`.
+    pub(super) fn named(value: i32, field: &'static str) -> Result<Encoding, ServiceError> {
+        match proto::FieldEncoding::try_from(value) {
             Ok(proto::FieldEncoding::Unspecified | proto::FieldEncoding::Floats) => {
                 Ok(Encoding::Floats)
             }
             Ok(proto::FieldEncoding::LittleEndian) => Ok(Encoding::LittleEndian),
             Err(_) => Err(ServiceError::Argument {
-                field: "encoding",
+                field,
                 message: format!(
-                    "unknown field encoding {}; expected FIELD_ENCODING_FLOATS or \
-                     FIELD_ENCODING_LITTLE_ENDIAN",
-                    request.encoding
+                    "unknown field encoding {value}; expected FIELD_ENCODING_FLOATS or \
+                     FIELD_ENCODING_LITTLE_ENDIAN"
                 ),
             }),
         }
@@ -62,7 +67,7 @@ impl Encoding {
 }
 
 /// The values as little-endian bytes, in a `Bytes` that owns the vector.
-fn little_endian(mut values: Vec<f32>) -> Bytes {
+pub(super) fn little_endian(mut values: Vec<f32>) -> Bytes {
     if cfg!(target_endian = "big") {
         for v in &mut values {
             *v = f32::from_bits(v.to_bits().swap_bytes());

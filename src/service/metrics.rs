@@ -28,7 +28,7 @@ use tonic::Code;
 
 /// The RPCs, so each method's histogram and byte counters exist (at 0) from
 /// the start: a rate over a series that appears late misses its first step.
-const METHODS: [&str; 7] = [
+const METHODS: [&str; 8] = [
     "ComputeFields",
     "PlanPath",
     "Deploy",
@@ -36,6 +36,7 @@ const METHODS: [&str; 7] = [
     "CreateGame",
     "Step",
     "CloseGame",
+    "RenderGame",
 ];
 
 /// Upper bounds of the latency buckets, seconds: a refusal takes

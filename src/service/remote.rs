@@ -189,6 +189,10 @@ impl Planner for RemotePlanner {
         self.cache.latest()
     }
 
+    fn latest_problem(&self) -> Option<&crate::fields::FieldProblem> {
+        self.cache.latest_problem()
+    }
+
     fn route(
         &mut self,
         s: &Situation<'_>,

@@ -51,7 +51,8 @@ pub struct SensorObservation {
     pub speed: f32,
     /// W × W × [`CHANNELS`] values, `[channel][row][col]`: `free` 1 where a
     /// sensor of its kind may be; `gain` its gain G_j (0 where not free);
-    /// `p_r` the best P_R for it over the tracks of the last map refresh;
+    /// `p_r` the best P_R for it over the tracks partially observed at the
+    /// last map refresh (the C-targets);
     /// `others` 1 where the cell centre is inside another sensor's disc;
     /// `detections` how many of the team's delivered detections lie in the
     /// cell.
@@ -75,6 +76,8 @@ pub struct TeamObservation {
 pub(crate) struct Scene<'a> {
     pub(crate) grid: &'a CellGrid,
     pub(crate) fields: Option<&'a FieldSet>,
+    /// Per track of `fields`, whether it is partially observed.
+    pub(crate) partial: &'a [bool],
     /// Every sensor's disc (centre, radius), by id.
     pub(crate) discs: &'a [(Vec2, f32)],
     /// Delivered detections per cell.
@@ -85,6 +88,7 @@ impl<'a> Scene<'a> {
     pub(crate) fn new(
         grid: &'a CellGrid,
         fields: Option<&'a FieldSet>,
+        partial: &'a [bool],
         discs: &'a [(Vec2, f32)],
         detections: impl Iterator<Item = Vec2>,
     ) -> Scene<'a> {
@@ -100,6 +104,7 @@ impl<'a> Scene<'a> {
         Scene {
             grid,
             fields,
+            partial,
             discs,
             detections: counts,
         }
@@ -127,6 +132,7 @@ impl<'a> Scene<'a> {
                     let gain = f.gain_of(j)[cell];
                     out[plane + at] = if gain.is_finite() { gain } else { 0.0 };
                     let best = (0..f.n_tracks)
+                        .filter(|&t| self.partial.get(t) == Some(&true))
                         .map(|t| f.p_r_of(t, j)[cell])
                         .filter(|v| v.is_finite())
                         .fold(0.0f32, f32::max);
@@ -143,5 +149,56 @@ impl<'a> Scene<'a> {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::Scenario;
+
+    /// A field set over `grid` for one sensor and two tracks whose P_R are
+    /// 0.25 and 0.75 everywhere.
+    fn two_tracks(grid: &CellGrid) -> FieldSet {
+        let n = grid.shape.len();
+        FieldSet {
+            nx: grid.shape.nx,
+            ny: grid.shape.ny,
+            n_sensors: 1,
+            n_tracks: 2,
+            p_track_k: 0.0,
+            area_coverage: 0.0,
+            gain: vec![1.0; n],
+            p_r: [vec![0.25; n], vec![0.75; n]].concat(),
+            ctarget: vec![0; 2 * n],
+            observation: vec![0; n],
+        }
+    }
+
+    #[test]
+    fn the_p_r_channel_reads_the_partially_observed_tracks_only() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/open_field.toml");
+        let scenario = Scenario::load(std::path::Path::new(path)).unwrap();
+        let grid = CellGrid::new(&scenario);
+        let fields = two_tracks(&grid);
+        let kind = scenario.world.sensors[0].kind;
+        let centre = grid
+            .shape
+            .centre_of(grid.shape.len() / 2 + grid.shape.nx / 2);
+        let discs = [(centre, 1.0)];
+        let w = 3;
+        let p_r = |partial: &[bool]| {
+            let scene = Scene::new(&grid, Some(&fields), partial, &discs, std::iter::empty());
+            let window = scene.window(0, kind, w);
+            window[2 * w * w..3 * w * w].to_vec()
+        };
+        // The centre cell, free in the open field.
+        let at = w * w / 2;
+        assert_eq!(p_r(&[true, true])[at], 0.75);
+        assert_eq!(p_r(&[true, false])[at], 0.25);
+        assert_eq!(p_r(&[false, true])[at], 0.75);
+        // A fully observed track is no C-target: no P_R to show.
+        assert_eq!(p_r(&[false, false])[at], 0.0);
+        assert_eq!(p_r(&[])[at], 0.0);
     }
 }

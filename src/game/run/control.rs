@@ -23,6 +23,10 @@ pub(super) struct Controlled {
     full_control: bool,
     /// This interval's detections, deployments, captures and escapes.
     events: Vec<Record>,
+    /// Per sensor, the task whose route a MOVE or GOTO (under
+    /// `full_control`) replaced, and where that route was going: the route
+    /// is planned again from wherever the sensor is when AUTO returns.
+    resume: Vec<Option<(Task, Vec2)>>,
 }
 
 impl Controlled {
@@ -81,6 +85,7 @@ impl Game<'_> {
             pending_goto: vec![false; n],
             full_control,
             events: Vec::new(),
+            resume: vec![None; n],
         });
         Ok(())
     }
@@ -200,7 +205,20 @@ impl Game<'_> {
             .known
             .values()
             .flat_map(|t| t.detections.iter().map(|d| d.position));
-        let scene = Scene::new(&self.grid, self.planner.latest_fields(), &discs, detections);
+        // Per track of the latest fields, whether it was partial then: the
+        // `p_r` channel reads those only.
+        let partial: Vec<bool> = self
+            .planner
+            .latest_problem()
+            .map(|p| p.tracks.iter().map(|t| t.partial).collect())
+            .unwrap_or_default();
+        let scene = Scene::new(
+            &self.grid,
+            self.planner.latest_fields(),
+            &partial,
+            &discs,
+            detections,
+        );
         let (p_track_k, area_coverage) =
             self.coverage_samples.last().copied().unwrap_or((0.0, 0.0));
         let sensors = sensors
@@ -233,13 +251,24 @@ impl Game<'_> {
         let Some(control) = &mut self.control else {
             return Ok(None);
         };
+        let task = self.team.agents[j].task;
         let action = match control.actions[j] {
-            None | Some(Action::Auto) => return Ok(None),
-            Some(_) if self.team.agents[j].task != Task::Idle && !control.full_control => {
-                return Ok(None)
+            None | Some(Action::Auto) => {
+                // Back on AUTO with the task a MOVE or GOTO interrupted:
+                // its route again, from here.
+                if let Some((_, goal)) = control.resume[j].take().filter(|&(t, _)| t == task) {
+                    let route = self.ask(|planner, s| planner.route(s, j, goal))?;
+                    self.team.agents[j].route = route.unwrap_or_default().into_iter().collect();
+                }
+                return Ok(None);
             }
+            Some(_) if task != Task::Idle && !control.full_control => return Ok(None),
             Some(action) => action,
         };
+        let interrupts = matches!(action, Action::Move(_) | Action::Goto(_)) && task != Task::Idle;
+        if interrupts && control.resume[j].is_none_or(|(t, _)| t != task) {
+            control.resume[j] = self.team.agents[j].route.back().map(|&end| (task, end));
+        }
         let pending = std::mem::take(&mut control.pending_goto[j]);
         match action {
             Action::Auto => unreachable!("decided above"),
@@ -258,5 +287,58 @@ impl Game<'_> {
         // The game's own motion rule: full speed along the route, held
         // where the next point is not free for the sensor's kind.
         Ok(Some(self.team.velocity(j, dt, &self.scenario.world)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fields::cpu::CpuBackend;
+    use crate::game::control::Direction;
+    use crate::world::Scenario;
+
+    #[test]
+    fn auto_after_a_move_under_full_control_plans_the_tasks_route_again() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/figure2.toml");
+        let scenario = Scenario::load(std::path::Path::new(path)).unwrap();
+        let mut backend = CpuBackend::new();
+        let mut game = Game::new(&scenario, &mut backend, 1, None).unwrap();
+        let all: Vec<usize> = (0..scenario.world.sensors.len()).collect();
+        game.take_control(&all, true).unwrap();
+        let auto: Vec<(usize, Action)> = all.iter().map(|&j| (j, Action::Auto)).collect();
+        // Until a sensor is sent to pursue (a pursuit's path leads to its
+        // first waypoint, which is not among its goals: a lost route skips it).
+        let j = loop {
+            assert!(!game.is_over(), "no pursuit in the episode");
+            game.set_actions(&auto).unwrap();
+            game.advance(1).unwrap();
+            let sent = (0..all.len()).find(|&j| {
+                matches!(game.team.agents[j].task, Task::Pursue { .. })
+                    && game.team.agents[j].route.len() > 1
+            });
+            if let Some(j) = sent {
+                break j;
+            }
+        };
+        let task = game.team.agents[j].task;
+        let end = *game.team.agents[j].route.back().unwrap();
+        let mut moving = auto.clone();
+        moving[j].1 = Action::Move(Direction::ALL[0]);
+        game.set_actions(&moving).unwrap();
+        game.advance(3).unwrap();
+        assert_ne!(
+            game.team.agents[j].route.back(),
+            Some(&end),
+            "MOVE replaced the route"
+        );
+        assert_eq!(game.team.agents[j].task, task, "the task outlived the MOVE");
+        game.set_actions(&auto).unwrap();
+        game.advance(1).unwrap();
+        let route = &game.team.agents[j].route;
+        assert_eq!(
+            route.back(),
+            Some(&end),
+            "AUTO goes on to where the task's route went"
+        );
     }
 }

@@ -254,6 +254,12 @@ impl<'a> Game<'a> {
         if let Some(out) = self.trace.as_deref_mut() {
             out.flush()?;
         }
+        let final_state = self.state();
+        Ok((summary, final_state))
+    }
+
+    /// The state now, as pictures draw it (the final state once finished).
+    pub fn state(&self) -> FinalState {
         let k = self.scenario.coverage.k;
         let cones = self
             .team
@@ -268,7 +274,7 @@ impl<'a> Game<'a> {
             .values()
             .flat_map(|t| t.detections.iter().map(|d| d.position))
             .collect();
-        let final_state = FinalState {
+        FinalState {
             seed: self.summary.seed,
             time: self.t,
             detections,
@@ -280,8 +286,7 @@ impl<'a> Game<'a> {
                 .collect(),
             cones,
             fields: self.planner.latest_fields().cloned(),
-        };
-        Ok((summary, final_state))
+        }
     }
 
     /// The summary's totals, from the run's books.

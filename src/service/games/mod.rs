@@ -51,6 +51,8 @@ impl Default for GameLimits {
 /// One held game.
 struct Held {
     session: Session,
+    /// How its replies carry the windows.
+    encoding: wire::Encoding,
     last_call: Mutex<Instant>,
     /// Calls in progress: a game is never reaped in the middle of one.
     calls: AtomicU64,
@@ -183,12 +185,14 @@ impl GameServer {
                 ),
             )
         })?;
+        let encoding = setup.encoding;
         let (session, first) = Session::start(setup).await.map_err(session_status)?;
         // Unguessable: a client holding the shared token cannot reach
         // another client's game by counting.
         let game_id = format!("g{:032x}", rand::random::<u128>());
         let held = Arc::new(Held {
             session,
+            encoding,
             last_call: Mutex::new(Instant::now()),
             calls: AtomicU64::new(0),
             slot: Mutex::new(Some(slot)),
@@ -201,7 +205,7 @@ impl GameServer {
             game_id,
             observation_space: Some(observation_space),
             action_space: Some(action_space),
-            observation: Some(wire::observation(first, &[])),
+            observation: Some(wire::observation(first, &[], encoding)),
         })
     }
 
@@ -214,7 +218,11 @@ impl GameServer {
             Err(e) => return Err(session_status(e)),
         };
         Ok(proto::StepResponse {
-            observation: Some(wire::observation(played.observation, &played.rewards)),
+            observation: Some(wire::observation(
+                played.observation,
+                &played.rewards,
+                call.0.encoding,
+            )),
             terminated: false,
             truncated: played.summary.is_some(),
             events: played.events.iter().map(wire::event).collect(),
@@ -254,6 +262,43 @@ impl GameServer {
     }
 }
 
+impl GameServer {
+    async fn render(
+        &self,
+        r: proto::RenderGameRequest,
+    ) -> Result<proto::RenderGameResponse, Status> {
+        let width = match r.width {
+            None => 0,
+            Some(w) if (MIN_PICTURE_WIDTH..=MAX_PICTURE_WIDTH).contains(&w) => w,
+            Some(w) => {
+                return Err(ServiceError::Argument {
+                    field: "width",
+                    message: format!(
+                        "{w} pixels is not in {MIN_PICTURE_WIDTH} to {MAX_PICTURE_WIDTH}"
+                    ),
+                }
+                .into())
+            }
+        };
+        let call = self.game(&r.game_id)?;
+        let picture = match call.0.session.render(width).await {
+            Ok(p) => p,
+            Err(SessionError::Gone) => return Err(self.lost(&r.game_id, &call.0)),
+            Err(e) => return Err(session_status(e)),
+        };
+        Ok(proto::RenderGameResponse {
+            width: picture.width,
+            height: picture.height,
+            rgb: picture.pixels,
+        })
+    }
+}
+
+/// The narrowest and widest pictures RenderGame draws, pixels: 4096 wide
+/// is 4096 × 3072 × 3 = 36 MiB at Figure 2's aspect.
+const MIN_PICTURE_WIDTH: u32 = 16;
+const MAX_PICTURE_WIDTH: u32 = 4096;
+
 fn not_found(id: &str) -> Status {
     Status::with_error_details(
         Code::NotFound,
@@ -272,9 +317,11 @@ fn session_status(e: SessionError) -> Status {
             message,
             ErrorDetails::with_bad_request_violation(c.field(), c.to_string()),
         ),
-        SessionError::Over => Status::failed_precondition(message),
+        SessionError::Over | SessionError::Broken => Status::failed_precondition(message),
         SessionError::Gone => Status::not_found(format!("game_id: {message} (closed meanwhile)")),
-        SessionError::Game(_) | SessionError::Spawn(_) => Status::internal(message),
+        SessionError::Game(_) | SessionError::Spawn(_) | SessionError::Render(_) => {
+            Status::internal(message)
+        }
     }
 }
 
@@ -309,5 +356,16 @@ impl GameService for GameServer {
             .metrics
             .call("CloseGame", prost::Message::encoded_len(&r));
         call.finish(self.close(r).await)
+    }
+
+    async fn render_game(
+        &self,
+        request: Request<proto::RenderGameRequest>,
+    ) -> Result<Response<proto::RenderGameResponse>, Status> {
+        let r = request.into_inner();
+        let call = self
+            .metrics
+            .call("RenderGame", prost::Message::encoded_len(&r));
+        call.finish(self.render(r).await)
     }
 }

@@ -8,7 +8,9 @@ use crate::fields::cpu::CpuBackend;
 use crate::game::control::observation::{ObservationOptions, TeamObservation};
 use crate::game::control::reward::RewardWeights;
 use crate::game::control::{Action, ControlError};
-use crate::game::{Game, GameError, Record, Summary};
+use crate::game::{FinalState, Game, GameError, Record, Summary};
+use crate::render::{RenderError, Rgb};
+use crate::service::field_encoding::Encoding;
 use crate::world::Scenario;
 use std::sync::mpsc;
 use tokio::sync::oneshot;
@@ -20,6 +22,8 @@ pub(super) struct Setup {
     pub(super) controlled: Vec<usize>,
     pub(super) steps: u64,
     pub(super) observation: ObservationOptions,
+    /// How the windows travel.
+    pub(super) encoding: Encoding,
     pub(super) reward: RewardWeights,
     pub(super) full_control: bool,
 }
@@ -37,6 +41,10 @@ pub(super) enum SessionError {
     Gone,
     #[error("cannot start the game's thread: {0}")]
     Spawn(std::io::Error),
+    #[error("the game failed in an earlier Step; it has nothing to draw: close it")]
+    Broken,
+    #[error("drawing the game: {0}")]
+    Render(#[from] RenderError),
 }
 
 /// One interval played.
@@ -56,6 +64,8 @@ enum Command {
         oneshot::Sender<Result<Played, SessionError>>,
     ),
     Close(oneshot::Sender<Result<String, SessionError>>),
+    /// A picture `width` pixels wide (0: its own width).
+    Render(u32, oneshot::Sender<Result<Rgb, SessionError>>),
 }
 
 /// The handle of a running game.
@@ -82,6 +92,15 @@ impl Session {
         let (reply, answer) = oneshot::channel();
         self.commands
             .send(Command::Step(actions, reply))
+            .map_err(|_| SessionError::Gone)?;
+        answer.await.map_err(|_| SessionError::Gone)?
+    }
+
+    /// The game's picture now (its final state once over).
+    pub(super) async fn render(&self, width: u32) -> Result<Rgb, SessionError> {
+        let (reply, answer) = oneshot::channel();
+        self.commands
+            .send(Command::Render(width, reply))
             .map_err(|_| SessionError::Gone)?;
         answer.await.map_err(|_| SessionError::Gone)?
     }
@@ -131,6 +150,8 @@ fn play(
         }
     };
     let mut summary: Option<String> = None;
+    // What the pictures of a game that reached its duration draw.
+    let mut last_state: Option<FinalState> = None;
     while let Ok(command) = inbox.recv() {
         match command {
             Command::Step(actions, reply) => {
@@ -141,10 +162,11 @@ fn play(
                 let answer = match answer {
                     Ok(mut p) if game.as_ref().is_some_and(|g| g.is_over()) => {
                         match game.take().expect("playing").finish() {
-                            Ok((s, _)) => {
+                            Ok((s, state)) => {
                                 let text = summary_json(&s);
                                 p.summary = Some(text.clone());
                                 summary = Some(text);
+                                last_state = Some(state);
                                 Ok(p)
                             }
                             Err(e) => Err(e.into()),
@@ -169,6 +191,17 @@ fn play(
                 };
                 let _ = reply.send(text);
                 return;
+            }
+            Command::Render(width, reply) => {
+                let state = game.as_ref().map(Game::state);
+                let answer = match state.as_ref().or(last_state.as_ref()) {
+                    Some(state) => {
+                        let svg = crate::render::svg(&setup.scenario, state, None, "game");
+                        crate::render::rgb(&svg, width).map_err(SessionError::from)
+                    }
+                    None => Err(SessionError::Broken),
+                };
+                let _ = reply.send(answer);
             }
         }
     }

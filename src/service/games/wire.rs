@@ -13,6 +13,8 @@ use crate::game::sensor::SensorMode;
 use crate::game::Record;
 use crate::grid::GridShape;
 use crate::service::convert::{game_scenario_from_snapshot, SnapshotError};
+use crate::service::field_encoding::little_endian;
+pub(super) use crate::service::field_encoding::Encoding;
 use crate::service::limits::Limits;
 use crate::service::proto;
 use crate::service::status::ServiceError;
@@ -88,6 +90,10 @@ pub(super) fn setup(r: &proto::CreateGameRequest, limits: &Limits) -> Result<Set
             format!("{window} is not in 1 to {MAX_WINDOW}"),
         ));
     }
+    let encoding = Encoding::named(
+        r.observation.as_ref().map_or(0, |o| o.encoding),
+        "observation.encoding",
+    )?;
     let mut reward = RewardWeights::with_w_d(scenario.plan.reward.w_d as f64);
     if let Some(o) = &r.reward {
         let weights = [
@@ -111,6 +117,7 @@ pub(super) fn setup(r: &proto::CreateGameRequest, limits: &Limits) -> Result<Set
         controlled,
         steps: ratio.round() as u64,
         observation: ObservationOptions { window },
+        encoding,
         reward,
         full_control: r.full_control,
     })
@@ -205,24 +212,36 @@ fn mode(m: SensorMode) -> proto::SensorMode {
     }
 }
 
-/// An observation, with each controlled sensor's reward.
-pub(super) fn observation(o: TeamObservation, rewards: &[f64]) -> proto::GameObservation {
+/// An observation, with each controlled sensor's reward, its windows in
+/// `encoding`.
+pub(super) fn observation(
+    o: TeamObservation,
+    rewards: &[f64],
+    encoding: Encoding,
+) -> proto::GameObservation {
     let sensors = o
         .sensors
         .into_iter()
         .enumerate()
-        .map(|(i, s)| proto::SensorObservation {
-            sensor: s.sensor as u32,
-            kind: s.kind.spec().proto,
-            mode: mode(s.mode).into(),
-            position: Some(proto::Point {
-                x: s.position.x,
-                y: s.position.y,
-            }),
-            radius: s.radius,
-            speed: s.speed,
-            window: s.window,
-            reward: rewards.get(i).copied().unwrap_or(0.0),
+        .map(|(i, s)| {
+            let (window, window_little_endian) = match encoding {
+                Encoding::Floats => (s.window, Default::default()),
+                Encoding::LittleEndian => (Vec::new(), little_endian(s.window)),
+            };
+            proto::SensorObservation {
+                sensor: s.sensor as u32,
+                kind: s.kind.spec().proto,
+                mode: mode(s.mode).into(),
+                position: Some(proto::Point {
+                    x: s.position.x,
+                    y: s.position.y,
+                }),
+                radius: s.radius,
+                speed: s.speed,
+                window,
+                reward: rewards.get(i).copied().unwrap_or(0.0),
+                window_little_endian,
+            }
         })
         .collect();
     proto::GameObservation {
