@@ -268,6 +268,39 @@ fn bench_prints_a_row_per_case() {
         .all(|r| r["meval_per_s"].as_f64().unwrap() > 0.0));
 }
 
+#[test]
+fn bench_game_prints_both_modes() {
+    let figure2 = scenario_path("figure2.toml");
+    let out = marcopolo_ok(&["bench", "game", &figure2, "--seconds", "0.3", "--json"]);
+    let rows: Vec<serde_json::Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let modes: Vec<&str> = rows.iter().map(|r| r["mode"].as_str().unwrap()).collect();
+    assert_eq!(modes, ["in-process", "grpc"]);
+    for r in &rows {
+        assert!(r["steps_per_s"].as_f64().unwrap() > 0.0, "{r}");
+        assert!(r["game_s_per_wall_s"].as_f64().unwrap() > 0.0, "{r}");
+        assert_eq!(r["controlled"], 10, "{r}");
+    }
+}
+
+#[test]
+fn bench_game_names_a_bad_flag() {
+    let figure2 = scenario_path("figure2.toml");
+    for (flag, value) in [
+        ("--window", "0"),
+        ("--interval", "0.7"),
+        ("--controlled", "11"),
+    ] {
+        let out = marcopolo(&["bench", "game", &figure2, flag, value]);
+        assert_eq!(out.status.code(), Some(2), "{flag} {value}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(flag), "{flag} {value}: {stderr}");
+    }
+}
+
 /// Runs with wgpu restricted to a backend this build lacks: no adapter at all.
 fn marcopolo_without_adapters(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_marcopolo"))

@@ -15,10 +15,11 @@
 //!
 //! The other benchmarks live beside it: `bench load` (the gRPC service under
 //! load) in `load.rs`, `bench deploy` (an investigation decision) in
-//! `deploy.rs`.
+//! `deploy.rs`, `bench game` (GameService steps per second) in `game.rs`.
 
 mod adapters;
 mod deploy;
+mod game;
 mod load;
 mod parity;
 
@@ -31,8 +32,8 @@ use marcopolo::world::synthetic::square_world;
 use std::process::ExitCode;
 use std::time::Instant;
 
-/// The `bench` subcommands: field timings (here), service load (`load.rs`)
-/// and the deployment decision (`deploy.rs`).
+/// The `bench` subcommands: field timings (here), service load (`load.rs`),
+/// the deployment decision (`deploy.rs`) and GameService steps (`game.rs`).
 #[derive(Debug, clap::Subcommand)]
 pub enum BenchCommand {
     /// Time full field sets at several grid sizes and sensor counts.
@@ -41,6 +42,8 @@ pub enum BenchCommand {
     Load(load::LoadArgs),
     /// Time an investigation decision against the field set it reads.
     Deploy(deploy::DeployArgs),
+    /// Env steps per second of one game, in-process and over the GameService.
+    Game(game::GameArgs),
     /// Compare every field of a scenario, CPU against GPU backend.
     Parity(parity::ParityArgs),
     /// What wgpu sees: every adapter, and the limits the GPU backend uses.
@@ -109,6 +112,7 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<ExitCode> {
         BenchCommand::Fields(args) => fields(args),
         BenchCommand::Load(args) => load::run(args),
         BenchCommand::Deploy(args) => deploy::run(args),
+        BenchCommand::Game(args) => game::run(args),
         BenchCommand::Parity(args) => parity::run(args),
         BenchCommand::Adapters(args) => adapters::run(args),
     }
