@@ -10,8 +10,9 @@
 //! a Step (`service/games/session.rs`: set the actions, advance one
 //! decision interval, the rewards, the observation, and `finish` on the
 //! last one); `grpc` adds the messages, HTTP/2 on loopback, the server's
-//! game thread hand-off and decoding the reply, with one client sending
-//! its Steps one after the other.
+//! game thread hand-off and decoding the reply (the windows as
+//! `--encoding`: little-endian bytes by default, as the Python environments
+//! ask), with one client sending its Steps one after the other.
 //!
 //! What it measures: the wall time of each Step alone. Creating a game
 //! (CreateGame, or `Game::new` + `take_control` + the first observation)
@@ -20,6 +21,7 @@
 //! concurrent clients or games, GOTO actions (A* routes), a remote server,
 //! TLS or tokens, and the cost of the RNG drawing the actions.
 
+use super::load::WireEncoding;
 use anyhow::Context;
 use marcopolo::fields::cpu::CpuBackend;
 use marcopolo::game::control::observation::{ObservationOptions, MAX_WINDOW};
@@ -58,6 +60,10 @@ pub struct GameArgs {
     /// Wall seconds per mode; a game that ends is replaced by a new one.
     #[arg(long, default_value_t = 5.0)]
     pub seconds: f64,
+    /// How the grpc mode's replies carry the windows (the Python
+    /// environments ask for little-endian bytes).
+    #[arg(long, value_enum, default_value_t = WireEncoding::LittleEndian)]
+    pub encoding: WireEncoding,
     /// Print one JSON object per mode instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -246,6 +252,7 @@ async fn play_grpc(url: &str, plan: &Plan, args: &GameArgs) -> anyhow::Result<Me
         decision_interval: Some(args.interval),
         observation: Some(proto::ObservationOptions {
             window: Some(args.window),
+            encoding: args.encoding.proto().into(),
         }),
         ..Default::default()
     };
@@ -319,6 +326,7 @@ fn print_row(mode: &str, plan: &Plan, args: &GameArgs, m: &Measured, reference: 
                 "sensors": plan.scenario.world.sensors.len(),
                 "controlled": plan.controlled.len(), "window": args.window,
                 "interval_s": args.interval, "seed": args.seed,
+                "encoding": args.encoding.name(),
                 "steps": m.steps.len(), "stepping_s": stepping,
                 "steps_per_s": rate, "mean_ms": mean(&m.steps) * 1e3,
                 "p50_ms": pct(0.5) * 1e3, "p99_ms": pct(0.99) * 1e3,

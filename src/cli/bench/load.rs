@@ -64,14 +64,14 @@ pub enum WireEncoding {
 }
 
 impl WireEncoding {
-    fn proto(self) -> FieldEncoding {
+    pub(super) fn proto(self) -> FieldEncoding {
         match self {
             WireEncoding::Floats => FieldEncoding::Floats,
             WireEncoding::LittleEndian => FieldEncoding::LittleEndian,
         }
     }
 
-    fn name(self) -> &'static str {
+    pub(super) fn name(self) -> &'static str {
         match self {
             WireEncoding::Floats => "floats",
             WireEncoding::LittleEndian => "little-endian",

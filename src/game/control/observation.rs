@@ -119,6 +119,17 @@ impl<'a> Scene<'a> {
         let ix0 = ((centre.x - shape.origin.x) / shape.cell).floor() as i64 - (w / 2) as i64;
         let iy0 = ((centre.y - shape.origin.y) / shape.cell).floor() as i64 - (w / 2) as i64;
         let free = self.grid.free_mask(kind);
+        // The P_R planes of j's partially observed tracks, found once.
+        let planes: Vec<&[f32]> = self.fields.map_or(Vec::new(), |f| {
+            (0..f.n_tracks)
+                .filter(|&t| self.partial.get(t) == Some(&true))
+                .map(|t| f.p_r_of(t, j))
+                .collect()
+        });
+        let others: Vec<(Vec2, f32)> = (self.discs.iter().enumerate())
+            .filter(|&(i, _)| i != j)
+            .map(|(_, &d)| d)
+            .collect();
         for row in 0..w {
             for col in 0..w {
                 let (ix, iy) = (ix0 + col as i64, iy0 + row as i64);
@@ -131,20 +142,15 @@ impl<'a> Scene<'a> {
                 if let Some(f) = self.fields {
                     let gain = f.gain_of(j)[cell];
                     out[plane + at] = if gain.is_finite() { gain } else { 0.0 };
-                    let best = (0..f.n_tracks)
-                        .filter(|&t| self.partial.get(t) == Some(&true))
-                        .map(|t| f.p_r_of(t, j)[cell])
+                    let best = (planes.iter())
+                        .map(|p_r| p_r[cell])
                         .filter(|v| v.is_finite())
                         .fold(0.0f32, f32::max);
                     out[2 * plane + at] = best;
                 }
                 let p = shape.centre_of(cell);
-                let others = self
-                    .discs
-                    .iter()
-                    .enumerate()
-                    .any(|(i, &(c, r))| i != j && c.distance(p) <= r);
-                out[3 * plane + at] = others as u8 as f32;
+                let covered = others.iter().any(|&(c, r)| c.distance(p) <= r);
+                out[3 * plane + at] = covered as u8 as f32;
                 out[4 * plane + at] = self.detections[cell];
             }
         }

@@ -26,7 +26,8 @@ pub(super) struct Controlled {
     /// Per sensor, the task whose route a MOVE or GOTO (under
     /// `full_control`) replaced, and where that route was going: the route
     /// is planned again from wherever the sensor is when AUTO returns.
-    resume: Vec<Option<(Task, Vec2)>>,
+    /// (`None` inside: it had no route left.)
+    resume: Vec<Option<(Task, Option<Vec2>)>>,
 }
 
 impl Controlled {
@@ -256,7 +257,8 @@ impl Game<'_> {
             None | Some(Action::Auto) => {
                 // Back on AUTO with the task a MOVE or GOTO interrupted:
                 // its route again, from here.
-                if let Some((_, goal)) = control.resume[j].take().filter(|&(t, _)| t == task) {
+                if let Some((_, Some(goal))) = control.resume[j].take().filter(|&(t, _)| t == task)
+                {
                     let route = self.ask(|planner, s| planner.route(s, j, goal))?;
                     self.team.agents[j].route = route.unwrap_or_default().into_iter().collect();
                 }
@@ -267,7 +269,8 @@ impl Game<'_> {
         };
         let interrupts = matches!(action, Action::Move(_) | Action::Goto(_)) && task != Task::Idle;
         if interrupts && control.resume[j].is_none_or(|(t, _)| t != task) {
-            control.resume[j] = self.team.agents[j].route.back().map(|&end| (task, end));
+            // Only the first interruption's: later ones see the MOVE's own route.
+            control.resume[j] = Some((task, self.team.agents[j].route.back().copied()));
         }
         let pending = std::mem::take(&mut control.pending_goto[j]);
         match action {

@@ -6,22 +6,28 @@ read the fields as NumPy arrays (`fields.gain[j, iy, ix]`, cell centres
 `fields.x[ix]`, `fields.y[iy]`) and paths as (n, 2) arrays. The proto,
 proto/marcopolo/v1/marcopolo.proto, is the reference for units and
 defaults; its generated modules are `marcopolo.v1.marcopolo_pb2{,_grpc}`.
+`Client.create_game` holds a game on the server (`Game.step`, `render`);
+`marcopolo.env` makes PettingZoo and Gymnasium environments of it.
 """
 
 from .binary import find_binary
 from .client import Client
 from .errors import BinaryError, ServiceError
+from .game import Action, Direction, Game
 from .replies import Association, Candidate, Deployment, Fields, PathPlan, Task
 from .world import Detection, Sensor, Track, World
 
 __all__ = [
+    "Action",
     "Association",
     "BinaryError",
     "Candidate",
     "Client",
     "Deployment",
     "Detection",
+    "Direction",
     "Fields",
+    "Game",
     "PathPlan",
     "Sensor",
     "ServiceError",

@@ -1,6 +1,7 @@
-"""`Client`: the marcopolo.v1 FieldService (and gRPC health) over one
-channel, with a default deadline, an optional bearer token, and errors
-raised as `ServiceError`. Requests are built from `World`s and replies
+"""`Client`: the marcopolo.v1 FieldService, the GameService's CreateGame
+(the `Game` it answers steps the game) and gRPC health over one channel,
+with a default deadline, an optional bearer token, and errors raised as
+`ServiceError`. Requests are built from `World`s and replies
 returned as `replies` types; the channel itself is `channel`'s."""
 
 from __future__ import annotations
@@ -9,28 +10,22 @@ import math
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from os import PathLike
+from pathlib import Path
 from typing import Any, TypeVar
 
 import grpc
 from grpc_health.v1 import health_pb2, health_pb2_grpc
 
+from ._default import DEFAULT
 from ._proto import pb, rpc
 from .channel import Endpoint, open_channel, parse_address
 from .errors import ServiceError
+from .game import Game
 from .replies import Association, Deployment, Fields, PathPlan
 from .world import Detection, Track, World, detection_message, point, track_message
 
 Reply = TypeVar("Reply")
 
-
-class _Default:
-    """The `timeout` of a call that gives none: the client's default."""
-
-    def __repr__(self) -> str:
-        return "DEFAULT"
-
-
-DEFAULT: Any = _Default()
 
 _PATH_COSTS = {"reward": pb.PATH_COST_REWARD, "length": pb.PATH_COST_LENGTH}
 
@@ -86,6 +81,7 @@ class Client:
             client_key_file=client_key_file,
         )
         self._stub = rpc.FieldServiceStub(self._channel)
+        self._games = rpc.GameServiceStub(self._channel)
         self._health = health_pb2_grpc.HealthStub(self._channel)
 
     def compute_fields(
@@ -172,6 +168,61 @@ class Client:
                 raise type(e)(f"gate: {e}") from None
         return Association.from_proto(self._call(self._stub.Associate, request, timeout))
 
+    def create_game(
+        self,
+        scenario: str | PathLike[str] | None = None,
+        *,
+        scenario_toml: str | None = None,
+        snapshot: World | None = None,
+        settings_toml: str = "",
+        seed: int | None = None,
+        controlled: Iterable[int] = (),
+        decision_interval: float | None = None,
+        window: int | None = None,
+        reward: Mapping[str, float | bool] | None = None,
+        full_control: bool = False,
+        timeout: float | None = DEFAULT,
+    ) -> Game:
+        """`CreateGame`: a game held by the server, from a scenario file
+        (`scenario`, a path, or its text as `scenario_toml`) or a `World`
+        (`snapshot`) with the file's game sections as `settings_toml`.
+
+        `seed` unset is the scenario's `[game] seed`; `controlled` the sensor
+        ids this client steps (the others are AUTO); `decision_interval` the
+        seconds one step plays (a whole multiple of dt; unset: dt); `window`
+        the side W of each observation window (unset: 11); `reward` holds
+        `RewardOptions` fields (`detection`, `kth`, `capture`, `w_d`,
+        `team_reward`). A game lives on one server: this client must have
+        been given one address."""
+        if len(self._endpoints) != 1:
+            raise ValueError("address: a game is held by one server; make the client with one address")
+        sources = [scenario is not None, scenario_toml is not None, snapshot is not None]
+        if sum(sources) != 1:
+            raise ValueError("scenario, scenario_toml, snapshot: give exactly one")
+        if scenario is not None:
+            scenario_toml = Path(scenario).read_text()
+        if snapshot is not None:
+            source = pb.GameScenario(
+                snapshot=pb.SnapshotGame(world=_snapshot(snapshot), settings_toml=settings_toml)
+            )
+        else:
+            source = pb.GameScenario(scenario_toml=scenario_toml)
+        request = pb.CreateGameRequest(
+            scenario=source,
+            seed=seed,
+            controlled=list(controlled),
+            decision_interval=decision_interval,
+            observation=pb.ObservationOptions(window=window, encoding=pb.FIELD_ENCODING_LITTLE_ENDIAN),
+            full_control=full_control,
+        )
+        if reward is not None:
+            try:
+                request.reward.CopyFrom(pb.RewardOptions(**reward))
+            except (ValueError, TypeError) as e:
+                raise type(e)(f"reward: {e}") from None
+        reply = self._once(self._games.CreateGame, request, timeout)
+        return Game(self._games, self._once, reply)
+
     def health(self, service: str = "", *, timeout: float | None = DEFAULT) -> str:
         """gRPC health of `service` ("" for the server): "SERVING",
         "NOT_SERVING", ..."""
@@ -194,6 +245,15 @@ class Client:
         # The token itself never appears: only whether there is one.
         token = ", token=<set>" if self._metadata else ""
         return f"Client({shown!r}, tls={self._tls}{token}, timeout={self._timeout})"
+
+    def _once(self, method: Callable[..., Reply], request: Any, timeout: float | None) -> Reply:
+        """A call sent once: a game's calls change the game, so one cut
+        off is not sent again (a second Step would play a second interval)."""
+        deadline = self._timeout if timeout is DEFAULT else _checked_timeout(timeout, "timeout")
+        try:
+            return method(request, timeout=deadline, metadata=self._metadata)
+        except grpc.RpcError as e:
+            raise ServiceError.from_rpc_error(e) from e
 
     def _call(self, method: Callable[..., Reply], request: Any, timeout: float | None) -> Reply:
         deadline = self._timeout if timeout is DEFAULT else _checked_timeout(timeout, "timeout")

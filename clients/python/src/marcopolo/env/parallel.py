@@ -1,0 +1,158 @@
+"""`MarcopoloParallelEnv`: the game as a PettingZoo `ParallelEnv`. Its
+agents are the controlled sensors (`"sensor_3"` is sensor 3), all acting
+at once each decision interval; the others play the paper's policy."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from os import PathLike
+from typing import Any
+
+import gymnasium
+import numpy as np
+from pettingzoo import ParallelEnv
+
+from ..game import Spaces
+from ..world import World
+from .session import GameSession
+from .spaces import (
+    action_space,
+    agent_observation,
+    check_action_type,
+    event_dict,
+    observation_space,
+    to_action,
+)
+
+
+def agent_name(sensor: int) -> str:
+    return f"sensor_{sensor}"
+
+
+class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
+    """See `marcopolo.env.parallel_env`."""
+
+    metadata = {"name": "marcopolo_v0", "render_modes": ["rgb_array"], "is_parallelizable": True}
+
+    def __init__(
+        self,
+        server: str,
+        scenario: str | PathLike[str] | None = None,
+        *,
+        snapshot: World | None = None,
+        settings_toml: str = "",
+        controlled: Sequence[int] | None = None,
+        window: int | None = None,
+        decision_interval: float | None = None,
+        reward: Mapping[str, float | bool] | None = None,
+        full_control: bool = False,
+        action_type: str = "discrete",
+        render_mode: str | None = None,
+        client_options: Mapping[str, Any] | None = None,
+    ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
+        check_action_type(action_type)
+        self.render_mode = render_mode
+        self._action_type = action_type
+        self._session = GameSession(
+            server,
+            scenario=scenario,
+            snapshot=snapshot,
+            settings_toml=settings_toml,
+            controlled=controlled,
+            window=window,
+            decision_interval=decision_interval,
+            reward=reward,
+            full_control=full_control,
+            client_options=client_options,
+        )
+        spaces = self._session.spaces
+        self._sensor = {agent_name(j): j for j in self._session.controlled}
+        self.possible_agents = list(self._sensor)
+        self.agents: list[str] = []
+        self._action_spaces = {a: action_space(spaces, action_type) for a in self.possible_agents}
+        self._observation_spaces = {a: observation_space(spaces) for a in self.possible_agents}
+        self._kinds = spaces.kinds
+        self._rng: np.random.Generator | None = None
+
+    def observation_space(self, agent: str) -> gymnasium.spaces.Space[Any]:
+        return self._observation_spaces[agent]
+
+    def action_space(self, agent: str) -> gymnasium.spaces.Space[Any]:
+        return self._action_spaces[agent]
+
+    @property
+    def game_spaces(self) -> Spaces:
+        """The game's grid, window and timing (`marcopolo.game.Spaces`): what
+        turns a window cell into a point (`origin`, `cell`)."""
+        return self._session.spaces
+
+    def sensor_of(self, agent: str) -> int:
+        """The sensor id of `agent`."""
+        return self._sensor[agent]
+
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, Any], dict[str, Any]]:
+        """A new episode: `seed` plays `marcopolo sim --seed SEED`'s game;
+        without one the next seed comes from the env's generator (seeded by
+        the last seed given, or from the system's entropy). `options` is
+        accepted and not read."""
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        elif self._rng is None:
+            self._rng = np.random.default_rng()
+        game_seed = seed if seed is not None else int(self._rng.integers(0, 2**63))
+        game = self._session.start(game_seed)
+        self.agents = list(self.possible_agents)
+        observations = {a: agent_observation(game.observation, j) for a, j in self._sensor.items()}
+        infos = {a: self._info(j) for a, j in self._sensor.items()}
+        return observations, infos
+
+    def _info(self, sensor: int) -> dict[str, Any]:
+        return {"sensor": sensor, "kind": self._kinds[sensor], "events": []}
+
+    def step(
+        self, actions: Mapping[str, Any]
+    ) -> tuple[dict[str, Any], dict[str, float], dict[str, bool], dict[str, bool], dict[str, Any]]:
+        if not self.agents:
+            raise RuntimeError("the episode is over: call reset()")
+        unknown = sorted(set(actions) - set(self.agents))
+        if unknown:
+            raise ValueError(f"actions: {unknown[0]!r} is not an agent of this episode ({self.agents})")
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"actions: no action for {missing[0]!r}")
+        given = {
+            self._sensor[a]: to_action(actions[a], self._action_type, f"actions[{a!r}]") for a in self.agents
+        }
+        played = self._session.step(given)
+        team = played.observation
+        observations = {a: agent_observation(team, self._sensor[a]) for a in self.agents}
+        rewards = {a: float(team.sensors[self._sensor[a]].reward) for a in self.agents}
+        terminations = {a: played.terminated for a in self.agents}
+        truncations = {a: played.truncated for a in self.agents}
+        infos = {}
+        for a in self.agents:
+            j = self._sensor[a]
+            info = self._info(j)
+            info["events"] = [event_dict(e) for e in played.events if e.sensor == j]
+            if played.summary is not None:
+                info["summary"] = played.summary
+            infos[a] = info
+        if played.truncated or played.terminated:
+            self.agents = []
+        return observations, rewards, terminations, truncations, infos
+
+    def render(self) -> np.ndarray | None:
+        """The Figure 2 picture of the game now, (height, width, 3) uint8,
+        with `render_mode="rgb_array"`; None (and a warning) without."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() without a render_mode: make the env with render_mode='rgb_array'")
+            return None
+        return self._session.render()
+
+    def close(self) -> None:
+        """Ends the episode's game on the server and the connection."""
+        self._session.close()

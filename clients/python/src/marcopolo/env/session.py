@@ -1,0 +1,111 @@
+"""The part of an environment that talks to the server: a `Client`, what
+each episode's game is created with, and the current `Game`. Both
+environments own one; the episode's bookkeeping (agents, seeds, spaces)
+is theirs."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from os import PathLike
+from typing import Any
+
+import numpy as np
+
+from ..client import Client
+from ..errors import ServiceError
+from ..game import Action, Game, Spaces, Step
+from ..world import World
+
+
+class GameSession:
+    """Creates each episode's game on `server` and steps it.
+
+    The constructor creates one game and closes it at once, to learn the
+    spaces before the first `reset` (Gymnasium and PettingZoo ask for them
+    first); any error in the arguments is raised there, naming the field.
+    """
+
+    def __init__(
+        self,
+        server: str,
+        *,
+        scenario: str | PathLike[str] | None,
+        snapshot: World | None,
+        settings_toml: str,
+        controlled: Sequence[int] | None,
+        window: int | None,
+        decision_interval: float | None,
+        reward: Mapping[str, float | bool] | None,
+        full_control: bool,
+        client_options: Mapping[str, Any] | None,
+    ) -> None:
+        if not isinstance(server, str):
+            raise TypeError(f"server: expected 'HOST:PORT', got {type(server).__name__}")
+        self._client = Client(server, **dict(client_options or {}))
+        self._create: dict[str, Any] = {
+            "decision_interval": decision_interval,
+            "window": window,
+            "reward": reward,
+            "full_control": full_control,
+        }
+        if snapshot is not None:
+            self._create.update(snapshot=snapshot, settings_toml=settings_toml)
+        elif scenario is not None:
+            # Read once: every episode plays the file as it was.
+            try:
+                with open(scenario) as f:
+                    self._create["scenario_toml"] = f.read()
+            except OSError as e:
+                self._client.close()
+                raise ValueError(f"scenario: cannot read {scenario}: {e.strerror}") from None
+        self.game: Game | None = None
+        try:
+            probe = self._client.create_game(
+                controlled=list(controlled) if controlled is not None else [], **self._creating()
+            )
+        except BaseException:
+            self._client.close()
+            raise
+        probe.close()
+        ids = range(len(probe.spaces.kinds))
+        self.controlled: tuple[int, ...] = tuple(controlled) if controlled is not None else tuple(ids)
+        self.spaces: Spaces = probe.spaces
+
+    def _creating(self) -> dict[str, Any]:
+        if "scenario_toml" not in self._create and "snapshot" not in self._create:
+            raise ValueError("scenario, snapshot: give one")
+        return self._create
+
+    def start(self, seed: int) -> Game:
+        """A new game with `seed`, the previous one closed."""
+        self.end()
+        self.game = self._client.create_game(controlled=list(self.controlled), seed=seed, **self._creating())
+        self.spaces = self.game.spaces
+        return self.game
+
+    def step(self, actions: Mapping[int, Action]) -> Step:
+        if self.game is None:
+            raise RuntimeError("step before reset: call reset() first")
+        return self.game.step(actions)
+
+    def render(self) -> np.ndarray:
+        if self.game is None:
+            raise RuntimeError("render before reset: call reset() first")
+        return self.game.render()
+
+    def end(self) -> None:
+        """Closes the current game; one the server already dropped (its
+        idle timeout) is gone anyway."""
+        game, self.game = self.game, None
+        if game is not None:
+            try:
+                game.close()
+            except ServiceError as e:
+                if e.code.name != "NOT_FOUND":
+                    raise
+
+    def close(self) -> None:
+        try:
+            self.end()
+        finally:
+            self._client.close()

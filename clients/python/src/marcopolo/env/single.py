@@ -1,0 +1,118 @@
+"""`MarcopoloEnv`: the game as a Gymnasium `Env` for one sensor, every
+other sensor on the paper's policy (AUTO)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from os import PathLike
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+from ..game import Spaces
+from ..world import World
+from .session import GameSession
+from .spaces import (
+    action_space,
+    agent_observation,
+    check_action_type,
+    event_dict,
+    observation_space,
+    to_action,
+)
+
+
+class MarcopoloEnv(gymnasium.Env):  # type: ignore[misc]
+    """See `marcopolo.env.single_agent_env`."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(
+        self,
+        server: str,
+        scenario: str | PathLike[str] | None = None,
+        *,
+        sensor: int = 0,
+        snapshot: World | None = None,
+        settings_toml: str = "",
+        window: int | None = None,
+        decision_interval: float | None = None,
+        reward: Mapping[str, float | bool] | None = None,
+        full_control: bool = False,
+        action_type: str = "discrete",
+        render_mode: str | None = None,
+        client_options: Mapping[str, Any] | None = None,
+    ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
+        check_action_type(action_type)
+        if isinstance(sensor, bool) or not isinstance(sensor, (int, np.integer)):
+            raise ValueError(f"sensor: expected a sensor id, got {sensor!r}")
+        self.render_mode = render_mode
+        self.sensor = int(sensor)
+        self._action_type = action_type
+        self._session = GameSession(
+            server,
+            scenario=scenario,
+            snapshot=snapshot,
+            settings_toml=settings_toml,
+            controlled=[self.sensor],
+            window=window,
+            decision_interval=decision_interval,
+            reward=reward,
+            full_control=full_control,
+            client_options=client_options,
+        )
+        spaces = self._session.spaces
+        self.observation_space = observation_space(spaces)
+        self.action_space = action_space(spaces, action_type)
+        self._kind = spaces.kinds[self.sensor]
+        self._over = True
+
+    @property
+    def game_spaces(self) -> Spaces:
+        """The game's grid, window and timing (`marcopolo.game.Spaces`): what
+        turns a window cell into a point (`origin`, `cell`)."""
+        return self._session.spaces
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, Any], dict[str, Any]]:
+        """A new episode: `seed` plays `marcopolo sim --seed SEED`'s game;
+        without one the next seed comes from `np_random` (seeded by the last
+        seed given, or from the system's entropy). `options` is accepted and
+        not read."""
+        super().reset(seed=seed)
+        game_seed = seed if seed is not None else int(self.np_random.integers(0, 2**63))
+        game = self._session.start(game_seed)
+        self._over = False
+        return agent_observation(game.observation, self.sensor), self._info()
+
+    def _info(self) -> dict[str, Any]:
+        return {"sensor": self.sensor, "kind": self._kind, "events": []}
+
+    def step(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
+        if self._over:
+            raise RuntimeError("the episode is over (or never began): call reset()")
+        played = self._session.step({self.sensor: to_action(action, self._action_type, "action")})
+        info = self._info()
+        info["events"] = [event_dict(e) for e in played.events if e.sensor == self.sensor]
+        if played.summary is not None:
+            info["summary"] = played.summary
+        self._over = played.truncated or played.terminated
+        observation = agent_observation(played.observation, self.sensor)
+        reward = float(played.observation.sensors[self.sensor].reward)
+        return observation, reward, played.terminated, played.truncated, info
+
+    def render(self) -> np.ndarray | None:
+        """The Figure 2 picture of the game now, (height, width, 3) uint8,
+        with `render_mode="rgb_array"`; None (and a warning) without."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() without a render_mode: make the env with render_mode='rgb_array'")
+            return None
+        return self._session.render()
+
+    def close(self) -> None:
+        """Ends the episode's game on the server and the connection."""
+        self._session.close()

@@ -1,0 +1,263 @@
+"""marcopolo.env against a real server: PettingZoo's and Gymnasium's own
+checks, the same game as `marcopolo sim` with every sensor on AUTO,
+reproducible resets, the picture, and bad input named without losing the
+game or the server."""
+
+from __future__ import annotations
+
+import json
+import warnings
+from pathlib import Path
+
+import gymnasium
+import numpy as np
+import pytest
+from conftest import Server, binary
+from gymnasium.utils.env_checker import check_env
+from pettingzoo.test import parallel_api_test, parallel_seed_test
+
+import marcopolo
+import marcopolo.env
+
+SCENARIOS = Path(__file__).resolve().parents[3] / "scenarios"
+FIGURE2 = SCENARIOS / "figure2.toml"
+OPEN_FIELD = SCENARIOS / "open_field.toml"
+
+
+def sim_summary(scenario: Path, seed: int) -> dict:
+    """`marcopolo sim --json`'s summary, timing keys aside."""
+    import subprocess
+
+    done = subprocess.run(
+        [str(binary()), "sim", str(scenario), "--seed", str(seed), "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    summary = json.loads(done.stdout)
+    del summary["wall_s"], summary["real_time_factor"]
+    return summary
+
+
+def test_the_parallel_env_passes_pettingzoos_api_test(server: Server) -> None:
+    env = marcopolo.env.parallel_env(server.address, FIGURE2, decision_interval=10.0)
+    try:
+        # 1200 s at 10 s a step: episodes end by truncation within the cycles.
+        parallel_api_test(env, num_cycles=200)
+    finally:
+        env.close()
+
+
+def test_the_parallel_env_passes_pettingzoos_seed_test(server: Server) -> None:
+    parallel_seed_test(lambda: marcopolo.env.parallel_env(server.address, FIGURE2, decision_interval=10.0))
+
+
+def test_the_single_agent_env_passes_gymnasiums_env_checker(server: Server) -> None:
+    env = marcopolo.env.single_agent_env(
+        server.address, FIGURE2, sensor=1, decision_interval=10.0, render_mode="rgb_array"
+    )
+    try:
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            check_env(env)
+        # What it may still say: the detections channel has no upper bound,
+        # and an env made without gymnasium.make has no spec.
+        allowed = ("maximum value is infinity", "not having a spec")
+        unexpected = [str(w.message) for w in seen if not any(a in str(w.message) for a in allowed)]
+        assert not unexpected, unexpected
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("seed", [2, 5])
+def test_every_agent_on_auto_plays_sims_game(server: Server, seed: int) -> None:
+    env = marcopolo.env.parallel_env(server.address, FIGURE2, decision_interval=10.0)
+    try:
+        env.reset(seed=seed)
+        rewards = 0.0
+        while env.agents:
+            _, reward, _, truncations, infos = env.step({a: 0 for a in env.agents})
+            rewards += sum(reward.values())
+        assert all(truncations.values())
+        summaries = [info["summary"] for info in infos.values()]
+        assert all(s == summaries[0] for s in summaries)
+        assert summaries[0] == sim_summary(FIGURE2, seed)
+        # Detections earn reward; the team made some.
+        assert summaries[0]["detections"] > 0 and rewards != 0.0
+    finally:
+        env.close()
+
+
+def test_the_single_agent_env_on_auto_plays_sims_game(server: Server) -> None:
+    env = marcopolo.env.single_agent_env(server.address, FIGURE2, sensor=4, decision_interval=20.0)
+    try:
+        env.reset(seed=3)
+        truncated, info = False, {}
+        while not truncated:
+            _, _, terminated, truncated, info = env.step(0)
+            assert terminated is False
+        assert info["summary"] == sim_summary(FIGURE2, 3)
+    finally:
+        env.close()
+
+
+def _episode(env: marcopolo.env.MarcopoloParallelEnv, seed: int | None, steps: int) -> list:
+    """Observations and rewards of `steps` seeded random steps after reset."""
+    observations, _ = env.reset(seed=seed)
+    for i, agent in enumerate(env.possible_agents):
+        env.action_space(agent).seed(100 + i)
+    seen = [observations]
+    for _ in range(steps):
+        observations, rewards, _, _, _ = env.step({a: env.action_space(a).sample() for a in env.agents})
+        seen.append((observations, rewards))
+    return seen
+
+
+def _same(a: object, b: object) -> bool:
+    return gymnasium.utils.env_checker.data_equivalence(a, b, exact=True)
+
+
+def test_reset_with_a_seed_replays_the_episode_and_without_one_draws_the_next(server: Server) -> None:
+    env = marcopolo.env.parallel_env(server.address, OPEN_FIELD, window=7, decision_interval=2.0)
+    try:
+        # 300 s of the game: targets enter, and seeds differ by them.
+        first = _episode(env, 11, 150)
+        assert _same(first, _episode(env, 11, 150))
+        assert not _same(first, _episode(env, 12, 150))
+        # Without a seed: the next one drawn from the generator the last
+        # seed set, so the sequence replays too.
+        _episode(env, 11, 0)
+        after_11 = _episode(env, None, 150)
+        _episode(env, 11, 0)
+        assert _same(after_11, _episode(env, None, 150))
+        assert not _same(after_11, first)
+    finally:
+        env.close()
+
+
+def test_observations_lie_in_the_spaces_and_move_actions_move(server: Server) -> None:
+    env = marcopolo.env.parallel_env(server.address, OPEN_FIELD, controlled=[0, 3], window=9)
+    try:
+        observations, infos = env.reset(seed=4)
+        assert env.possible_agents == ["sensor_0", "sensor_3"]
+        assert infos["sensor_3"]["kind"] in ("ugv", "uav")
+        for agent, o in observations.items():
+            assert o in env.observation_space(agent)
+            assert o["window"].shape == (5, 9, 9) and o["window"].dtype == np.float32
+            # The sensor's own cell is free for its kind.
+            assert o["window"][0, 4, 4] == 1.0
+        start = observations["sensor_0"]["position"].copy()
+        # MOVE north (action 2 + Direction.NORTH) for ten steps of dt.
+        north = 2 + int(marcopolo.Direction.NORTH)
+        for _ in range(10):
+            observations, *_ = env.step({"sensor_0": north, "sensor_3": 1})
+        moved = observations["sensor_0"]["position"] - start
+        assert moved[1] > 0 and abs(moved[0]) < 1e-3, moved
+        assert all(observations[a] in env.observation_space(a) for a in observations)
+    finally:
+        env.close()
+
+
+def test_render_returns_the_figure_2_picture(server: Server) -> None:
+    env = marcopolo.env.parallel_env(
+        server.address, FIGURE2, controlled=[0], decision_interval=10.0, render_mode="rgb_array"
+    )
+    try:
+        env.reset(seed=1)
+        start = env.render()
+        assert start.dtype == np.uint8 and start.ndim == 3 and start.shape[2] == 3
+        assert start.shape[1] > 400 and start.shape[0] > 300
+        # Drawn on, but mostly the white page.
+        white = np.all(start == 255, axis=2).mean()
+        assert 0.2 < white < 0.99, white
+        while env.agents:
+            env.step({"sensor_0": 0})
+        end = env.render()
+        assert end.shape == start.shape and not np.array_equal(end, start)
+    finally:
+        env.close()
+    quiet = marcopolo.env.parallel_env(server.address, FIGURE2, controlled=[0])
+    try:
+        quiet.reset(seed=1)
+        with pytest.warns(UserWarning, match="render_mode"):
+            assert quiet.render() is None
+    finally:
+        quiet.close()
+
+
+def test_dict_actions_goto_and_a_goto_off_the_free_cells_is_refused_by_name(server: Server) -> None:
+    env = marcopolo.env.parallel_env(
+        server.address, OPEN_FIELD, controlled=[1], action_type="dict", decision_interval=5.0
+    )
+    try:
+        env.reset(seed=2)
+        space = env.action_space("sensor_1")
+        assert isinstance(space, gymnasium.spaces.Dict)
+        goal = np.array([20.0, 20.0], np.float32)
+        for _ in range(20):
+            observations, *_ = env.step({"sensor_1": {"action": 3, "direction": 0, "goal": goal}})
+        assert np.linalg.norm(observations["sensor_1"]["position"] - goal) < 1.5
+        with pytest.raises(marcopolo.ServiceError) as refused:
+            env.step({"sensor_1": {"action": 3, "direction": 0, "goal": np.array([-50.0, 20.0])}})
+        assert refused.value.field == "actions[0].goto"
+        # The game is as it was: the next step plays.
+        observations, *_ = env.step({"sensor_1": {"action": 1, "direction": 0, "goal": goal}})
+        assert np.linalg.norm(observations["sensor_1"]["position"] - goal) < 1.5
+    finally:
+        env.close()
+
+
+def test_bad_actions_are_named_and_change_nothing(server: Server) -> None:
+    env = marcopolo.env.parallel_env(server.address, OPEN_FIELD, controlled=[0, 1], window=5)
+    try:
+        before, _ = env.reset(seed=6)
+        bad = [
+            ({"sensor_0": 10, "sensor_1": 0}, "actions['sensor_0']: 10 is not in 0 to 9"),
+            ({"sensor_0": 1.5, "sensor_1": 0}, "actions['sensor_0']: expected an integer"),
+            ({"sensor_0": 0}, "no action for 'sensor_1'"),
+            ({"sensor_0": 0, "sensor_1": 0, "sensor_7": 0}, "'sensor_7' is not an agent"),
+        ]
+        for actions, message in bad:
+            with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("]", r"\]")):
+                env.step(actions)
+        after, *_ = env.step({"sensor_0": 0, "sensor_1": 0})
+        # The first step played from time 0: the refusals played nothing.
+        assert after["sensor_0"]["scalars"][0] == pytest.approx(0.5)
+        assert before["sensor_0"]["scalars"][0] == 0.0
+    finally:
+        env.close()
+
+
+def test_bad_arguments_are_named_and_the_server_keeps_serving(server: Server) -> None:
+    cases = [
+        (dict(controlled=[99]), "controlled[0]"),
+        (dict(window=0), "observation.window"),
+        (dict(decision_interval=0.3), "decision_interval"),
+    ]
+    for kwargs, field in cases:
+        with pytest.raises(marcopolo.ServiceError) as refused:
+            marcopolo.env.parallel_env(server.address, FIGURE2, **kwargs)
+        assert refused.value.field == field
+    with pytest.raises(ValueError, match="action_type"):
+        marcopolo.env.parallel_env(server.address, FIGURE2, action_type="box")
+    with pytest.raises(ValueError, match="render_mode"):
+        marcopolo.env.single_agent_env(server.address, FIGURE2, render_mode="human")
+    with pytest.raises(ValueError, match="scenario: cannot read"):
+        marcopolo.env.parallel_env(server.address, SCENARIOS / "missing.toml")
+    with marcopolo.Client([server.address, server.address]) as two:
+        with pytest.raises(ValueError, match="one address"):
+            two.create_game(FIGURE2)
+    with marcopolo.Client(server.address) as client:
+        assert client.health() == "SERVING"
+
+
+def test_a_game_from_a_world_snapshot(server: Server) -> None:
+    world = marcopolo.World.from_scenario(OPEN_FIELD)
+    with marcopolo.Client(server.address, timeout=60) as client:
+        with client.create_game(
+            snapshot=world, settings_toml="[game]\nduration = 30.0\n", controlled=[2]
+        ) as g:
+            assert g.spaces.controlled == (2,) and g.spaces.duration == 30.0
+            step = g.step({2: marcopolo.Action.STAY})
+            assert step.observation.time == pytest.approx(g.spaces.dt)
+            assert not step.truncated
