@@ -163,3 +163,80 @@ async fn render_game_draws_the_game_now_and_after_its_end() {
     assert_eq!(missing.code(), Code::NotFound);
     server.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn drawing_between_steps_changes_no_observation() {
+    let server = start(ServiceConfig::default()).await;
+    let mut c = client(&server).await;
+    let mut observations: Vec<Vec<proto::GameObservation>> = Vec::new();
+    for drawing in [false, true] {
+        let made = c
+            .create_game(create(FIGURE2, 3, vec![0, 5], 10.0))
+            .await
+            .unwrap()
+            .into_inner();
+        let mut seen = Vec::new();
+        for i in 0..40u32 {
+            if drawing {
+                let picture = RenderGameRequest {
+                    game_id: made.game_id.clone(),
+                    width: Some(64),
+                };
+                c.render_game(picture).await.unwrap();
+            }
+            let step = StepRequest {
+                game_id: made.game_id.clone(),
+                actions: vec![
+                    act(0, A::Move(1 + (i % 8) as i32)),
+                    act(5, A::Auto(proto::Auto {})),
+                ],
+            };
+            seen.push(
+                c.step(step)
+                    .await
+                    .unwrap()
+                    .into_inner()
+                    .observation
+                    .unwrap(),
+            );
+        }
+        observations.push(seen);
+    }
+    assert_eq!(observations[0], observations[1]);
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_picture_over_the_message_limit_is_refused_naming_the_width() {
+    let mut config = ServiceConfig::default();
+    config.max_message_bytes = 8 << 20;
+    let server = start(config).await;
+    let mut c = client(&server).await;
+    let made = c
+        .create_game(create(FIGURE2, 1, vec![0], 1.0))
+        .await
+        .unwrap()
+        .into_inner();
+    let render = |width| RenderGameRequest {
+        game_id: made.game_id.clone(),
+        width: Some(width),
+    };
+    // 4096 × 2580 × 3 bytes is over 8 MiB less the 1 MiB margin.
+    let status = c.render_game(render(4096)).await.unwrap_err();
+    assert_eq!(status.code(), Code::ResourceExhausted, "{status:?}");
+    assert!(
+        status.message().starts_with("width:"),
+        "{}",
+        status.message()
+    );
+    let narrow = c.render_game(render(1024)).await.unwrap().into_inner();
+    assert_eq!(narrow.width, 1024);
+    // The edges are drawn like the rest: the last row is the page's white,
+    // not a half-covered grey.
+    let last = &narrow.rgb[((narrow.height - 1) * narrow.width * 3) as usize..];
+    assert!(
+        last.chunks_exact(3).all(|p| p == [255, 255, 255]),
+        "grey last row"
+    );
+    server.stop().await;
+}

@@ -12,11 +12,12 @@
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-/// The most the whole suite may take (it takes well under a minute).
+/// The most the whole suite may take (it takes about a minute).
 const SUITE_LIMIT: Duration = Duration::from_secs(900);
 
-/// What the suite imports: the package and its `[test]` extra.
-const MODULES: &str = "marcopolo, numpy, pytest, trustme, prometheus_client, matplotlib";
+/// What the suite imports: the package and its `[test]` extra (with `[env]`).
+const MODULES: &str =
+    "marcopolo, numpy, pytest, trustme, prometheus_client, matplotlib, gymnasium, pettingzoo";
 
 fn python() -> String {
     std::env::var("MARCOPOLO_PYTHON").unwrap_or_else(|_| "python3".into())

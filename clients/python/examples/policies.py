@@ -84,8 +84,11 @@ def window_cell_centre(spaces: marcopolo.game.Spaces, position: np.ndarray, row:
     window is centred on the sensor's cell, the extra row and column of an
     even W on the low side (the proto's `SensorObservation.window`)."""
     half = spaces.window // 2
-    ix = math.floor((float(position[0]) - spaces.origin[0]) / spaces.cell) - half + col
-    iy = math.floor((float(position[1]) - spaces.origin[1]) / spaces.cell) - half + row
+    # The sensor's cell in the server's own float32 arithmetic, so a sensor
+    # on a cell edge finds the cell the server centred its window on.
+    f32 = np.float32
+    ix = int(np.floor((f32(position[0]) - f32(spaces.origin[0])) / f32(spaces.cell))) - half + col
+    iy = int(np.floor((f32(position[1]) - f32(spaces.origin[1])) / f32(spaces.cell))) - half + row
     return np.array(
         [spaces.origin[0] + (ix + 0.5) * spaces.cell, spaces.origin[1] + (iy + 0.5) * spaces.cell], np.float32
     )

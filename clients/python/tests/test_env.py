@@ -53,16 +53,24 @@ def test_the_parallel_env_passes_pettingzoos_seed_test(server: Server) -> None:
 
 
 def test_the_single_agent_env_passes_gymnasiums_env_checker(server: Server) -> None:
-    env = marcopolo.env.single_agent_env(
-        server.address, FIGURE2, sensor=1, decision_interval=10.0, render_mode="rgb_array"
+    # Through gymnasium.make, so the checker also makes it anew for each
+    # render mode and closes one twice.
+    made = gymnasium.make(
+        "marcopolo/Sensor-v0",
+        server=server.address,
+        scenario=FIGURE2,
+        sensor=1,
+        decision_interval=10.0,
+        render_mode="rgb_array",
     )
+    env = made.unwrapped
+    assert isinstance(env, marcopolo.env.MarcopoloEnv) and env.spec is not None
     try:
         with warnings.catch_warnings(record=True) as seen:
             warnings.simplefilter("always")
             check_env(env)
-        # What it may still say: the detections channel has no upper bound,
-        # and an env made without gymnasium.make has no spec.
-        allowed = ("maximum value is infinity", "not having a spec")
+        # What it may still say: the detections channel has no upper bound.
+        allowed = ("maximum value is infinity",)
         unexpected = [str(w.message) for w in seen if not any(a in str(w.message) for a in allowed)]
         assert not unexpected, unexpected
     finally:
@@ -197,11 +205,13 @@ def test_dict_actions_goto_and_a_goto_off_the_free_cells_is_refused_by_name(serv
         for _ in range(20):
             observations, *_ = env.step({"sensor_1": {"action": 3, "direction": 0, "goal": goal}})
         assert np.linalg.norm(observations["sensor_1"]["position"] - goal) < 1.5
+        before = observations["sensor_1"]["scalars"][0]
         with pytest.raises(marcopolo.ServiceError) as refused:
             env.step({"sensor_1": {"action": 3, "direction": 0, "goal": np.array([-50.0, 20.0])}})
         assert refused.value.field == "actions[0].goto"
-        # The game is as it was: the next step plays.
+        # The game is as it was: the next step plays one interval from there.
         observations, *_ = env.step({"sensor_1": {"action": 1, "direction": 0, "goal": goal}})
+        assert observations["sensor_1"]["scalars"][0] == pytest.approx(before + 5.0)
         assert np.linalg.norm(observations["sensor_1"]["position"] - goal) < 1.5
     finally:
         env.close()
@@ -238,6 +248,21 @@ def test_bad_arguments_are_named_and_the_server_keeps_serving(server: Server) ->
         with pytest.raises(marcopolo.ServiceError) as refused:
             marcopolo.env.parallel_env(server.address, FIGURE2, **kwargs)
         assert refused.value.field == field
+    with pytest.raises(marcopolo.ServiceError) as refused:
+        marcopolo.env.single_agent_env(server.address, FIGURE2, sensor=99)
+    assert refused.value.field == "sensor" and "sensor: no sensor 99" in refused.value.message
+    for kwargs, field in [(dict(window=-3), "window"), (dict(controlled=[-1]), r"controlled\[0\]")]:
+        with pytest.raises(ValueError, match=field):
+            marcopolo.env.parallel_env(server.address, FIGURE2, **kwargs)
+    with pytest.raises(ValueError, match="full_control"):
+        marcopolo.env.parallel_env(server.address, FIGURE2, full_control="yes")
+    env = marcopolo.env.single_agent_env(server.address, FIGURE2)
+    try:
+        for seed in (-1, 2**64, 1.5):
+            with pytest.raises(ValueError, match="seed"):
+                env.reset(seed=seed)
+    finally:
+        env.close()
     with pytest.raises(ValueError, match="action_type"):
         marcopolo.env.parallel_env(server.address, FIGURE2, action_type="box")
     with pytest.raises(ValueError, match="render_mode"):
@@ -261,3 +286,12 @@ def test_a_game_from_a_world_snapshot(server: Server) -> None:
             step = g.step({2: marcopolo.Action.STAY})
             assert step.observation.time == pytest.approx(g.spaces.dt)
             assert not step.truncated
+
+
+def test_windows_too_large_for_every_sensor_are_refused_when_the_env_is_made(start_server) -> None:
+    # Ten sensors at W = 255 send 13 MB a step; one sensor's fit in 8 MiB.
+    small = start_server("--max-message-mib", "8")
+    with pytest.raises(marcopolo.ServiceError) as refused:
+        marcopolo.env.parallel_env(small.address, FIGURE2, window=255)
+    assert refused.value.code.name == "RESOURCE_EXHAUSTED" and refused.value.field == "observation.window"
+    marcopolo.env.parallel_env(small.address, FIGURE2, window=255, controlled=[0]).close()

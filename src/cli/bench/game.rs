@@ -173,6 +173,13 @@ fn proto_action(i: usize) -> A {
     }
 }
 
+/// Game `episode`'s seed, `--seed` + episode.
+fn game_seed(args: &GameArgs, episode: u64) -> anyhow::Result<u64> {
+    args.seed
+        .checked_add(episode)
+        .ok_or_else(|| anyhow::anyhow!("--seed: {} + {episode} games passes 2^64", args.seed))
+}
+
 /// The deadline of a mode starting now.
 fn deadline(args: &GameArgs) -> Instant {
     Instant::now() + Duration::from_secs_f64(args.seconds)
@@ -192,7 +199,7 @@ fn in_process(plan: &Plan, args: &GameArgs) -> anyhow::Result<Measured> {
         }
         let mut backend = CpuBackend::new();
         let t = Instant::now();
-        let mut game = Game::new(scenario, &mut backend, args.seed + episode, None)?;
+        let mut game = Game::new(scenario, &mut backend, game_seed(args, episode)?, None)?;
         game.take_control(&plan.controlled, false)?;
         std::hint::black_box(game.observe(&plan.controlled, &plan.options));
         m.creates.push(t.elapsed().as_secs_f64());
@@ -265,7 +272,7 @@ async fn play_grpc(url: &str, plan: &Plan, args: &GameArgs) -> anyhow::Result<Me
         }
         let t = Instant::now();
         let request = proto::CreateGameRequest {
-            seed: Some(args.seed + episode),
+            seed: Some(game_seed(args, episode)?),
             ..create.clone()
         };
         let game_id = (client.create_game(request).await)

@@ -286,6 +286,22 @@ impl GameServer {
             Err(SessionError::Gone) => return Err(self.lost(&r.game_id, &call.0)),
             Err(e) => return Err(session_status(e)),
         };
+        // The height follows the area's aspect, known only once drawn.
+        let bytes = picture.pixels.len();
+        if bytes.saturating_add(REPLY_MARGIN) > self.max_reply_bytes {
+            return Err(Status::with_error_details(
+                Code::ResourceExhausted,
+                format!(
+                    "width: a {}×{} picture takes {bytes} bytes, over the server's {} \
+                     (--max-message-mib) less {REPLY_MARGIN}: a narrower one",
+                    picture.width, picture.height, self.max_reply_bytes
+                ),
+                ErrorDetails::with_quota_failure_violation(
+                    "width",
+                    format!("{} bytes a reply", self.max_reply_bytes),
+                ),
+            ));
+        }
         Ok(proto::RenderGameResponse {
             width: picture.width,
             height: picture.height,

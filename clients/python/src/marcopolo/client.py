@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import grpc
+import numpy as np
 from grpc_health.v1 import health_pb2, health_pb2_grpc
 
 from ._default import DEFAULT
@@ -196,6 +197,19 @@ class Client:
         been given one address."""
         if len(self._endpoints) != 1:
             raise ValueError("address: a game is held by one server; make the client with one address")
+        controlled = list(controlled)
+        for i, j in enumerate(controlled):
+            _check_integer(j, f"controlled[{i}]", 2**32)
+        if seed is not None:
+            _check_integer(seed, "seed", 2**64)
+        if window is not None:
+            _check_integer(window, "window", 2**32)
+        if decision_interval is not None and (
+            isinstance(decision_interval, bool) or not isinstance(decision_interval, (int, float))
+        ):
+            raise ValueError(f"decision_interval: expected a number of seconds, got {decision_interval!r}")
+        if not isinstance(full_control, bool):
+            raise ValueError(f"full_control: expected True or False, got {full_control!r}")
         sources = [scenario is not None, scenario_toml is not None, snapshot is not None]
         if sum(sources) != 1:
             raise ValueError("scenario, scenario_toml, snapshot: give exactly one")
@@ -210,7 +224,7 @@ class Client:
         request = pb.CreateGameRequest(
             scenario=source,
             seed=seed,
-            controlled=list(controlled),
+            controlled=controlled,
             decision_interval=decision_interval,
             observation=pb.ObservationOptions(window=window, encoding=pb.FIELD_ENCODING_LITTLE_ENDIAN),
             full_control=full_control,
@@ -288,6 +302,14 @@ def _snapshot(world: World) -> pb.WorldSnapshot:
     if not isinstance(world, World):
         raise TypeError(f"world: expected a marcopolo.World, got {type(world).__name__}")
     return world._snapshot
+
+
+def _check_integer(value: Any, name: str, end: int) -> None:
+    """`value` is a whole number in 0 .. end - 1 (what its proto field holds)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name}: expected a whole number, got {value!r}")
+    if not 0 <= int(value) < end:
+        raise ValueError(f"{name}: {int(value)} is not in 0 to {end - 1}")
 
 
 def _checked_timeout(value: float | None, name: str) -> float | None:

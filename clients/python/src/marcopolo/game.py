@@ -21,6 +21,7 @@ import numpy as np
 
 from ._default import DEFAULT
 from ._proto import pb
+from .errors import ServiceError
 
 #: The window's channels, in order (the server sends the same list).
 CHANNELS = ("free", "gain", "p_r", "others", "detections")
@@ -272,8 +273,15 @@ class Game:
         """Ends the game on the server (again: a no-op) and returns its
         summary as played."""
         if not self._closed:
+            try:
+                reply = self._call(self._stub.CloseGame, pb.CloseGameRequest(game_id=self.id), timeout)
+            except ServiceError as e:
+                # Closed by the server already (its idle timeout): gone either way.
+                if e.code.name != "NOT_FOUND":
+                    raise
+                self._closed = True
+                return self.summary or {}
             self._closed = True
-            reply = self._call(self._stub.CloseGame, pb.CloseGameRequest(game_id=self.id), timeout)
             if reply.summary_json:
                 self.summary = json.loads(reply.summary_json)
         return self.summary or {}

@@ -30,12 +30,11 @@ plays `marcopolo sim --seed N`'s game (all on AUTO, the very same).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
 from os import PathLike
 from typing import Any
 
 try:
-    import gymnasium  # noqa: F401
+    import gymnasium
     import pettingzoo  # noqa: F401
 except ImportError as missing:  # pragma: no cover - only without the extra
     raise ImportError(
@@ -43,94 +42,32 @@ except ImportError as missing:  # pragma: no cover - only without the extra
         "pip install './clients/python[env]'"
     ) from missing
 
-from ..world import World
 from .parallel import MarcopoloParallelEnv
 from .single import MarcopoloEnv
 
+#: `gymnasium.make("marcopolo/Sensor-v0", server=..., scenario=..., sensor=...)`
+#: is `single_agent_env(...)` with Gymnasium's wrappers.
+gymnasium.register(id="marcopolo/Sensor-v0", entry_point="marcopolo.env.single:MarcopoloEnv")
+
 
 def parallel_env(
-    server: str,
-    scenario: str | PathLike[str] | None = None,
-    *,
-    snapshot: World | None = None,
-    settings_toml: str = "",
-    controlled: Sequence[int] | None = None,
-    window: int | None = None,
-    decision_interval: float | None = None,
-    reward: Mapping[str, float | bool] | None = None,
-    full_control: bool = False,
-    action_type: str = "discrete",
-    render_mode: str | None = None,
-    client_options: Mapping[str, Any] | None = None,
+    server: str, scenario: str | PathLike[str] | None = None, **options: Any
 ) -> MarcopoloParallelEnv:
-    """A PettingZoo `ParallelEnv` of the game on `server` ("HOST:PORT").
-
-    Args:
-        scenario: a scenario file (TOML), read once here; or
-        snapshot: a `marcopolo.World`, with `settings_toml` its game
-            sections (`[targets]`, `[game]`, `[noise]`, `[sensing]`).
-        controlled: the sensor ids that are agents (`"sensor_<id>"`); None
-            for every sensor. The others play AUTO.
-        window: W, the observation window's side in cells (unset: 11).
-        decision_interval: seconds of game per `step`, a whole multiple of
-            the scenario's dt (unset: dt).
-        reward: `RewardOptions` fields (`detection`, `kth`, `capture`,
-            `w_d`, `team_reward`).
-        full_control: an action overrides a deployed sensor's task too.
-        action_type: "discrete" (default) or "dict" (adds GOTO).
-        render_mode: None or "rgb_array" (`render()` returns the picture).
-        client_options: `marcopolo.Client` keywords (`ca_file`, `token`, …).
-
-    Raises:
-        ServiceError: the server refused the game (the field it names).
-    """
-    return MarcopoloParallelEnv(
-        server,
-        scenario,
-        snapshot=snapshot,
-        settings_toml=settings_toml,
-        controlled=controlled,
-        window=window,
-        decision_interval=decision_interval,
-        reward=reward,
-        full_control=full_control,
-        action_type=action_type,
-        render_mode=render_mode,
-        client_options=client_options,
-    )
+    """A PettingZoo `ParallelEnv` of the game on `server` ("HOST:PORT"):
+    `MarcopoloParallelEnv(server, scenario, **options)`, whose docstring
+    lists the options (`snapshot`, `settings_toml`, `controlled`, `window`,
+    `decision_interval`, `reward`, `full_control`, `action_type`,
+    `render_mode`, `client_options`)."""
+    return MarcopoloParallelEnv(server, scenario, **options)
 
 
 def single_agent_env(
-    server: str,
-    scenario: str | PathLike[str] | None = None,
-    *,
-    sensor: int = 0,
-    snapshot: World | None = None,
-    settings_toml: str = "",
-    window: int | None = None,
-    decision_interval: float | None = None,
-    reward: Mapping[str, float | bool] | None = None,
-    full_control: bool = False,
-    action_type: str = "discrete",
-    render_mode: str | None = None,
-    client_options: Mapping[str, Any] | None = None,
+    server: str, scenario: str | PathLike[str] | None = None, **options: Any
 ) -> MarcopoloEnv:
-    """A Gymnasium `Env` controlling sensor `sensor`, every other sensor on
-    AUTO; the other arguments as `parallel_env`'s."""
-    return MarcopoloEnv(
-        server,
-        scenario,
-        sensor=sensor,
-        snapshot=snapshot,
-        settings_toml=settings_toml,
-        window=window,
-        decision_interval=decision_interval,
-        reward=reward,
-        full_control=full_control,
-        action_type=action_type,
-        render_mode=render_mode,
-        client_options=client_options,
-    )
+    """A Gymnasium `Env` controlling one sensor (`sensor=`, default 0), every
+    other sensor on AUTO: `MarcopoloEnv(server, scenario, **options)`; the
+    options as `parallel_env`'s, `sensor` instead of `controlled`."""
+    return MarcopoloEnv(server, scenario, **options)
 
 
 __all__ = ["MarcopoloEnv", "MarcopoloParallelEnv", "parallel_env", "single_agent_env"]

@@ -14,11 +14,10 @@ from pettingzoo import ParallelEnv
 
 from ..game import Spaces
 from ..world import World
-from .session import GameSession
+from .session import GameSession, check_modes, check_seed
 from .spaces import (
     action_space,
     agent_observation,
-    check_action_type,
     event_dict,
     observation_space,
     to_action,
@@ -30,9 +29,30 @@ def agent_name(sensor: int) -> str:
 
 
 class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
-    """See `marcopolo.env.parallel_env`."""
+    """A PettingZoo `ParallelEnv` of a game held by `server` ("HOST:PORT").
 
-    metadata = {"name": "marcopolo_v0", "render_modes": ["rgb_array"], "is_parallelizable": True}
+    Args:
+        scenario: a scenario file (TOML), read once here; or
+        snapshot: a `marcopolo.World`, with `settings_toml` its game
+            sections (`[targets]`, `[game]`, `[noise]`, `[sensing]`).
+        controlled: the sensor ids that are agents (`"sensor_<id>"`); None
+            for every sensor. The others play AUTO.
+        window: W, the observation window's side in cells (unset: 11).
+        decision_interval: seconds of game per `step`, a whole multiple of
+            the scenario's dt (unset: dt).
+        reward: `RewardOptions` fields (`detection`, `kth`, `capture`,
+            `w_d`, `team_reward`).
+        full_control: an action overrides a deployed sensor's task too.
+        action_type: "discrete" (default) or "dict" (adds GOTO).
+        render_mode: None or "rgb_array" (`render()` returns the picture).
+        client_options: `marcopolo.Client` keywords (`ca_file`, `token`, …).
+
+    Raises:
+        ServiceError: the server refused the game (the field it names).
+        ValueError: an argument is malformed (named).
+    """
+
+    metadata = {"name": "marcopolo_v0", "render_modes": ["rgb_array"], "render_fps": 4}
 
     def __init__(
         self,
@@ -50,9 +70,7 @@ class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
         render_mode: str | None = None,
         client_options: Mapping[str, Any] | None = None,
     ) -> None:
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
-        check_action_type(action_type)
+        check_modes(render_mode, action_type)
         self.render_mode = render_mode
         self._action_type = action_type
         self._session = GameSession(
@@ -99,6 +117,7 @@ class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
         without one the next seed comes from the env's generator (seeded by
         the last seed given, or from the system's entropy). `options` is
         accepted and not read."""
+        check_seed(seed)
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         elif self._rng is None:
@@ -148,10 +167,7 @@ class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
     def render(self) -> np.ndarray | None:
         """The Figure 2 picture of the game now, (height, width, 3) uint8,
         with `render_mode="rgb_array"`; None (and a warning) without."""
-        if self.render_mode is None:
-            gymnasium.logger.warn("render() without a render_mode: make the env with render_mode='rgb_array'")
-            return None
-        return self._session.render()
+        return self._session.render(self.render_mode)
 
     def close(self) -> None:
         """Ends the episode's game on the server and the connection."""

@@ -9,20 +9,38 @@ from collections.abc import Mapping, Sequence
 from os import PathLike
 from typing import Any
 
+import gymnasium
 import numpy as np
 
 from ..client import Client
 from ..errors import ServiceError
 from ..game import Action, Game, Spaces, Step
 from ..world import World
+from .spaces import check_action_type
+
+
+def check_modes(render_mode: str | None, action_type: str) -> None:
+    """An environment's `render_mode` and `action_type` are known ones."""
+    if render_mode not in (None, "rgb_array"):
+        raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
+    check_action_type(action_type)
+
+
+def check_seed(seed: object) -> None:
+    """A `reset` seed is None or a game's seed, 0 to 2**64 - 1."""
+    if seed is None:
+        return
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) < 2**64:
+        raise ValueError(f"seed: expected None or a whole number in 0 to 2**64 - 1, got {seed!r}")
 
 
 class GameSession:
     """Creates each episode's game on `server` and steps it.
 
-    The constructor creates one game and closes it at once, to learn the
-    spaces before the first `reset` (Gymnasium and PettingZoo ask for them
-    first); any error in the arguments is raised there, naming the field.
+    The constructor creates a game and closes it at once (two when every
+    sensor is controlled: the first counts them), to learn the spaces
+    before the first `reset` (Gymnasium and PettingZoo ask for them first);
+    any error in the arguments is raised there, naming the field.
     """
 
     def __init__(
@@ -60,16 +78,18 @@ class GameSession:
                 raise ValueError(f"scenario: cannot read {scenario}: {e.strerror}") from None
         self.game: Game | None = None
         try:
-            probe = self._client.create_game(
-                controlled=list(controlled) if controlled is not None else [], **self._creating()
-            )
+            if controlled is None:
+                # The sensors are the scenario's: a first game says how many.
+                with self._client.create_game(controlled=[], **self._creating()) as first:
+                    controlled = range(len(first.spaces.kinds))
+            self.controlled: tuple[int, ...] = tuple(controlled)
+            # The game as every episode's will be, so whatever the server
+            # refuses in it (a window too large for the sensors) is refused now.
+            with self._client.create_game(controlled=list(self.controlled), **self._creating()) as probe:
+                self.spaces: Spaces = probe.spaces
         except BaseException:
             self._client.close()
             raise
-        probe.close()
-        ids = range(len(probe.spaces.kinds))
-        self.controlled: tuple[int, ...] = tuple(controlled) if controlled is not None else tuple(ids)
-        self.spaces: Spaces = probe.spaces
 
     def _creating(self) -> dict[str, Any]:
         if "scenario_toml" not in self._create and "snapshot" not in self._create:
@@ -77,7 +97,7 @@ class GameSession:
         return self._create
 
     def start(self, seed: int) -> Game:
-        """A new game with `seed`, the previous one closed."""
+        """A new game with `seed` (0 to 2**64 - 1), the previous one closed."""
         self.end()
         self.game = self._client.create_game(controlled=list(self.controlled), seed=seed, **self._creating())
         self.spaces = self.game.spaces
@@ -88,7 +108,12 @@ class GameSession:
             raise RuntimeError("step before reset: call reset() first")
         return self.game.step(actions)
 
-    def render(self) -> np.ndarray:
+    def render(self, render_mode: str | None) -> np.ndarray | None:
+        """The picture, for an env made with `render_mode="rgb_array"`;
+        None, with Gymnasium's warning, for one made without."""
+        if render_mode is None:
+            gymnasium.logger.warn("render() without a render_mode: make the env with render_mode='rgb_array'")
+            return None
         if self.game is None:
             raise RuntimeError("render before reset: call reset() first")
         return self.game.render()

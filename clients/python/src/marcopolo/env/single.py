@@ -10,13 +10,13 @@ from typing import Any
 import gymnasium
 import numpy as np
 
+from ..errors import ServiceError
 from ..game import Spaces
 from ..world import World
-from .session import GameSession
+from .session import GameSession, check_modes, check_seed
 from .spaces import (
     action_space,
     agent_observation,
-    check_action_type,
     event_dict,
     observation_space,
     to_action,
@@ -24,7 +24,10 @@ from .spaces import (
 
 
 class MarcopoloEnv(gymnasium.Env):  # type: ignore[misc]
-    """See `marcopolo.env.single_agent_env`."""
+    """A Gymnasium `Env` of a game held by `server` ("HOST:PORT") in which
+    this env steps sensor `sensor` and every other sensor plays AUTO. The
+    other arguments are `MarcopoloParallelEnv`'s. Registered as
+    `marcopolo/Sensor-v0` for `gymnasium.make`."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
@@ -44,26 +47,28 @@ class MarcopoloEnv(gymnasium.Env):  # type: ignore[misc]
         render_mode: str | None = None,
         client_options: Mapping[str, Any] | None = None,
     ) -> None:
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
-        check_action_type(action_type)
+        check_modes(render_mode, action_type)
         if isinstance(sensor, bool) or not isinstance(sensor, (int, np.integer)):
             raise ValueError(f"sensor: expected a sensor id, got {sensor!r}")
         self.render_mode = render_mode
         self.sensor = int(sensor)
         self._action_type = action_type
-        self._session = GameSession(
-            server,
-            scenario=scenario,
-            snapshot=snapshot,
-            settings_toml=settings_toml,
-            controlled=[self.sensor],
-            window=window,
-            decision_interval=decision_interval,
-            reward=reward,
-            full_control=full_control,
-            client_options=client_options,
-        )
+        try:
+            self._session = GameSession(
+                server,
+                scenario=scenario,
+                snapshot=snapshot,
+                settings_toml=settings_toml,
+                controlled=[self.sensor],
+                window=window,
+                decision_interval=decision_interval,
+                reward=reward,
+                full_control=full_control,
+                client_options=client_options,
+            )
+        except (ServiceError, ValueError) as e:
+            # The one controlled sensor is this env's `sensor` argument.
+            raise _renamed(e, "controlled[0]", "sensor") from None
         spaces = self._session.spaces
         self.observation_space = observation_space(spaces)
         self.action_space = action_space(spaces, action_type)
@@ -83,6 +88,7 @@ class MarcopoloEnv(gymnasium.Env):  # type: ignore[misc]
         without one the next seed comes from `np_random` (seeded by the last
         seed given, or from the system's entropy). `options` is accepted and
         not read."""
+        check_seed(seed)
         super().reset(seed=seed)
         game_seed = seed if seed is not None else int(self.np_random.integers(0, 2**63))
         game = self._session.start(game_seed)
@@ -108,11 +114,17 @@ class MarcopoloEnv(gymnasium.Env):  # type: ignore[misc]
     def render(self) -> np.ndarray | None:
         """The Figure 2 picture of the game now, (height, width, 3) uint8,
         with `render_mode="rgb_array"`; None (and a warning) without."""
-        if self.render_mode is None:
-            gymnasium.logger.warn("render() without a render_mode: make the env with render_mode='rgb_array'")
-            return None
-        return self._session.render()
+        return self._session.render(self.render_mode)
 
     def close(self) -> None:
         """Ends the episode's game on the server and the connection."""
         self._session.close()
+
+
+def _renamed(error: ServiceError | ValueError, old: str, new: str) -> ServiceError | ValueError:
+    """`error` with the field `old` called `new`."""
+    if isinstance(error, ServiceError):
+        if error.field != old:
+            return error
+        return ServiceError(error.code, error.message.replace(old, new, 1), new, error.description)
+    return ValueError(str(error).replace(old, new, 1))
