@@ -208,9 +208,11 @@ async fn drawing_between_steps_changes_no_observation() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_picture_over_the_message_limit_is_refused_naming_the_width() {
-    let mut config = ServiceConfig::default();
-    config.max_message_bytes = 8 << 20;
-    let server = start(config).await;
+    let server = start(ServiceConfig {
+        max_message_bytes: 8 << 20,
+        ..ServiceConfig::default()
+    })
+    .await;
     let mut c = client(&server).await;
     let made = c
         .create_game(create(FIGURE2, 1, vec![0], 1.0))
