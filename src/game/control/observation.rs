@@ -126,8 +126,19 @@ impl<'a> Scene<'a> {
                 .map(|t| f.p_r_of(t, j))
                 .collect()
         });
+        let gain = self.fields.map(|f| f.gain_of(j));
+        // The other discs that can hold a centre of the window: those that
+        // meet its box (a cell wider, against rounding).
+        let low = shape.origin + Vec2::new(ix0 as f32 - 1.0, iy0 as f32 - 1.0) * shape.cell;
+        let high = low + Vec2::splat((w + 2) as f32 * shape.cell);
         let others: Vec<(Vec2, f32)> = (self.discs.iter().enumerate())
-            .filter(|&(i, _)| i != j)
+            .filter(|&(i, &(c, r))| {
+                i != j
+                    && c.x + r >= low.x
+                    && c.x - r <= high.x
+                    && c.y + r >= low.y
+                    && c.y - r <= high.y
+            })
             .map(|(_, &d)| d)
             .collect();
         for row in 0..w {
@@ -139,8 +150,8 @@ impl<'a> Scene<'a> {
                 let cell = iy as usize * shape.nx + ix as usize;
                 let at = row * w + col;
                 out[at] = free[cell] as f32;
-                if let Some(f) = self.fields {
-                    let gain = f.gain_of(j)[cell];
+                if let Some(gain) = gain {
+                    let gain = gain[cell];
                     out[plane + at] = if gain.is_finite() { gain } else { 0.0 };
                     let best = (planes.iter())
                         .map(|p_r| p_r[cell])
@@ -148,7 +159,7 @@ impl<'a> Scene<'a> {
                         .fold(0.0f32, f32::max);
                     out[2 * plane + at] = best;
                 }
-                let p = shape.centre_of(cell);
+                let p = shape.centre(ix as usize, iy as usize);
                 let covered = others.iter().any(|&(c, r)| c.distance(p) <= r);
                 out[3 * plane + at] = covered as u8 as f32;
                 out[4 * plane + at] = self.detections[cell];
@@ -206,5 +217,37 @@ mod tests {
         // A fully observed track is no C-target: no P_R to show.
         assert_eq!(p_r(&[false, false])[at], 0.0);
         assert_eq!(p_r(&[])[at], 0.0);
+    }
+
+    #[test]
+    fn the_others_channel_marks_the_centres_inside_another_disc() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/open_field.toml");
+        let scenario = Scenario::load(std::path::Path::new(path)).unwrap();
+        let grid = CellGrid::new(&scenario);
+        let shape = &grid.shape;
+        let kind = scenario.world.sensors[0].kind;
+        let me = shape.centre(10, 10);
+        // A disc reaching into the window from outside it, one far away,
+        // one over the sensor itself.
+        let discs = [
+            (me, 3.0),
+            (me + Vec2::new(16.0, 3.0), 7.5),
+            (me + Vec2::new(60.0, 60.0), 20.0),
+            (me + Vec2::new(-1.0, 0.5), 2.0),
+        ];
+        let w = 13;
+        let scene = Scene::new(&grid, None, &[], &discs, std::iter::empty());
+        let window = scene.window(0, kind, w);
+        let others = &window[3 * w * w..4 * w * w];
+        let mut marked = 0;
+        for row in 0..w {
+            for col in 0..w {
+                let p = shape.centre(10 - w / 2 + col, 10 - w / 2 + row);
+                let inside = discs[1..].iter().any(|&(c, r)| c.distance(p) <= r);
+                assert_eq!(others[row * w + col], inside as u8 as f32, "({row}, {col})");
+                marked += inside as usize;
+            }
+        }
+        assert!(marked > 5, "{marked}");
     }
 }
