@@ -51,6 +51,6 @@ mod third_kind;
 pub mod trace;
 pub mod trace_fields;
 
-pub use run::{Game, GameError, Interval};
+pub use run::{Game, GameError, Interval, PlayError, Played};
 pub use state::{FinalState, SensorView, TargetView};
 pub use trace::{Record, SensingStats, Summary};

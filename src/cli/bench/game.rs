@@ -6,10 +6,9 @@
 //! one action RNG seeded with `--seed` draws every controlled sensor's
 //! action uniformly from the ten discrete ones (AUTO, STAY, MOVE in each of
 //! the eight directions), so a mode's n-th Step gives the same actions in
-//! both. `in-process` does exactly what the service's game thread does for
-//! a Step (`service/games/session.rs`: set the actions, advance one
-//! decision interval, the rewards, the observation, and `finish` on the
-//! last one); `grpc` adds the messages, HTTP/2 on loopback, the server's
+//! both. `in-process` calls what the service's game thread calls for a
+//! Step (`Game::play`: the actions, one decision interval, the rewards, the
+//! observation; and `finish` on the last one); `grpc` adds the messages, HTTP/2 on loopback, the server's
 //! game thread hand-off and decoding the reply (the windows as
 //! `--encoding`: little-endian bytes by default, as the Python environments
 //! ask), with one client sending its Steps one after the other.
@@ -26,7 +25,7 @@ use anyhow::Context;
 use marcopolo::fields::cpu::CpuBackend;
 use marcopolo::game::control::observation::{ObservationOptions, MAX_WINDOW};
 use marcopolo::game::control::reward::RewardWeights;
-use marcopolo::game::control::{Action, Direction};
+use marcopolo::game::control::{decision_steps, Action, Direction};
 use marcopolo::game::Game;
 use marcopolo::service::proto::game_service_client::GameServiceClient;
 use marcopolo::service::proto::{self, action::Action as A};
@@ -128,23 +127,18 @@ fn plan(args: &GameArgs) -> anyhow::Result<Plan> {
         anyhow::bail!("--controlled: {controlled} is more than the scenario's {n} sensors");
     }
     let dt = scenario.game.dt;
-    let ratio = args.interval / dt;
-    // The tolerance CreateGame allows, so both modes accept the same flags.
-    if !(args.interval.is_finite()
-        && args.interval > 0.0
-        && (ratio - ratio.round()).abs() <= 1e-6
-        && ratio.round() >= 1.0)
-    {
+    // CreateGame's own rule, so both modes accept the same flags.
+    let Some(per_step) = decision_steps(args.interval, dt) else {
         anyhow::bail!(
             "--interval: {} s is not a positive whole multiple of the scenario's dt = {dt} s",
             args.interval
         );
-    }
+    };
     Ok(Plan {
         scenario,
         toml,
         controlled: (0..controlled).collect(),
-        per_step: ratio.round() as u64,
+        per_step,
         options: ObservationOptions {
             window: args.window as usize,
         },
@@ -189,7 +183,6 @@ fn deadline(args: &GameArgs) -> Instant {
 fn in_process(plan: &Plan, args: &GameArgs) -> anyhow::Result<Measured> {
     let scenario = &plan.scenario;
     let reward = RewardWeights::with_w_d(scenario.plan.reward.w_d as f64);
-    let k = scenario.coverage.k;
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
     let mut m = Measured::default();
     let end = deadline(args);
@@ -209,12 +202,15 @@ fn in_process(plan: &Plan, args: &GameArgs) -> anyhow::Result<Measured> {
                 .map(|&j| (j, action(draw(&mut rng))))
                 .collect();
             let t = Instant::now();
-            game.set_actions(&actions)?;
-            let interval = game.advance(plan.per_step)?;
-            let all = reward.rewards(&interval.events, &interval.moved, k);
-            let rewards: Vec<f64> = plan.controlled.iter().map(|&j| all[j]).collect();
-            std::hint::black_box((rewards, game.observe(&plan.controlled, &plan.options)));
-            m.dt_steps += interval.steps;
+            let played = game.play(
+                &actions,
+                plan.per_step,
+                &plan.controlled,
+                &reward,
+                &plan.options,
+            )?;
+            m.dt_steps += played.interval.steps;
+            std::hint::black_box(played);
             if game.is_over() {
                 // The service's last Step finishes the game and sends its summary.
                 let (summary, _) = game.finish()?;

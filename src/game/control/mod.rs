@@ -31,6 +31,18 @@ pub enum Action {
     Goto(Vec2),
 }
 
+/// How many `dt` steps a decision interval of `interval` seconds plays:
+/// `None` unless it is a positive whole multiple of `dt` (within 1e-6 of
+/// one, so 0.1-s steps add up to a 1-s interval).
+pub fn decision_steps(interval: f64, dt: f64) -> Option<u64> {
+    let ratio = interval / dt;
+    (interval.is_finite()
+        && interval > 0.0
+        && (ratio - ratio.round()).abs() <= 1e-6
+        && ratio.round() >= 1.0)
+        .then(|| ratio.round() as u64)
+}
+
 /// The eight directions of [`Action::Move`], counter-clockwise from +x.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Direction {

@@ -7,6 +7,7 @@ use super::{Game, GameError};
 use crate::game::control::observation::{
     ObservationOptions, Scene, SensorObservation, TeamObservation,
 };
+use crate::game::control::reward::RewardWeights;
 use crate::game::control::{Action, ControlError};
 use crate::game::sensor::Task;
 use crate::game::Record;
@@ -57,7 +58,51 @@ pub struct Interval {
     pub steps: u64,
 }
 
+/// One decision interval as a client plays it ([`Game::play`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Played {
+    /// The observations of the controlled sensors after it.
+    pub observation: TeamObservation,
+    /// Each controlled sensor's reward for it, in the order given.
+    pub rewards: Vec<f64>,
+    /// What happened in it.
+    pub interval: Interval,
+}
+
+/// Why [`Game::play`] failed: a refused action (the game is as it was) or
+/// the game's loop.
+#[derive(Debug, thiserror::Error)]
+pub enum PlayError {
+    /// An action was refused; nothing was played.
+    #[error(transparent)]
+    Control(#[from] ControlError),
+    /// The loop failed.
+    #[error(transparent)]
+    Game(#[from] GameError),
+}
+
 impl Game<'_> {
+    /// One decision interval, as the GameService plays a Step: the actions
+    /// set (all checked first), `steps` steps of `dt` played, each of the
+    /// `controlled` sensors' reward by `weights`, and their observations.
+    pub fn play(
+        &mut self,
+        actions: &[(usize, Action)],
+        steps: u64,
+        controlled: &[usize],
+        weights: &RewardWeights,
+        options: &ObservationOptions,
+    ) -> Result<Played, PlayError> {
+        self.set_actions(actions)?;
+        let interval = self.advance(steps)?;
+        let all = weights.rewards(&interval.events, &interval.moved, self.scenario.coverage.k);
+        Ok(Played {
+            observation: self.observe(controlled, options),
+            rewards: controlled.iter().map(|&j| all[j]).collect(),
+            interval,
+        })
+    }
+
     /// Hands `controlled` sensors to the caller, each on [`Action::Auto`]
     /// until [`Game::set_actions`]. With `full_control` an action also
     /// overrides a sensor's investigation or pursuit; without, a deployed

@@ -9,7 +9,7 @@
 mod control;
 mod phases;
 
-pub use control::Interval;
+pub use control::{Interval, PlayError, Played};
 
 use super::deploy::Deployments;
 use super::sensor::SensorAutomaton;

@@ -8,7 +8,7 @@ use crate::fields::cpu::CpuBackend;
 use crate::game::control::observation::{ObservationOptions, TeamObservation};
 use crate::game::control::reward::RewardWeights;
 use crate::game::control::{Action, ControlError};
-use crate::game::{FinalState, Game, GameError, Record, Summary};
+use crate::game::{FinalState, Game, GameError, PlayError, Record, Summary};
 use crate::render::{RenderError, Rgb};
 use crate::service::field_encoding::Encoding;
 use crate::world::Scenario;
@@ -45,6 +45,15 @@ pub(super) enum SessionError {
     Broken,
     #[error("drawing the game: {0}")]
     Render(#[from] RenderError),
+}
+
+impl From<PlayError> for SessionError {
+    fn from(e: PlayError) -> SessionError {
+        match e {
+            PlayError::Control(c) => SessionError::Control(c),
+            PlayError::Game(g) => SessionError::Game(g),
+        }
+    }
 }
 
 /// One interval played.
@@ -214,15 +223,18 @@ fn step(
     setup: &Setup,
     actions: &[(usize, Action)],
 ) -> Result<Played, SessionError> {
-    game.set_actions(actions)?;
-    let interval = game.advance(setup.steps)?;
-    let k = setup.scenario.coverage.k;
-    let all = setup.reward.rewards(&interval.events, &interval.moved, k);
+    let played = game.play(
+        actions,
+        setup.steps,
+        &setup.controlled,
+        &setup.reward,
+        &setup.observation,
+    )?;
     Ok(Played {
-        observation: game.observe(&setup.controlled, &setup.observation),
-        rewards: setup.controlled.iter().map(|&j| all[j]).collect(),
-        events: interval.events,
-        steps: interval.steps,
+        observation: played.observation,
+        rewards: played.rewards,
+        events: played.interval.events,
+        steps: played.interval.steps,
         summary: None,
     })
 }

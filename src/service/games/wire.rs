@@ -8,7 +8,7 @@ use crate::game::control::observation::{
     ObservationOptions, TeamObservation, CHANNELS, MAX_WINDOW,
 };
 use crate::game::control::reward::RewardWeights;
-use crate::game::control::{Action, Direction};
+use crate::game::control::{decision_steps, Action, Direction};
 use crate::game::sensor::SensorMode;
 use crate::game::Record;
 use crate::grid::GridShape;
@@ -72,17 +72,12 @@ pub(super) fn setup(r: &proto::CreateGameRequest, limits: &Limits) -> Result<Set
     }
     let dt = scenario.game.dt;
     let interval = r.decision_interval.unwrap_or(dt);
-    let ratio = interval / dt;
-    if !(interval.is_finite()
-        && interval > 0.0
-        && (ratio - ratio.round()).abs() <= 1e-6
-        && ratio.round() >= 1.0)
-    {
+    let Some(steps) = decision_steps(interval, dt) else {
         return Err(bad(
             "decision_interval",
             format!("{interval} s is not a positive whole multiple of dt = {dt} s"),
         ));
-    }
+    };
     let window = r.observation.as_ref().and_then(|o| o.window).unwrap_or(11) as usize;
     if !(1..=MAX_WINDOW).contains(&window) {
         return Err(bad(
@@ -115,7 +110,7 @@ pub(super) fn setup(r: &proto::CreateGameRequest, limits: &Limits) -> Result<Set
         seed: r.seed.unwrap_or(scenario.game.seed),
         scenario,
         controlled,
-        steps: ratio.round() as u64,
+        steps,
         observation: ObservationOptions { window },
         encoding,
         reward,

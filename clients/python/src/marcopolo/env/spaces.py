@@ -60,20 +60,18 @@ def action_space(game: Spaces, action_type: str) -> spaces.Space[Any]:
     STAY, MOVE, GOTO)`, "direction": Discrete(8), "goal": Box}` over the
     grid's bounding box (a GOTO goal must lie on a free cell of the
     sensor's kind, or the server refuses the step)."""
+    check_action_type(action_type)
     if action_type == "discrete":
         return spaces.Discrete(DISCRETE_ACTIONS)
-    if action_type == "dict":
-        return spaces.Dict(
-            {
-                "action": spaces.Discrete(len(DICT_KINDS)),
-                "direction": spaces.Discrete(len(Direction)),
-                "goal": spaces.Box(
-                    low=np.array(game.low, np.float32), high=np.array(game.high, np.float32), dtype=np.float32
-                ),
-            }
-        )
-    check_action_type(action_type)
-    raise AssertionError("unreachable")
+    return spaces.Dict(
+        {
+            "action": spaces.Discrete(len(DICT_KINDS)),
+            "direction": spaces.Discrete(len(Direction)),
+            "goal": spaces.Box(
+                low=np.array(game.low, np.float32), high=np.array(game.high, np.float32), dtype=np.float32
+            ),
+        }
+    )
 
 
 def agent_observation(team: Observation, sensor: int) -> dict[str, Any]:
