@@ -1,6 +1,6 @@
 //! Track coverage on the CPU: line depths, P_S^k, gain fields, area coverage.
 
-use super::window::{add_window_sums, add_window_sums_direct, table_pays, RowParams, WindowTable};
+use super::window::{add_window_sums, RowParams, WindowRow};
 use crate::fields::cancel::Cancel;
 use crate::fields::FieldProblem;
 use rayon::prelude::*;
@@ -128,14 +128,22 @@ pub(super) fn gain_fields(
 /// Offsets of the cell centres from the line space's centre c, per column
 /// (x) and per row (y), exactly as LineSpace::project forms them.
 struct CentreOffsets {
+    /// Per column, and on past the grid's last column to a multiple of 8
+    /// ([`padded_width`]): the kernel runs whole rows eight cells at a time
+    /// and the sums of the extra cells are dropped.
     dxs: Vec<f32>,
     dys: Vec<f32>,
+}
+
+/// Columns of a row as the kernel runs it: nx rounded up to a multiple of 8.
+fn padded_width(nx: usize) -> usize {
+    nx.next_multiple_of(8)
 }
 
 impl CentreOffsets {
     fn new(p: &FieldProblem) -> CentreOffsets {
         let c = p.lines.centre;
-        let dxs = (0..p.shape.nx)
+        let dxs = (0..padded_width(p.shape.nx))
             .map(|ix| p.shape.centre(ix, 0).x - c.x)
             .collect();
         let dys = (0..p.shape.ny)
@@ -145,11 +153,10 @@ impl CentreOffsets {
     }
 }
 
-/// One sensor's excluded-depth tables and, where it pays, their window
-/// table: what every band of its gain field reads.
+/// One sensor's excluded-depth tables and its radius: what every band of
+/// its gain field reads.
 struct SensorWindows {
     tables: ExcludedTables,
-    windows: Option<WindowTable>,
     /// The sensor's radius in ρ index units.
     w: f32,
 }
@@ -166,14 +173,11 @@ fn sensor_gain(
     band: usize,
     field: &mut [f32],
 ) {
-    let cells = p.shape.len();
     let nx = p.shape.nx;
     let sensor = &p.sensors[j];
     let tables = excluded_tables(p, depth, j);
     let w = sensor.radius * p.lines.inv_step;
-    let windows = table_pays(cells, p.lines.n_rho, w)
-        .then(|| WindowTable::new(&tables.prefix, p.lines.n_theta as usize, p.lines.n_rho, w));
-    let sums = SensorWindows { tables, windows, w };
+    let sums = SensorWindows { tables, w };
     let free = &p.free[sensor.kind.index()];
     field
         .par_chunks_mut(band * nx)
@@ -183,36 +187,50 @@ fn sensor_gain(
                 return;
             }
             let iy0 = index * band;
-            let acc = band_sums(p, &sums, offsets, iy0, out.len());
+            let acc = band_sums(p, &sums, offsets, iy0, out.len() / nx);
             let total = p.lines.total_weight;
-            for (i, (g, sum)) in out.iter_mut().zip(&acc).enumerate() {
-                *g = if free[iy0 * nx + i] != 0 {
-                    ((sums.tables.base + *sum) / total - p_now) as f32
-                } else {
-                    f32::NAN
-                };
+            let free = &free[iy0 * nx..iy0 * nx + out.len()];
+            let rows = out.chunks_mut(nx).zip(free.chunks(nx));
+            for ((out, free), acc) in rows.zip(acc.chunks(padded_width(nx))) {
+                for ((g, &free), sum) in out.iter_mut().zip(free).zip(acc) {
+                    *g = if free != 0 {
+                        ((sums.tables.base + *sum) / total - p_now) as f32
+                    } else {
+                        f32::NAN
+                    };
+                }
             }
         });
 }
 
-/// Σ over all angles of the window sums of the `len` cells of the band
-/// starting at row `iy0`. ANGLE_BLOCK angles at a time are added in f32
-/// (the fast lookups), carried into f64 between blocks: no rounding drift
-/// over N_θ angles, exact for unit weights.
+/// Σ over all angles of the window sums of the cells of `rows` grid rows
+/// from row `iy0`, [`padded_width`] per row. ANGLE_BLOCK angles at a time
+/// are added in f32 (the fast lookups), carried into f64 between blocks: no
+/// rounding drift over N_θ angles, exact for unit weights. Each angle's
+/// window row is filled here, so it stays in cache while the band reads it.
 fn band_sums(
     p: &FieldProblem,
     sums: &SensorWindows,
     offsets: &CentreOffsets,
     iy0: usize,
-    len: usize,
+    rows: usize,
 ) -> Vec<f64> {
-    let nx = p.shape.nx;
-    let mut acc = vec![0f64; len];
-    let mut part = vec![0f32; len];
+    let width = padded_width(p.shape.nx);
+    let mut acc = vec![0f64; rows * width];
+    let mut part = vec![0f32; rows * width];
     let n_theta = p.lines.n_theta as usize;
+    let n1 = p.lines.n_rho as usize + 1;
+    let mut window_row = WindowRow::new(p.lines.n_rho, sums.w);
     for a in 0..n_theta {
-        for (r, acc_row) in part.chunks_mut(nx).enumerate() {
-            add_row_sums(p, sums, offsets, a, iy0 + r, acc_row);
+        window_row.fill(&sums.tables.prefix[a * n1..(a + 1) * n1]);
+        for (r, acc_row) in part.chunks_mut(width).enumerate() {
+            let params = RowParams {
+                cos: p.lines.cos[a],
+                qy: offsets.dys[iy0 + r] * p.lines.sin[a],
+                radius: p.lines.radius,
+                inv_step: p.lines.inv_step,
+            };
+            add_window_sums(acc_row, &offsets.dxs, params, &window_row);
         }
         if (a + 1) % ANGLE_BLOCK == 0 || a + 1 == n_theta {
             for (sum, block) in acc.iter_mut().zip(part.iter_mut()) {
@@ -222,34 +240,6 @@ fn band_sums(
         }
     }
     acc
-}
-
-/// Adds angle a's window sums of grid row `iy` to `acc_row`: by table
-/// lookup where the table was built, from the prefix sums otherwise.
-#[inline]
-fn add_row_sums(
-    p: &FieldProblem,
-    sums: &SensorWindows,
-    offsets: &CentreOffsets,
-    a: usize,
-    iy: usize,
-    acc_row: &mut [f32],
-) {
-    let params = RowParams {
-        angle: a,
-        cos: p.lines.cos[a],
-        qy: offsets.dys[iy] * p.lines.sin[a],
-        radius: p.lines.radius,
-        inv_step: p.lines.inv_step,
-    };
-    match &sums.windows {
-        Some(table) => add_window_sums(acc_row, &offsets.dxs, params, table),
-        None => {
-            let n1 = p.lines.n_rho as usize + 1;
-            let row = &sums.tables.prefix[a * n1..(a + 1) * n1];
-            add_window_sums_direct(acc_row, &offsets.dxs, params, row, sums.w, p.lines.n_rho)
-        }
-    }
 }
 
 /// Share of target-free cells whose centre is within some sensor's radius.
