@@ -119,3 +119,49 @@ fn a_fully_observed_track_makes_no_observation_cells() {
         1.0
     );
 }
+
+#[test]
+fn rays_give_the_reference_p_r_bit_for_bit() {
+    let s = scenario(&world());
+    let (grid, problem, _) = cpu_fields(&s);
+    for sensor in &problem.sensors {
+        let shape = problem.cone_shape(sensor.radius);
+        let rays = shape.rays();
+        for cell in 0..grid.shape.len() {
+            let f = problem.tracks[0].to_frame(grid.shape.centre_of(cell));
+            assert_eq!(rays.p_r(f).to_bits(), shape.p_r(f).to_bits(), "cell {cell}");
+        }
+    }
+}
+
+/// The CPU backend keeps its last P_R planes for the next evaluation: a
+/// sequence of problems (a track moved, a second track, another grid, the
+/// first again) gives each one's fields of a fresh backend, bit for bit.
+#[test]
+fn reused_p_r_planes_change_no_field() {
+    use marcopolo::fields::{cpu::CpuBackend, FieldBackend};
+    let first = scenario(&world());
+    let (_, problem, _) = cpu_fields(&first);
+    let mut moved = problem.clone();
+    moved.tracks[0].origin += Vec2::new(4.0, 0.0);
+    let mut two = moved.clone();
+    two.tracks.push(problem.tracks[0]);
+    let mut sensors_moved = two.clone();
+    sensors_moved.sensors[0].position += Vec2::new(3.0, 1.0);
+    let other = scenario(&world().replace("cell = 2", "cell = 2.5"));
+    let (_, other_grid, _) = cpu_fields(&other);
+    assert_ne!(other_grid.shape.nx, problem.shape.nx, "the other grid");
+    let mut kept = CpuBackend::new();
+    for (label, p) in [
+        ("first", &problem),
+        ("moved", &moved),
+        ("two tracks", &two),
+        ("sensors moved", &sensors_moved),
+        ("other grid", &other_grid),
+        ("first again", &problem),
+    ] {
+        let reused = kept.compute(p).unwrap();
+        let fresh = CpuBackend::new().compute(p).unwrap();
+        assert!(reused.same_bits(&fresh), "{label}: fields differ");
+    }
+}

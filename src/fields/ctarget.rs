@@ -101,22 +101,57 @@ impl ConeShape {
     }
 
     /// P_R at frame point `f`: the share of hypothesis rays passing within r.
+    /// Over many points, [`ConeShape::rays`] once and [`HypothesisRays::p_r`]
+    /// per point give the same numbers without the per-point trigonometry.
+    pub fn p_r(&self, f: Vec2) -> f32 {
+        self.rays().p_r(f)
+    }
+
+    /// The hypothesis rays, their trigonometry done once.
+    pub fn rays(&self) -> HypothesisRays {
+        HypothesisRays {
+            radius: self.radius,
+            half_width: self.half_width,
+            tan_half_angle: self.half_angle.tan(),
+            offsets: (0..self.n_offsets)
+                .map(|i| self.hypothesis(i, 0).0)
+                .collect(),
+            directions: (0..self.n_angles)
+                .map(|m| {
+                    let (_, delta) = self.hypothesis(0, m);
+                    // ŷ rotated by δ, in frame coordinates.
+                    (-delta.sin(), delta.cos())
+                })
+                .collect(),
+        }
+    }
+}
+
+/// A [`ConeShape`]'s N_s × N_δ hypothesis rays: the offsets s across the
+/// apex and the directions (−sin δ, cos δ), for P_R at many points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HypothesisRays {
+    radius: f32,
+    half_width: f32,
+    tan_half_angle: f32,
+    offsets: Vec<f32>,
+    directions: Vec<(f32, f32)>,
+}
+
+impl HypothesisRays {
+    /// P_R at frame point `f`: the share of the rays passing within r.
     pub fn p_r(&self, f: Vec2) -> f32 {
         let r = self.radius;
         // No ray point has y < 0 or |x| > a + y·tan β, so a point farther than r
         // from that region sees none of them.
-        let reach = self.half_width + (f.y + r).max(0.0) * self.half_angle.tan() + r;
+        let reach = self.half_width + (f.y + r).max(0.0) * self.tan_half_angle + r;
         if f.y < -r || f.x.abs() > reach {
             return 0.0;
         }
         let r2 = r * r;
         let mut hits = 0u32;
-        for m in 0..self.n_angles {
-            let (_, delta) = self.hypothesis(0, m);
-            // ŷ rotated by δ, in frame coordinates.
-            let (dx, dy) = (-delta.sin(), delta.cos());
-            for i in 0..self.n_offsets {
-                let (s, _) = self.hypothesis(i, 0);
+        for &(dx, dy) in &self.directions {
+            for &s in &self.offsets {
                 let (vx, vy) = (f.x - s, f.y);
                 let t = vx * dx + vy * dy;
                 let dist2 = if t < 0.0 {
@@ -128,7 +163,7 @@ impl ConeShape {
                 hits += (dist2 <= r2) as u32;
             }
         }
-        hits as f32 / (self.n_offsets * self.n_angles) as f32
+        hits as f32 / (self.offsets.len() * self.directions.len()) as f32
     }
 }
 

@@ -165,7 +165,8 @@ mod avx2 {
                 _mm256_mul_ps(_mm256_add_ps(above, wraps), count),
             );
             // SAFETY: 0 <= index < 3·count because u was clamped to the row.
-            let v = unsafe { _mm256_i32gather_ps::<4>(t.data.as_ptr(), _mm256_cvttps_epi32(index)) };
+            let v =
+                unsafe { _mm256_i32gather_ps::<4>(t.data.as_ptr(), _mm256_cvttps_epi32(index)) };
             // SAFETY: as for the load above.
             unsafe {
                 let a = _mm256_loadu_ps(acc.as_ptr().add(i));
