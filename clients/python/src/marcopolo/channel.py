@@ -147,6 +147,9 @@ def open_channel(
         # smaller bound here (grpcio's default would be 4 MiB).
         ("grpc.max_receive_message_length", -1),
         ("grpc.max_send_message_length", -1),
+        # An 8 MiB stream window, as the Rust client's: a Step's observation
+        # (about 200 kB at W = 32) arrives without waiting on window updates.
+        ("grpc.http2.lookahead_bytes", 8 << 20),
         ("grpc.enable_retries", 1),
         ("grpc.service_config", json.dumps(SERVICE_CONFIG)),
     ]

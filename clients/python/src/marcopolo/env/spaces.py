@@ -16,6 +16,8 @@ from ..game import MODES, Action, Direction, Event, Observation, Spaces
 #: The flat actions: AUTO, STAY, then MOVE in each `Direction` (east first,
 #: counter-clockwise).
 DISCRETE_ACTIONS = 2 + len(Direction)
+# The flat action's meaning, by index: AUTO, STAY, then MOVE per direction.
+_DISCRETE = (Action.AUTO, Action.STAY, *(Action.move(d) for d in Direction))
 
 #: The Dict action's `action` values.
 DICT_KINDS = ("auto", "stay", "move", "goto")
@@ -88,12 +90,7 @@ def agent_observation(team: Observation, sensor: int) -> dict[str, Any]:
 def to_action(value: Any, action_type: str, name: str) -> Action:
     """An agent's action as the game's; errors name the agent (`name`)."""
     if action_type == "discrete":
-        index = _index(value, DISCRETE_ACTIONS, name)
-        if index == 0:
-            return Action.AUTO
-        if index == 1:
-            return Action.STAY
-        return Action.move(index - 2)
+        return _DISCRETE[_index(value, DISCRETE_ACTIONS, name)]
     if not isinstance(value, dict) or set(value) != {"action", "direction", "goal"}:
         raise ValueError(f"{name}: expected a dict with keys action, direction, goal, got {value!r}")
     kind = DICT_KINDS[_index(value["action"], len(DICT_KINDS), f"{name}['action']")]
