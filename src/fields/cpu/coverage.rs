@@ -6,8 +6,8 @@ use crate::fields::FieldProblem;
 use rayon::prelude::*;
 
 /// Largest band of cells one task accumulates: its sums stay in L1/L2
-/// beside the current angle's window-table row (measured best of 2k–128k
-/// cells with f32 sums).
+/// beside the current angle's window row (measured best of 2k–128k cells
+/// with f32 sums).
 const MAX_BAND_CELLS: usize = 4096;
 
 /// Angles whose window sums are added in f32 before the running total
@@ -15,9 +15,9 @@ const MAX_BAND_CELLS: usize = 4096;
 /// many enough that the f64 pass costs little.
 const ANGLE_BLOCK: usize = 8;
 
-/// Rows per task. Each task streams the sensor's whole window table (one row
-/// per angle) once, so bands are as tall as the cores and cache allow: just
-/// enough bands per sensor to keep every core busy.
+/// Rows per task. Each task fills the sensor's window row of every angle
+/// once, so bands are as tall as the cores and cache allow: just enough
+/// bands per sensor to keep every core busy.
 fn band_rows(nx: usize, ny: usize, n_sensors: usize) -> usize {
     let threads = rayon::current_num_threads().max(1);
     let bands_per_sensor = (2 * threads).div_ceil(n_sensors.max(1)).max(1);
