@@ -120,48 +120,132 @@ fn a_fully_observed_track_makes_no_observation_cells() {
     );
 }
 
+/// P_R at a frame point straight from SPEC §5: per ray its trigonometry,
+/// the share of rays passing within r (the per-point code the backend had
+/// before its rays were computed once).
+fn p_r_reference(shape: &ConeShape, f: Vec2) -> f32 {
+    let r = shape.radius;
+    let reach = shape.half_width + (f.y + r).max(0.0) * shape.half_angle.tan() + r;
+    if f.y < -r || f.x.abs() > reach {
+        return 0.0;
+    }
+    let mut hits = 0u32;
+    for m in 0..shape.n_angles {
+        let (_, delta) = shape.hypothesis(0, m);
+        let (dx, dy) = (-delta.sin(), delta.cos());
+        for i in 0..shape.n_offsets {
+            let (s, _) = shape.hypothesis(i, 0);
+            let (vx, vy) = (f.x - s, f.y);
+            let t = vx * dx + vy * dy;
+            let dist2 = if t < 0.0 {
+                vx * vx + vy * vy
+            } else {
+                let c = vx * dy - vy * dx;
+                c * c
+            };
+            hits += (dist2 <= r * r) as u32;
+        }
+    }
+    hits as f32 / (shape.n_offsets * shape.n_angles) as f32
+}
+
 #[test]
 fn rays_give_the_reference_p_r_bit_for_bit() {
     let s = scenario(&world());
-    let (grid, problem, _) = cpu_fields(&s);
-    for sensor in &problem.sensors {
+    let (grid, problem, fields) = cpu_fields(&s);
+    let mut seen = 0;
+    for (j, sensor) in problem.sensors.iter().enumerate() {
         let shape = problem.cone_shape(sensor.radius);
         let rays = shape.rays();
-        for cell in 0..grid.shape.len() {
+        let plane = fields.p_r_of(0, j);
+        for (cell, &computed) in plane.iter().enumerate() {
             let f = problem.tracks[0].to_frame(grid.shape.centre_of(cell));
-            assert_eq!(rays.p_r(f).to_bits(), shape.p_r(f).to_bits(), "cell {cell}");
+            let expect = p_r_reference(&shape, f);
+            assert_eq!(rays.p_r(f).to_bits(), expect.to_bits(), "cell {cell}");
+            if !computed.is_nan() {
+                assert_eq!(computed.to_bits(), expect.to_bits(), "backend, cell {cell}");
+            }
+            seen += (expect > 0.0 && expect < 1.0) as usize;
         }
     }
+    assert!(seen > 100, "only {seen} cells with 0 < P_R < 1");
 }
 
 /// The CPU backend keeps its last P_R planes for the next evaluation: a
-/// sequence of problems (a track moved, a second track, another grid, the
-/// first again) gives each one's fields of a fresh backend, bit for bit.
+/// sequence of problems, each changing one input of a plane (or none),
+/// gives each one's fields of a fresh backend, bit for bit.
 #[test]
 fn reused_p_r_planes_change_no_field() {
-    use marcopolo::fields::{cpu::CpuBackend, FieldBackend};
+    use marcopolo::fields::{cpu::CpuBackend, FieldBackend, FieldProblem};
     let first = scenario(&world());
     let (_, problem, _) = cpu_fields(&first);
-    let mut moved = problem.clone();
-    moved.tracks[0].origin += Vec2::new(4.0, 0.0);
+    let changed = |change: &dyn Fn(&mut FieldProblem)| {
+        let mut p = problem.clone();
+        change(&mut p);
+        p
+    };
+    let moved = changed(&|p| p.tracks[0].origin += Vec2::new(4.0, 0.0));
     let mut two = moved.clone();
     two.tracks.push(problem.tracks[0]);
-    let mut sensors_moved = two.clone();
-    sensors_moved.sensors[0].position += Vec2::new(3.0, 1.0);
+    let turned = changed(&|p| p.tracks[0].axis = Vec2::new(0.6, 0.8));
+    let sensors_moved = changed(&|p| p.sensors[0].position += Vec2::new(3.0, 1.0));
+    let wider = changed(&|p| p.cone.half_angle *= 1.5);
+    let more_rays = changed(&|p| p.cone.n_angles += 2);
+    let apex = changed(&|p| p.cone.apex_half_width = Some(3.0));
+    let epsilon = changed(&|p| p.epsilon = 0.3);
+    // The same grid with one cell of the cone's bisector no longer in S.
+    let cut = changed(&|p| {
+        let cell = p.shape.cell_at(Vec2::new(51.0, 61.0)).unwrap();
+        p.inside[cell] = 0;
+    });
     let other = scenario(&world().replace("cell = 2", "cell = 2.5"));
     let (_, other_grid, _) = cpu_fields(&other);
     assert_ne!(other_grid.shape.nx, problem.shape.nx, "the other grid");
     let mut kept = CpuBackend::new();
-    for (label, p) in [
-        ("first", &problem),
-        ("moved", &moved),
-        ("two tracks", &two),
-        ("sensors moved", &sensors_moved),
-        ("other grid", &other_grid),
-        ("first again", &problem),
+    let mut previous: Option<marcopolo::fields::FieldSet> = None;
+    // Each change comes right after the first problem, whose planes the
+    // backend then holds: a key blind to that input would reuse them.
+    for (label, p, same_p_r) in [
+        ("first", &problem, false),
+        ("moved", &moved, false),
+        ("first", &problem, false),
+        ("turned", &turned, false),
+        ("first", &problem, false),
+        ("sensors moved", &sensors_moved, true),
+        ("wider", &wider, false),
+        ("first", &problem, false),
+        ("more rays", &more_rays, false),
+        ("first", &problem, false),
+        ("apex", &apex, false),
+        ("first", &problem, false),
+        ("epsilon", &epsilon, false),
+        ("first", &problem, false),
+        ("cut", &cut, false),
+        ("first", &problem, false),
+        ("two tracks", &two, false),
+        ("other grid", &other_grid, false),
+        ("first again", &problem, false),
     ] {
         let reused = kept.compute(p).unwrap();
         let fresh = CpuBackend::new().compute(p).unwrap();
         assert!(reused.same_bits(&fresh), "{label}: fields differ");
+        // Each change above moves P_R or the cone mask, so reusing the
+        // previous plane would have been caught; moving a sensor does not.
+        if let Some(before) = &previous {
+            let bits = |f: &marcopolo::fields::FieldSet| {
+                (
+                    f.p_r.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    f.ctarget.clone(),
+                )
+            };
+            if before.n_sensors == fresh.n_sensors && before.n_tracks == fresh.n_tracks {
+                assert_eq!(
+                    bits(before) == bits(&fresh),
+                    same_p_r,
+                    "{label}: P_R planes"
+                );
+            }
+        }
+        previous = Some(fresh);
     }
 }

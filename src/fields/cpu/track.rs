@@ -28,15 +28,24 @@ struct PlaneKey {
 
 impl PlaneKey {
     fn new(cone: &TrackCone, shape: &ConeShape) -> PlaneKey {
+        // A plane reads the cone through `to_frame` (apex and axis) only.
+        // Every field of the shape is listed, so a new one fails to compile here.
+        let ConeShape {
+            half_width,
+            half_angle,
+            radius,
+            n_offsets,
+            n_angles,
+        } = *shape;
         PlaneKey {
             origin: cone.origin.to_array().map(f32::to_bits),
             axis: cone.axis.to_array().map(f32::to_bits),
             shape: [
-                shape.half_width.to_bits(),
-                shape.half_angle.to_bits(),
-                shape.radius.to_bits(),
-                shape.n_offsets,
-                shape.n_angles,
+                half_width.to_bits(),
+                half_angle.to_bits(),
+                radius.to_bits(),
+                n_offsets,
+                n_angles,
             ],
         }
     }
@@ -73,8 +82,15 @@ impl ConeCache {
 
 /// Equal sizes and equal bits of the cell side and origin.
 fn same_shape(a: &GridShape, b: &GridShape) -> bool {
-    let bits = |g: &GridShape| [g.cell, g.origin.x, g.origin.y].map(f32::to_bits);
-    (a.nx, a.ny) == (b.nx, b.ny) && bits(a) == bits(b)
+    // Every field is listed, so a new one fails to compile here.
+    let bits =
+        |&GridShape {
+             nx,
+             ny,
+             cell,
+             origin,
+         }: &GridShape| (nx, ny, [cell, origin.x, origin.y].map(f32::to_bits));
+    bits(a) == bits(b)
 }
 
 /// One plane, computed.

@@ -35,8 +35,10 @@ pub(super) struct WindowRow {
 }
 
 impl WindowRow {
-    /// An empty row for windows of radius `w` (index units) over N_ρ = `n_rho`.
+    /// An empty row for windows of radius `w` ≥ 0 (index units; a disc's
+    /// radius, which the scenario checks is positive) over N_ρ = `n_rho`.
     pub fn new(n_rho: u32, w: f32) -> WindowRow {
+        debug_assert!(w >= 0.0, "a window radius is not negative: {w}");
         // Outside [u_lo, u_hi] every window is empty, so u is clamped there.
         let (u_lo, u_hi) = (-w - 2.0, n_rho as f32 + w + 1.0);
         let (m_lo, m_hi) = (floor(u_lo), floor(u_hi));

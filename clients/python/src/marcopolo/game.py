@@ -164,10 +164,19 @@ class Observation:
         # window is one slice of it. (Measured in the env's step loop: about
         # 0.05 ms a step faster at W = 32 than one copy per sensor.)
         raw = [s.window_little_endian for s in listed]
-        if all(raw):
+        size = 4 * shape[1] * shape[2] * shape[3]
+        if all(len(b) == size for b in raw):
             windows = np.frombuffer(b"".join(raw), dtype="<f4").astype(np.float32).reshape(shape)
         else:
-            windows = np.array([s.window for s in listed], np.float32).reshape(shape)
+            # Packed floats (or a window of the wrong size: reshape names it).
+            windows = np.stack(
+                [
+                    (np.frombuffer(b, dtype="<f4") if b else np.asarray(s.window, dtype=np.float32))
+                    .astype(np.float32)
+                    .reshape(shape[1:])
+                    for s, b in zip(listed, raw, strict=True)
+                ]
+            ).reshape(shape)
         positions = np.array([(s.position.x, s.position.y) for s in listed], np.float32).reshape(-1, 2)
         sensors = {}
         for s, window, position in zip(listed, windows, positions, strict=True):
