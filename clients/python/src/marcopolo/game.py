@@ -171,12 +171,10 @@ class Observation:
             # Packed floats (or a window of the wrong size: reshape names it).
             windows = np.stack(
                 [
-                    (np.frombuffer(b, dtype="<f4") if b else np.asarray(s.window, dtype=np.float32))
-                    .astype(np.float32)
-                    .reshape(shape[1:])
+                    (np.frombuffer(b, dtype="<f4") if b else np.asarray(s.window)).reshape(shape[1:])
                     for s, b in zip(listed, raw, strict=True)
                 ]
-            ).reshape(shape)
+            ).astype(np.float32, copy=False)
         positions = np.array([(s.position.x, s.position.y) for s in listed], np.float32).reshape(-1, 2)
         sensors = {}
         for s, window, position in zip(listed, windows, positions, strict=True):
