@@ -13,10 +13,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // `Field` is coded by hand, its floats as one block
     // (src/service/field_message.rs); the wire format is prost's.
     tonic_prost_build::configure()
-        .extern_path(
-            ".marcopolo.v1.Field",
-            "crate::service::field_message::Field",
-        )
+        .extern_path(".marcopolo.v1.Field", "crate::service::wire::Field")
         // Moved into the reply without a copy (a `Bytes` owning the vector).
         .bytes(".marcopolo.v1.SensorObservation.window_little_endian")
         .compile_fds(fds)?;

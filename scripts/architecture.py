@@ -134,6 +134,7 @@ class Crate:
 
     def edges(self) -> dict[tuple[str, ...], set[tuple[str, ...]]]:
         graph: dict[tuple[str, ...], set[tuple[str, ...]]] = {m: set() for m in self.files}
+        self.why: dict[tuple, str] = {}
         for module, code in self.code.items():
             code_no_use = re.sub(r"\bpub(\([^)]*\))?\s+use\s+[^;]+;", "", code)
             paths = [p.split("::") for p in use_trees(code_no_use)]
@@ -146,6 +147,7 @@ class Crate:
                 target = self.defining_file(absolute)
                 if target is not None and target != module and target != ():
                     graph[module].add(target)
+                    self.why.setdefault((module, target), "::".join(segments))
         return graph
 
 
@@ -230,6 +232,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="fail on a breach of the limits")
     parser.add_argument("--json", action="store_true", help="print the measures as JSON")
+    parser.add_argument("--explain", action="store_true", help="name the import behind each edge of a circle")
     args = parser.parse_args()
     m = measure()
     if args.json:
@@ -242,6 +245,12 @@ def main() -> int:
             print(f"function over {MAX_FN_LINES} lines: {f}:{line} {fn} ({n})")
         for c in m["import_circles"]:
             print(f"import circle: {', '.join(c)}")
+            if args.explain:
+                files = {name(x): x for x in CRATE.files}
+                for a in c:
+                    for b in c:
+                        if (files[a], files[b]) in CRATE.why:
+                            print(f"    {a} -> {b}: {CRATE.why[(files[a], files[b])]}")
     breaches = len(m["files_over_limit"]) + len(m["functions_over_limit"]) + len(m["import_circles"])
     return 1 if args.check and breaches else 0
 

@@ -8,6 +8,8 @@
 //! game, one module per layer (ARCHITECTURE.md has the map):
 //! - [`world`]: scenario files, the validated world (area, obstacles, zones,
 //!   sensors, tracks), its geometry and the sensor-kind table;
+//! - [`tracking`]: tracks, their line and observation level, data
+//!   association;
 //! - [`grid`]: the uniform cell decomposition, free masks per kind and
 //!   connectivity;
 //! - [`fields`]: track coverage P_S^k, gain, area coverage, C-target and P_R
@@ -60,5 +62,6 @@ pub mod plan;
 pub mod render;
 pub mod service;
 pub mod stats;
+pub mod tracking;
 pub mod view;
 pub mod world;

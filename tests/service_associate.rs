@@ -4,7 +4,7 @@
 
 use marcopolo::service::proto::{self, AssociateRequest, AssociationGate as GateMsg};
 use marcopolo::service::{ServiceConfig, MAX_ASSOCIATION_DETECTIONS};
-use marcopolo::world::{AssociationGate, Detection};
+use marcopolo::tracking::{AssociationGate, Detection};
 use rand::{Rng, SeedableRng};
 use service_common::start;
 use tonic::Code;

@@ -6,7 +6,8 @@
 //! hypothesis rays whose share within r_j of a point is P_R. The per-point
 //! formulas here are the reference the backends evaluate over the grid.
 
-use crate::world::{ConeParams, Observation, Track};
+use crate::tracking::{Observation, Track};
+use crate::world::ConeParams;
 use glam::Vec2;
 
 /// The C-target geometry of one track, independent of the sensor.

@@ -16,7 +16,8 @@ use super::deploy::Deployments;
 use super::sensor::Task;
 use super::targets::TargetAgent;
 use super::team::{SensorAgent, Team};
-use crate::world::{CaptureRule, Observation, Scenario};
+use crate::tracking::Observation;
+use crate::world::{CaptureRule, Scenario};
 
 /// One capture this step.
 pub(super) struct Capture {

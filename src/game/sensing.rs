@@ -13,9 +13,8 @@
 //! so a run is the run it always was.
 
 use super::trace::SensingStats;
-use crate::world::{
-    Association, AssociationGate, AssociationMode, Detection, Scenario, SensingParams, Track,
-};
+use crate::tracking::{Association, AssociationGate, Detection, Track};
+use crate::world::{AssociationMode, Scenario, SensingParams};
 use glam::Vec2;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -63,7 +62,7 @@ impl Sensing {
         let params = scenario.sensing;
         Sensing {
             params,
-            gate: AssociationGate::of(scenario),
+            gate: scenario.association_gate(),
             dt: scenario.game.dt,
             inside: BTreeSet::new(),
             inside_now: BTreeSet::new(),

@@ -10,8 +10,10 @@
 
 use super::sensor::SensorMode;
 use super::target::TargetMode;
+use super::trace_fields::FieldsRecord;
 use crate::grid::CellGrid;
-use crate::world::{Observation, Polygon, Scenario};
+use crate::tracking::Observation;
+use crate::world::{Polygon, Scenario};
 use serde::{Deserialize, Serialize};
 
 /// Trace format version (the header's `version`).
@@ -208,22 +210,7 @@ pub enum Record {
     /// The fields in force from a map refresh on (`sim --trace-fields`
     /// only; written when they differ from the last ones written): see
     /// [`super::trace_fields`] for the encoding.
-    Fields {
-        /// Game time of the map refresh, s.
-        t: f64,
-        /// Grid cells per sample along each axis (1: every cell).
-        step: usize,
-        /// Samples along x.
-        nx: usize,
-        /// Samples along y.
-        ny: usize,
-        /// How `data` is written: `u8-zlib-base64`.
-        encoding: &'static str,
-        /// The best gain over sensors per cell.
-        gain: super::trace_fields::PackedField,
-        /// The best P_R over tracks and sensors per cell.
-        p_r: super::trace_fields::PackedField,
-    },
+    Fields(FieldsRecord),
     /// The run's summary, last line.
     Summary(Summary),
 }

@@ -9,7 +9,6 @@
 //! (hi − lo)) — then zlib-compressed and written as base64, row-major from
 //! the grid's lower-left corner. Decoding: v = lo + (q − 1) / 254 · (hi − lo).
 
-use super::trace::Record;
 use crate::fields::FieldSet;
 use base64::Engine as _;
 use serde::Serialize;
@@ -30,6 +29,26 @@ pub struct PackedField {
     pub hi: Option<f32>,
     /// The quantised samples, zlib-compressed, base64.
     pub data: String,
+}
+
+/// The `fields` trace record: the best gain and the best P_R per cell from
+/// a map refresh on.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FieldsRecord {
+    /// Game time of the map refresh, s.
+    pub t: f64,
+    /// Grid cells per sample along each axis (1: every cell).
+    pub step: usize,
+    /// Samples along x.
+    pub nx: usize,
+    /// Samples along y.
+    pub ny: usize,
+    /// How `data` is written: `u8-zlib-base64`.
+    pub encoding: &'static str,
+    /// The best gain over sensors per cell.
+    pub gain: PackedField,
+    /// The best P_R over tracks and sensors per cell.
+    pub p_r: PackedField,
 }
 
 /// The down-sampling step for a grid of `nx` × `ny` cells: the smallest
@@ -90,8 +109,8 @@ impl Snapshot {
     }
 
     /// The `fields` record of this snapshot at time `t`.
-    pub fn record(&self, t: f64) -> Record {
-        Record::Fields {
+    pub fn record(&self, t: f64) -> FieldsRecord {
+        FieldsRecord {
             t,
             step: self.step,
             nx: self.nx,

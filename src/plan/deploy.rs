@@ -116,7 +116,7 @@ impl PlanContext<'_> {
     }
 
     /// The world's track of `target`.
-    pub fn track(&self, target: u64) -> Result<&'_ crate::world::Track, PlanError> {
+    pub fn track(&self, target: u64) -> Result<&'_ crate::tracking::Track, PlanError> {
         self.world
             .tracks
             .iter()

@@ -12,7 +12,7 @@
 use super::deploy::{investigate, sweep_waypoints, Bid, Deployment, PlanContext};
 use super::pursuit::pursue;
 use super::{GridSearch, PlanError};
-use crate::world::Observation;
+use crate::tracking::Observation;
 use glam::Vec2;
 
 /// The two deployment tasks of SPEC §5–§6.

@@ -3,7 +3,7 @@
 //! smallest and largest value shown, white to red (the legend shows the
 //! scale, `legend.rs`). NaN cells are left blank.
 
-use super::svg::Canvas;
+use super::canvas::Canvas;
 use super::FieldOverlay;
 use crate::fields::FieldSet;
 use crate::world::Scenario;

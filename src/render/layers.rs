@@ -6,8 +6,8 @@
 //! clipped to S (`clip.rs`). The legend (`legend.rs`) draws the same marks
 //! with the functions here.
 
+use super::canvas::Canvas;
 use super::clip::Area;
-use super::svg::Canvas;
 use crate::fields::ctarget::TrackCone;
 use crate::game::sensor::{SensorMode, Task};
 use crate::game::target::TargetMode;

@@ -3,8 +3,8 @@
 //! the map, which draws each mark with the layers' own functions and, under
 //! a heat map, its colour scale with the field's name and range.
 
+use super::canvas::{Canvas, LEGEND, PAD};
 use super::layers::{self, CONE_FILL, KIND_COLOURS, PURSUER, ZONE_FILL};
-use super::svg::{Canvas, LEGEND, PAD};
 use super::{heat, FieldOverlay};
 use crate::game::SensorView;
 use crate::world::SensorKind;

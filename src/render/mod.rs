@@ -11,11 +11,12 @@
 //! C-targets shaded blue (cones and trails clipped to S); optionally a heat
 //! map of the best gain or the best P_R under it all.
 //!
-//! `svg.rs` is the picture's frame, layout and layer order, `layers.rs` the
+//! `canvas.rs` is the picture's frame and layout, `svg.rs` the layer order, `layers.rs` the
 //! world and game layers, `clip.rs` the clipping to S, `heat.rs` the field
 //! heat map, `legend.rs` the title, scale bar and legend; this file the file
 //! output and the rasterising.
 
+mod canvas;
 mod clip;
 pub mod font;
 mod heat;

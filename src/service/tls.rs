@@ -80,7 +80,7 @@ impl ServerTls {
                 .map_err(|e| {
                     // tonic calls every such error a "transport error";
                     // its causes say what is wrong.
-                    let chain = super::error_chain(&e);
+                    let chain = crate::service::error_text::error_chain(&e);
                     chain
                         .strip_prefix("transport error: ")
                         .unwrap_or(&chain)

@@ -6,38 +6,26 @@
 //! service's snapshot conversion) validate. Grids and fields are built from it
 //! elsewhere (`grid`, `fields`).
 
-pub mod association;
 mod entry;
-mod error;
-mod game_params;
 pub mod heading;
-mod plan_params;
 mod polygon;
 mod scenario;
-mod sensing;
 mod sensor;
 pub mod synthetic;
-mod track;
-mod validate;
 
 pub use entry::{entry_offset, EntryStretch, EntryStretches, ENTRY_OFFSET_SHARE};
-pub use error::ScenarioError;
-pub use game_params::{GameParams, NoiseParams, SensorStrategy, TargetParams};
-pub use plan_params::{
-    CaptureRule, InvestigationParams, PlanParams, PursuitParams, PursuitStrategy, RewardWeights,
-};
 pub use polygon::{Polygon, PolygonError};
 pub use scenario::{
-    default_half_angle, ConeParams, CoverageParams, GridParams, HeadingPrior, Scenario,
-    DEFAULT_MAX_MEMORY_MIB, MAX_COORDINATE,
+    default_half_angle, AssociationMode, CaptureRule, ConeParams, CoverageParams, GameParams,
+    GridParams, HeadingPrior, InvestigationParams, NoiseParams, PlanParams, PursuitParams,
+    PursuitStrategy, RewardWeights, Scenario, ScenarioError, SensingParams, SensorStrategy,
+    TargetParams, DEFAULT_MAX_MEMORY_MIB, MAX_COORDINATE, MAX_FALSE_ALARM_RATE,
 };
 // The file format's structs, for the service's snapshot conversion.
-pub use association::{Association, AssociationGate};
 pub(crate) use scenario::{file as scenario_file, grid_cells};
-pub use sensing::{AssociationMode, SensingParams, MAX_FALSE_ALARM_RATE};
 pub use sensor::{valid_sensor_ids, KindSpec, Sensor, SensorKind};
-pub use track::{Detection, Observation, Track, TrackLine};
 
+use crate::tracking::Track;
 use glam::Vec2;
 
 /// Area, obstacles, zones, sensors and tracks.

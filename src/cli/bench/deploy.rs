@@ -13,8 +13,9 @@ use marcopolo::grid::CellGrid;
 use marcopolo::plan::deploy::PlanContext;
 use marcopolo::plan::task::plan_task;
 use marcopolo::plan::GridSearch;
+use marcopolo::tracking::{Detection, Track};
 use marcopolo::world::synthetic::square_world;
-use marcopolo::world::{Detection, Scenario, Track};
+use marcopolo::world::Scenario;
 use std::process::ExitCode;
 use std::time::Instant;
 

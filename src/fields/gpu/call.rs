@@ -21,7 +21,7 @@ use super::inputs::{Inputs, Radii};
 use super::kernels::WORKGROUP_SIZE;
 use super::layout::TileRaw;
 use super::resources::{bytes, Resources, UploadReport, COUNTERS, SCALARS};
-use super::GpuTimings;
+use super::timings::GpuTimings;
 use crate::fields::cancel::Cancel;
 use crate::fields::{FieldError, FieldProblem};
 use std::time::{Duration, Instant};

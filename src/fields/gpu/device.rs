@@ -6,7 +6,7 @@
 
 use super::cost::Kernel;
 use super::kernels::Kernels;
-use super::GpuOptions;
+use super::options::GpuOptions;
 use crate::fields::FieldError;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;

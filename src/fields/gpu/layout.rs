@@ -268,7 +268,7 @@ pub mod mask {
     const _: () = assert!(SensorKind::ALL.len() <= 30, "free bits would reach INSIDE");
 
     /// One word per cell of `problem`.
-    pub fn pack(problem: &super::FieldProblem) -> Vec<u32> {
+    pub fn pack(problem: &crate::fields::FieldProblem) -> Vec<u32> {
         let bit = |on: u8, bit: u32| if on != 0 { bit } else { 0 };
         (0..problem.shape.len())
             .map(|i| {

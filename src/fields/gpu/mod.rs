@@ -35,7 +35,8 @@
 //! under the binding limit), `resources` (sized buffers, bind groups, the
 //! staging layout), `call` (one evaluation, submission by submission),
 //! `expand` (planes to outputs on the host), `cost` (a model of each
-//! kernel's bytes and lookups, for `bench fields`). This file holds the backend type
+//! kernel's bytes and lookups, for `bench fields`), `options` (how the
+//! backend chooses its device), `timings` (what a call measured). This file holds the backend type
 //! and the order of the phases.
 
 mod call;
@@ -47,67 +48,23 @@ mod inputs;
 pub mod kernels;
 #[doc(hidden)]
 pub mod layout;
+mod options;
 mod resources;
 mod tiling;
+mod timings;
 
 pub use cost::Kernel;
 pub use device::{adapters, is_software};
+pub use options::GpuOptions;
 pub use resources::UploadReport;
+pub use timings::GpuTimings;
 
 use super::cancel::Cancel;
 use super::{FieldBackend, FieldError, FieldProblem, FieldSet};
 use call::Call;
 use device::Gpu;
 use inputs::Radii;
-use std::time::{Duration, Instant};
-
-/// How the backend chooses and uses its device.
-#[derive(Debug, Clone)]
-pub struct GpuOptions {
-    /// Accept a software adapter (llvmpipe/lavapipe). `--backend gpu` does;
-    /// `auto` does not.
-    pub allow_software: bool,
-    /// Longest wait for any one submission or read-back.
-    pub timeout: Duration,
-    /// Override of the storage-binding limit used for tiling (tests use a
-    /// small one to force several tiles); `None` uses the device's limit.
-    pub max_binding_bytes: Option<u64>,
-}
-
-impl Default for GpuOptions {
-    fn default() -> Self {
-        GpuOptions {
-            allow_software: true,
-            timeout: Duration::from_secs(120),
-            max_binding_bytes: None,
-        }
-    }
-}
-
-/// Wall time of the last call's phases, measured on the host around waits.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct GpuTimings {
-    /// Sizing, allocating if the size changed, and queueing the inputs that
-    /// changed (the first submission carries them to the device).
-    pub upload: Duration,
-    /// Submissions until they completed, as the host saw it (the upload's
-    /// transfer included).
-    pub compute: Duration,
-    /// Kernel time measured on the device with timestamp queries, when the
-    /// adapter supports them: the sum of [`GpuTimings::kernels`].
-    pub device_compute: Option<Duration>,
-    /// Each kernel's device time, in [`Kernel::ALL`] order, summed over the
-    /// tiles, when the adapter supports timestamp queries (each kernel then
-    /// runs in its own compute pass with a timestamp at its start and end).
-    pub kernels: Option<[(Kernel, Duration); Kernel::ALL.len()]>,
-    /// Copying out of the mapped staging buffer and expanding the
-    /// (track, radius) planes into the per-(track, sensor) outputs.
-    pub readback: Duration,
-    /// Bytes of field data copied back from the device (timestamps excluded).
-    pub readback_bytes: u64,
-    /// Tiles used for sensors and for (track, radius) planes.
-    pub tiles: (u32, u32),
-}
+use std::time::Instant;
 
 /// wgpu compute backend. See the module docs.
 pub struct GpuBackend {

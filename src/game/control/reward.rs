@@ -71,7 +71,7 @@ impl RewardWeights {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::Observation;
+    use crate::tracking::Observation;
 
     fn detection(sensor: usize, distinct: usize) -> Record {
         Record::Detection {

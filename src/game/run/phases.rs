@@ -11,7 +11,8 @@ use crate::game::trace::{AgentState, Record};
 use crate::game::trace_fields::Snapshot;
 use crate::plan::task::TaskKind;
 use crate::plan::{PlanError, Planner, Situation};
-use crate::world::{Association, Observation, SensorStrategy};
+use crate::tracking::{Association, Observation};
+use crate::world::SensorStrategy;
 use glam::Vec2;
 use std::collections::BTreeSet;
 
@@ -134,7 +135,7 @@ impl Game<'_> {
         })?;
         if let Some(snapshot) = fields {
             if self.last_fields.as_ref() != Some(&snapshot) {
-                self.emit(&snapshot.record(t))?;
+                self.emit(&Record::Fields(snapshot.record(t)))?;
                 self.last_fields = Some(snapshot);
             }
         }

@@ -6,13 +6,10 @@
 //! not measurements, and nothing here allocates. [`grid_cells`] is the one
 //! cell count of a bounding box: the service's request caps use it too.
 
-use super::super::error::ScenarioError;
-use super::super::{SensorKind, World};
+use super::error::ScenarioError;
 use super::params::{CoverageParams, GridParams};
-use super::Scenario;
-
-/// Default budget for one field set (`grid.max_memory_mib`).
-pub const DEFAULT_MAX_MEMORY_MIB: u64 = 4096;
+use super::validated::Scenario;
+use crate::world::{SensorKind, World};
 
 const MIB: f64 = 1024.0 * 1024.0;
 

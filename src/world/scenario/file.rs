@@ -4,14 +4,16 @@
 //! These structs are the format and nothing more: no checks beyond TOML's
 //! types, no conversion to f32. They are also what a gRPC snapshot becomes
 //! (`service/convert.rs` builds them directly), so files and snapshots go
-//! through the one validation in `scenario/mod.rs`.
+//! through the one validation in `scenario/assemble.rs`.
 
-pub(crate) use super::super::game_params::{GameFile, NoiseFile, TargetsFile};
-pub(crate) use super::super::plan_params::{InvestigationFile, PursuitFile, RewardFile};
-pub(crate) use super::super::sensing::SensingFile;
-use super::super::sensor::SensorKind;
-use super::budget::DEFAULT_MAX_MEMORY_MIB;
+pub(crate) use super::game_params::{GameFile, NoiseFile, TargetsFile};
+pub(crate) use super::plan_params::{InvestigationFile, PursuitFile, RewardFile};
+pub(crate) use super::sensing::SensingFile;
+use crate::world::SensorKind;
 use serde::Deserialize;
+
+/// Default budget for one field set (`grid.max_memory_mib`).
+pub const DEFAULT_MAX_MEMORY_MIB: u64 = 4096;
 
 /// A whole scenario file.
 #[derive(Debug, Deserialize)]

@@ -5,9 +5,9 @@
 //! that need other sections (memory budgets, geometry) are elsewhere
 //! (`budget.rs`, `scenario/mod.rs`).
 
-use super::super::error::ScenarioError;
-use super::super::validate::{angle_deg, finite, finite_f32, int_range, open_unit, positive};
+use super::error::ScenarioError;
 use super::file::{CoverageFile, GridFile, HeadingPriorFile};
+use super::validate::{angle_deg, finite, finite_f32, int_range, open_unit, positive};
 
 /// Grid parameters (`[grid]`).
 #[derive(Debug, Clone, Copy, PartialEq)]

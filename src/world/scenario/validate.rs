@@ -9,8 +9,11 @@
 //! f32: a caller never casts an unchecked value itself.
 
 use super::error::ScenarioError;
-use super::scenario::MAX_COORDINATE;
 use glam::Vec2;
+
+/// Largest coordinate magnitude accepted: fields run in f32, and beyond this a
+/// cell centre would lose sub-millimetre precision.
+pub const MAX_COORDINATE: f64 = 1.0e6;
 
 pub(super) fn point(field: &str, p: [f64; 2]) -> Result<Vec2, ScenarioError> {
     let x = coordinate(&format!("{field}.x"), p[0])?;

@@ -108,7 +108,7 @@ fn put_little_endian(values: &[f32], buf: &mut impl BufMut) {
 /// Appends the little-endian f32s of `bytes` (a whole number of them) to
 /// `out`. (A loop that the compiler makes a copy, faster than zero-filling
 /// and copying over.)
-pub(super) fn extend_from_little_endian(out: &mut Vec<f32>, bytes: &[u8]) {
+pub(crate) fn extend_from_little_endian(out: &mut Vec<f32>, bytes: &[u8]) {
     out.reserve(bytes.len() / 4);
     out.extend((bytes.chunks_exact(4)).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])));
 }

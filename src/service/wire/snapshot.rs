@@ -6,14 +6,15 @@
 //! numbers: a game driven through the service must decide as the in-process
 //! one does, bit for bit.
 
-use super::proto;
+use crate::service::proto;
+use crate::tracking::Track;
 use crate::world::{
     default_half_angle, CaptureRule, CoverageParams, GridParams, HeadingPrior, PursuitParams,
-    PursuitStrategy, Scenario, Sensor, Track, World,
+    PursuitStrategy, Scenario, Sensor, World,
 };
 
 /// The target and time of the world's latest detection, if any.
-pub(super) fn last_detection(world: &World) -> Option<(u64, f64)> {
+pub(crate) fn last_detection(world: &World) -> Option<(u64, f64)> {
     world
         .tracks
         .iter()
@@ -115,7 +116,7 @@ fn to_sensor(s: &Sensor) -> proto::Sensor {
     }
 }
 
-pub(super) fn to_track(t: &Track) -> proto::Track {
+pub(crate) fn to_track(t: &Track) -> proto::Track {
     proto::Track {
         target: t.target,
         detections: t

@@ -21,7 +21,7 @@ pub enum AssociationMode {
     #[default]
     KnownIds,
     /// Detections carry no id: each joins the nearest consistent track or
-    /// starts a new one ([`crate::world::association`]).
+    /// starts a new one ([`crate::tracking::association`]).
     GatedNearest,
 }
 

@@ -12,13 +12,13 @@
 //! (remote.rs).
 
 use super::field_message::extend_from_little_endian;
-use super::proto;
 use super::status::ServiceError;
+use crate::service::proto;
 use prost::bytes::Bytes;
 
 /// How the values of a reply's fields travel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Encoding {
+pub(crate) enum Encoding {
     /// `Field.values`, packed floats.
     Floats,
     /// `Field.little_endian_values`.
@@ -27,13 +27,13 @@ pub(super) enum Encoding {
 
 impl Encoding {
     /// The request's `encoding`, unset meaning packed floats.
-    pub(super) fn of(request: &proto::ComputeFieldsRequest) -> Result<Encoding, ServiceError> {
+    pub(crate) fn of(request: &proto::ComputeFieldsRequest) -> Result<Encoding, ServiceError> {
         Encoding::named(request.encoding, "encoding")
     }
 
     /// An encoding's wire value, unset meaning packed floats; a refusal
     /// names `field`.
-    pub(super) fn named(value: i32, field: &'static str) -> Result<Encoding, ServiceError> {
+    pub(crate) fn named(value: i32, field: &'static str) -> Result<Encoding, ServiceError> {
         match proto::FieldEncoding::try_from(value) {
             Ok(proto::FieldEncoding::Unspecified | proto::FieldEncoding::Floats) => {
                 Ok(Encoding::Floats)
@@ -50,7 +50,7 @@ impl Encoding {
     }
 
     /// `values` with `shape` as a `Field` in this encoding; the vector moves.
-    pub(super) fn field(self, shape: Vec<u32>, values: Vec<f32>) -> proto::Field {
+    pub(crate) fn field(self, shape: Vec<u32>, values: Vec<f32>) -> proto::Field {
         match self {
             Encoding::Floats => proto::Field {
                 shape,
@@ -67,7 +67,7 @@ impl Encoding {
 }
 
 /// The values as little-endian bytes, in a `Bytes` that owns the vector.
-pub(super) fn little_endian(mut values: Vec<f32>) -> Bytes {
+pub(crate) fn little_endian(mut values: Vec<f32>) -> Bytes {
     if cfg!(target_endian = "big") {
         for v in &mut values {
             *v = f32::from_bits(v.to_bits().swap_bytes());
@@ -88,7 +88,7 @@ impl AsRef<[u8]> for F32Bytes {
 /// A reply's field values, from whichever of `values` and
 /// `little_endian_values` is set (an older server knows only `values`);
 /// `Err` says what is wrong with bytes that are not whole f32s.
-pub(super) fn values_of(field: proto::Field) -> Result<Vec<f32>, String> {
+pub(crate) fn values_of(field: proto::Field) -> Result<Vec<f32>, String> {
     let bytes = field.little_endian_values;
     if bytes.is_empty() {
         return Ok(field.values);

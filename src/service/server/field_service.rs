@@ -4,19 +4,17 @@
 //! `planning.rs`'s, Associate's `associate.rs`'s, the statuses of errors
 //! `status.rs`'s, and how a reply's fields are encoded `field_encoding.rs`'s.
 
-use super::convert::scenario_from_snapshot;
-use super::field_encoding::Encoding;
+use super::compute::compute_fields;
 use super::grid_cache::{GridCache, GRID_CACHE_ENTRIES};
-use super::limits::Limits;
 use super::metrics::{Counted, Metrics};
 use super::planning::{deploy, plan_path};
-use super::proto::{self, field_service_server::FieldService};
-use super::status::ServiceError;
 use crate::fields::cancel::{Cancel, CancelOnDrop};
 use crate::fields::select::BackendChoice;
-use crate::fields::{FieldBackend, FieldError, FieldProblem, FieldSet};
-use crate::grid::CellGrid;
-use crate::world::Scenario;
+use crate::fields::{FieldBackend, FieldError};
+use crate::service::proto::{self, field_service_server::FieldService};
+use crate::service::wire::field_encoding::Encoding;
+use crate::service::wire::limits::Limits;
+use crate::service::wire::status::ServiceError;
 use prost::Message;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -191,22 +189,6 @@ fn millis(t: std::time::Instant) -> f64 {
     (t.elapsed().as_secs_f64() * 1e4).round() / 10.0
 }
 
-/// A snapshot's scenario, its grid (from `grids` when its map was seen
-/// lately), its problem and its fields.
-pub(super) fn fields_for(
-    snapshot: &proto::WorldSnapshot,
-    limits: &Limits,
-    grids: &GridCache,
-    backend: &mut dyn FieldBackend,
-    cancel: &Cancel,
-) -> Result<(Scenario, Arc<CellGrid>, FieldProblem, FieldSet), ServiceError> {
-    let scenario = scenario_from_snapshot(snapshot, limits)?;
-    let grid = grids.grid_for(&scenario);
-    let problem = FieldProblem::new(&scenario, &grid);
-    let fields = backend.compute_cancellable(&problem, cancel)?;
-    Ok((scenario, grid, problem, fields))
-}
-
 fn snapshot(s: Option<proto::WorldSnapshot>) -> Result<proto::WorldSnapshot, Status> {
     s.ok_or_else(|| {
         ServiceError::Argument {
@@ -215,10 +197,6 @@ fn snapshot(s: Option<proto::WorldSnapshot>) -> Result<proto::WorldSnapshot, Sta
         }
         .into()
     })
-}
-
-pub(super) fn points(ps: &[glam::Vec2]) -> Vec<proto::Point> {
-    ps.iter().map(|p| proto::Point { x: p.x, y: p.y }).collect()
 }
 
 #[tonic::async_trait]
@@ -267,40 +245,13 @@ impl FieldService for FieldServer {
 impl FieldServer {
     async fn fields_reply(
         &self,
-        req: proto::ComputeFieldsRequest,
+        mut req: proto::ComputeFieldsRequest,
     ) -> Result<proto::ComputeFieldsResponse, Status> {
         let encoding = Encoding::of(&req)?;
-        let snap = snapshot(req.snapshot)?;
+        let snap = snapshot(req.snapshot.take())?;
         let (limits, grids) = (self.config.limits, self.grids.clone());
         self.run("ComputeFields", move |backend, cancel| {
-            let name = backend.name().to_string();
-            let (_, grid, _, f) = fields_for(&snap, &limits, &grids, backend, cancel)?;
-            let (n, t, ny, nx) = (
-                f.n_sensors as u32,
-                f.n_tracks as u32,
-                f.ny as u32,
-                f.nx as u32,
-            );
-            // The field set is ours: its vectors move into the reply.
-            let field = |shape, values| encoding.field(shape, values);
-            let bytes = |v: Vec<u8>| v.into_iter().map(f32::from).collect::<Vec<f32>>();
-            Ok(proto::ComputeFieldsResponse {
-                backend: name,
-                p_track_k: f.p_track_k,
-                area_coverage: f.area_coverage,
-                nx,
-                ny,
-                cell: grid.shape.cell,
-                origin: Some(proto::Point {
-                    x: grid.shape.origin.x,
-                    y: grid.shape.origin.y,
-                }),
-                gain: req.gain.then(|| field(vec![n, ny, nx], f.gain)),
-                p_r: req.p_r.then(|| field(vec![t, n, ny, nx], f.p_r)),
-                observation: (req.observation)
-                    .then(|| field(vec![n, ny, nx], bytes(f.observation))),
-                ctarget: (req.ctarget).then(|| field(vec![t, n, ny, nx], bytes(f.ctarget))),
-            })
+            compute_fields(&req, &snap, encoding, &limits, &grids, backend, cancel)
         })
         .await
     }

@@ -1,9 +1,9 @@
 //! The game sections of a scenario: `[targets]`, `[game]` and `[noise]`
 //! (SPEC §2, §7). All optional, with documented defaults.
 
-use super::entry::EntryStretches;
 use super::error::ScenarioError;
 use super::validate::{finite_f32, positive};
+use crate::world::EntryStretches;
 use serde::Deserialize;
 
 /// Which sensor behaviour runs the game.

@@ -1,5 +1,5 @@
 //! [`Servers`]: connections to one or more marcopolo servers, with round
-//! robin and retries, which [`RemotePlanner`](super::RemotePlanner) plans
+//! robin and retries, which [`RemotePlanner`](crate::service::RemotePlanner) plans
 //! through; how to reach each server is `client.rs`.
 //!
 //! Calls go round robin over the servers. A call that fails because a
@@ -17,7 +17,7 @@
 //! its rotation and fails the calls picked for it, with no way for the
 //! caller to steer the retry elsewhere.)
 
-use super::client::{remote_error, Client, RemoteOptions};
+use super::options::{remote_error, Client, RemoteOptions};
 use crate::plan::PlanError;
 use std::time::{Duration, Instant};
 use tonic::{Code, Status};
@@ -68,7 +68,10 @@ impl Servers {
             let (channel, down_until) = match runtime.block_on(endpoint.connect()) {
                 Ok(channel) => (channel, None),
                 Err(e) => {
-                    failures.push(format!("{address}: {}", super::error_chain(&e)));
+                    failures.push(format!(
+                        "{address}: {}",
+                        crate::service::error_text::error_chain(&e)
+                    ));
                     let _entered = runtime.enter();
                     (endpoint.connect_lazy(), Some(Instant::now() + PASS_OVER))
                 }
@@ -165,7 +168,7 @@ fn server_went_away(status: &Status) -> bool {
 /// The status's message, and the reasons of its source after it (tonic's
 /// own message is often just "transport error").
 fn describe(status: &Status) -> String {
-    super::with_causes(
+    crate::service::error_text::with_causes(
         status.message().to_string(),
         std::error::Error::source(status),
     )
@@ -213,9 +216,9 @@ mod tests {
             .unwrap();
         let addr = listener.local_addr().unwrap();
         let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
-        let served = runtime.spawn(super::super::serve(
+        let served = runtime.spawn(crate::service::serve(
             listener,
-            super::super::ServiceConfig::default(),
+            crate::service::ServiceConfig::default(),
             async {
                 let _ = stopped.await;
             },
@@ -232,7 +235,7 @@ mod tests {
         // stalling it: the bound is far above keepalive's 15 s.
         let (done, result) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
-            let request = super::super::proto::ComputeFieldsRequest::default();
+            let request = crate::service::proto::ComputeFieldsRequest::default();
             let _ = done.send(servers.call(async |c| c.compute_fields(request.clone()).await));
         });
         let got = result

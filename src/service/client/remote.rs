@@ -12,14 +12,14 @@
 //! come as little-endian bytes. This is not a field backend: the service
 //! takes world snapshots, not plain-data problems.
 
-use super::client::RemoteOptions;
-use super::field_encoding::values_of;
-use super::proto;
+use super::options::RemoteOptions;
 use super::servers::Servers;
-use super::snapshot::snapshot_of;
 use crate::fields::FieldSet;
 use crate::plan::task::{Assignment, TaskKind};
 use crate::plan::{FieldCache, PlanError, Planner, Situation};
+use crate::service::proto;
+use crate::service::wire::field_encoding::values_of;
+use crate::service::wire::snapshot::snapshot_of;
 use glam::Vec2;
 use std::sync::{Arc, Mutex, MutexGuard};
 

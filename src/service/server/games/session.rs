@@ -10,7 +10,7 @@ use crate::game::control::reward::RewardWeights;
 use crate::game::control::{Action, ControlError};
 use crate::game::{FinalState, Game, GameError, PlayError, Record, Summary};
 use crate::render::{RenderError, Rgb};
-use crate::service::field_encoding::Encoding;
+use crate::service::wire::field_encoding::Encoding;
 use crate::world::Scenario;
 use std::sync::mpsc;
 use tokio::sync::oneshot;

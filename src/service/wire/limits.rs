@@ -6,8 +6,8 @@
 //! scenario's validation): so they run on the snapshot's numbers as sent,
 //! with the scenario file's defaults for the fields left unset.
 
-use super::convert::SnapshotError;
-use super::proto;
+use super::snapshot_error::SnapshotError;
+use crate::service::proto;
 use crate::world::{grid_cells, DEFAULT_MAX_MEMORY_MIB};
 
 /// Caps on what one request may ask for.
@@ -40,16 +40,16 @@ impl Default for Limits {
 }
 
 /// What the caps read of a snapshot, defaults applied.
-pub(super) struct Sizes<'a> {
-    pub(super) area: &'a proto::Polygon,
-    pub(super) cell: f32,
-    pub(super) max_memory_mib: u64,
-    pub(super) n_theta: u64,
-    pub(super) n_rho: u64,
+pub(crate) struct Sizes<'a> {
+    pub(crate) area: &'a proto::Polygon,
+    pub(crate) cell: f32,
+    pub(crate) max_memory_mib: u64,
+    pub(crate) n_theta: u64,
+    pub(crate) n_rho: u64,
 }
 
 /// `Err` when `value` is over `limit`, naming `field`.
-pub(super) fn over(
+pub(crate) fn over(
     field: &'static str,
     value: u64,
     limit: u64,
@@ -86,7 +86,7 @@ fn bounding_size(area: &proto::Polygon) -> Option<(f64, f64)> {
 }
 
 /// The caps on sensors, tracks, lines, memory budget and cells, in that order.
-pub(super) fn check_caps(
+pub(crate) fn check_caps(
     s: &proto::WorldSnapshot,
     sizes: &Sizes<'_>,
     limits: &Limits,

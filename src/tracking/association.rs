@@ -27,11 +27,9 @@
 //!
 //! This module is the rule and nothing more: the game applies it on
 //! delivery (`game::team`), the service's `Associate` RPC to a client's
-//! detections. Tracks here are the world's [`Track`]s, `target` holding the
-//! track's id.
+//! detections. Tracks here are [`Track`]s, `target` holding the track's id.
 
 use super::track::{Detection, Track};
-use super::Scenario;
 use glam::DVec2;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -85,16 +83,6 @@ impl AssociationGate {
     /// `max_coast` seconds.
     pub fn with_max_coast(self, max_coast: f64) -> AssociationGate {
         AssociationGate { max_coast, ..self }
-    }
-
-    /// The gate of a scenario's targets, noise and `[sensing]`.
-    pub fn of(scenario: &Scenario) -> AssociationGate {
-        AssociationGate::new(
-            scenario.targets.speed,
-            scenario.noise.detection,
-            scenario.sensing.gate_probability,
-        )
-        .with_max_coast(scenario.sensing.max_coast)
     }
 
     /// Whether `d` could be a detection of `track`'s target (rule 1).

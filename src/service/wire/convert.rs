@@ -23,8 +23,10 @@
 //! beside the snapshot, through the same validation.
 
 use super::limits::{check_caps, Limits, Sizes};
-use super::proto;
 use super::snapshot::last_detection;
+use super::snapshot_error::invalid;
+use super::snapshot_error::SnapshotError;
+use crate::service::proto;
 use crate::world::scenario_file::{
     default_epsilon, default_hypotheses, default_k, default_n_rho, default_n_theta, CoverageFile,
     DetectionFile, GridFile, HeadingPriorFile, InvestigationFile, PolygonFile, PursuitFile,
@@ -33,65 +35,6 @@ use crate::world::scenario_file::{
 use crate::world::{
     CaptureRule, PursuitStrategy, Scenario, ScenarioError, SensorKind, DEFAULT_MAX_MEMORY_MIB,
 };
-
-/// Why a snapshot was refused.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum SnapshotError {
-    /// A field is missing or invalid.
-    #[error("{field}: {message}")]
-    Invalid {
-        /// Path of the field in the snapshot (`sensors[2].radius`).
-        field: String,
-        /// What is wrong, without the field's name (the message adds it).
-        message: String,
-    },
-    /// A size over the service's caps ([`Limits`]).
-    #[error("{field}: {asked}, over the limit of {limit} {unit}")]
-    TooLarge {
-        /// The field to change (`grid.cell`, `sensors`, …).
-        field: &'static str,
-        /// What the request asks for, in words (`3 x 3 = 9 cells`).
-        asked: String,
-        /// The cap in force.
-        limit: u64,
-        /// What the cap counts (`cells`, `MiB`, …).
-        unit: &'static str,
-    },
-}
-
-impl From<ScenarioError> for SnapshotError {
-    fn from(e: ScenarioError) -> Self {
-        let message = match e {
-            // The file's advice (`[[sensors]]` tables) is no help here.
-            ScenarioError::NoSensors => "the snapshot has no sensors; add at least one".into(),
-            _ => e.problem(),
-        };
-        SnapshotError::Invalid {
-            field: snapshot_field(e.field()),
-            message,
-        }
-    }
-}
-
-/// A scenario file's field path in the snapshot's words: a polygon's
-/// `polygon` is its `vertices`, `coverage.hypotheses[0]` and `[1]` are
-/// `coverage.hypothesis_offsets` and `hypothesis_angles`; every other name
-/// is the same in both.
-pub(super) fn snapshot_field(file: &str) -> String {
-    match file {
-        "coverage.hypotheses[0]" => "coverage.hypothesis_offsets".into(),
-        "coverage.hypotheses[1]" => "coverage.hypothesis_angles".into(),
-        _ => file.replacen(".polygon", ".vertices", 1),
-    }
-}
-
-fn invalid(field: &str, message: impl Into<String>) -> SnapshotError {
-    SnapshotError::Invalid {
-        field: field.into(),
-        message: message.into(),
-    }
-}
 
 /// Validates a snapshot into a scenario, caps first.
 pub fn scenario_from_snapshot(

@@ -5,13 +5,11 @@
 //! Only the checks and the conversion live here; the rule is
 //! `world::association`'s.
 
-use super::convert::SnapshotError;
-use super::proto;
-use super::snapshot::to_track;
-use crate::world::{
-    Association, AssociationGate, Detection, NoiseParams, SensingParams, TargetParams, Track,
-    MAX_COORDINATE,
-};
+use crate::service::proto;
+use crate::service::wire::snapshot::to_track;
+use crate::service::wire::snapshot_error::SnapshotError;
+use crate::tracking::{Association, AssociationGate, Detection, Track};
+use crate::world::{NoiseParams, SensingParams, TargetParams, MAX_COORDINATE};
 use glam::Vec2;
 
 /// The most detections one request may hold, in its tracks and new ones

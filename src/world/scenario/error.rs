@@ -8,7 +8,7 @@
 //! separately (the service's `BadRequest` violations). This is not where
 //! checks live: those are `validate.rs` and the scenario's sections.
 
-use super::polygon::PolygonError;
+use crate::world::PolygonError;
 use std::fmt;
 use std::path::PathBuf;
 

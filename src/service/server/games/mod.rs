@@ -13,10 +13,10 @@ mod wire;
 
 pub use wire::MAX_GAME_STEPS;
 
-use super::limits::Limits;
 use super::metrics::Metrics;
-use super::proto::{self, game_service_server::GameService};
-use super::status::ServiceError;
+use crate::service::proto::{self, game_service_server::GameService};
+use crate::service::wire::limits::Limits;
+use crate::service::wire::status::ServiceError;
 use session::{Session, SessionError};
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};

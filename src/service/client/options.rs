@@ -3,9 +3,9 @@
 //! client that sends the token. Spreading calls over several servers and
 //! retrying them is `servers.rs`.
 
-use super::proto::field_service_client::FieldServiceClient;
-use super::tls::ClientTls;
 use crate::plan::PlanError;
+use crate::service::proto::field_service_client::FieldServiceClient;
+use crate::service::tls::ClientTls;
 use std::time::Duration;
 use tonic::metadata::{Ascii, MetadataValue};
 use tonic::service::interceptor::InterceptedService;
@@ -92,9 +92,12 @@ impl RemoteOptions {
             let tls = self.tls.as_ref().ok_or_else(|| {
                 failed("https needs a CA to trust (--server-ca FILE)".to_string())
             })?;
-            endpoint = endpoint
-                .tls_config(tls.config())
-                .map_err(|e| failed(format!("TLS: {}", super::error_chain(&e))))?;
+            endpoint = endpoint.tls_config(tls.config()).map_err(|e| {
+                failed(format!(
+                    "TLS: {}",
+                    crate::service::error_text::error_chain(&e)
+                ))
+            })?;
         }
         Ok(endpoint)
     }

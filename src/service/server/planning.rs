@@ -2,18 +2,18 @@
 //! busy sensors read, the planner's search or deployment run, the reply
 //! built. The transport (the pool, limits, counts) is `server.rs`'s.
 
-use super::convert::scenario_from_snapshot;
+use super::compute::{fields_for, points};
 use super::grid_cache::GridCache;
-use super::limits::Limits;
-use super::proto;
-use super::server::{fields_for, points};
-use super::status::ServiceError;
 use crate::fields::cancel::Cancel;
 use crate::fields::FieldBackend;
 use crate::plan::deploy::{Bid, PlanContext};
 use crate::plan::task::{plan_task, TaskKind};
 use crate::plan::{free_cell_at, nearest_free_cell, shortest_route};
 use crate::plan::{GridSearch, PlanError, SearchOutcome};
+use crate::service::proto;
+use crate::service::wire::convert::scenario_from_snapshot;
+use crate::service::wire::limits::Limits;
+use crate::service::wire::status::ServiceError;
 use crate::world::valid_sensor_ids;
 
 pub(super) fn plan_path(

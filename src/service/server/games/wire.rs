@@ -12,12 +12,13 @@ use crate::game::control::{decision_steps, Action, Direction};
 use crate::game::sensor::SensorMode;
 use crate::game::Record;
 use crate::grid::GridShape;
-use crate::service::convert::{game_scenario_from_snapshot, SnapshotError};
-use crate::service::field_encoding::little_endian;
-pub(super) use crate::service::field_encoding::Encoding;
-use crate::service::limits::Limits;
 use crate::service::proto;
-use crate::service::status::ServiceError;
+use crate::service::wire::convert::game_scenario_from_snapshot;
+use crate::service::wire::field_encoding::little_endian;
+pub(super) use crate::service::wire::field_encoding::Encoding;
+use crate::service::wire::limits::Limits;
+use crate::service::wire::snapshot_error::SnapshotError;
+use crate::service::wire::status::ServiceError;
 use crate::world::Scenario;
 use glam::Vec2;
 

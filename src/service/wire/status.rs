@@ -2,7 +2,7 @@
 //! a gRPC status: the code, and a detail naming the field (`BadRequest`)
 //! or the limit (`QuotaFailure`).
 
-use super::convert::SnapshotError;
+use super::snapshot_error::SnapshotError;
 use crate::fields::FieldError;
 use crate::plan::PlanError;
 use tonic::{Code, Status};
@@ -10,7 +10,7 @@ use tonic_types::{ErrorDetails, StatusExt};
 
 /// Domain errors of a request; `From<ServiceError> for Status` decides the codes.
 #[derive(Debug, thiserror::Error)]
-pub(super) enum ServiceError {
+pub(crate) enum ServiceError {
     #[error(transparent)]
     Snapshot(#[from] SnapshotError),
     #[error("{field}: {message}")]

@@ -1,0 +1,12 @@
+//! The client side: a client's servers, TLS and token ([`RemoteOptions`],
+//! `options.rs`), the connections behind a remote planner with round robin
+//! and retries (`servers.rs`), and [`RemotePlanner`], the
+//! [`Planner`](crate::plan::Planner) that asks servers for fields, routes
+//! and deployments (`remote.rs`).
+
+mod options;
+mod remote;
+mod servers;
+
+pub use options::{Bearer, Client, RemoteOptions};
+pub use remote::RemotePlanner;
