@@ -13,7 +13,6 @@
 //! This decides who captures; the loop books it (modes, tasks, records).
 
 use super::deploy::Deployments;
-use super::sensor::Task;
 use super::targets::TargetAgent;
 use super::team::{SensorAgent, Team};
 use crate::tracking::Observation;
@@ -42,7 +41,7 @@ pub(super) fn captures(
     let radius = scenario.plan.pursuit.capture_radius;
     let rule = scenario.plan.pursuit.capture;
     let k = scenario.coverage.k;
-    if !team.sensing.knows_ids() {
+    if !team.sensing().knows_ids() {
         return captures_without_ids(scenario, targets, team);
     }
     let mut out = Vec::new();
@@ -53,17 +52,16 @@ pub(super) fn captures(
         let (id, p) = (target.id, target.run.state.position);
         if rule == CaptureRule::Observed
             && team
-                .known
-                .get(&id)
+                .track(id)
                 .is_none_or(|track| track.observation(k) < Observation::Full)
         {
             continue;
         }
-        let can_capture = |s: &SensorAgent| in_reach(s, p, radius);
+        let can_capture = |s: &SensorAgent| s.can_capture(p, radius);
         let pursuer = deployments
             .pursuer(id)
-            .filter(|&j| can_capture(&team.agents[j]));
-        let capturer = pursuer.or_else(|| team.agents.iter().position(can_capture));
+            .filter(|&j| can_capture(team.sensor(j)));
+        let capturer = pursuer.or_else(|| team.sensors().iter().position(can_capture));
         if let Some(sensor) = capturer {
             out.push(Capture {
                 index,
@@ -80,39 +78,27 @@ pub(super) fn captures(
 fn captures_without_ids(scenario: &Scenario, targets: &[TargetAgent], team: &Team) -> Vec<Capture> {
     let radius = scenario.plan.pursuit.capture_radius;
     let only_pursuers = scenario.plan.pursuit.capture == CaptureRule::Observed;
-    let pursued = |s: &SensorAgent| match s.task {
-        Task::Pursue { target } => Some(target),
-        _ => None,
-    };
     let mut out = Vec::new();
     for (index, target) in targets.iter().enumerate() {
         if !target.is_moving() || target.captured_by.is_some() {
             continue;
         }
         let p = target.run.state.position;
-        let can_capture = |s: &SensorAgent| in_reach(s, p, radius);
-        let pursuer = team
-            .agents
-            .iter()
-            .position(|s| can_capture(s) && pursued(s).is_some());
+        let can_capture = |s: &SensorAgent| s.can_capture(p, radius);
+        let pursuer = (team.sensors().iter()).position(|s| can_capture(s) && s.pursued().is_some());
         let capturer = match pursuer {
             Some(j) => Some(j),
             None if only_pursuers => None,
-            None => team.agents.iter().position(can_capture),
+            None => team.sensors().iter().position(can_capture),
         };
         if let Some(sensor) = capturer {
             out.push(Capture {
                 index,
                 sensor,
                 by_pursuer: pursuer.is_some(),
-                track: pursuer.and_then(|j| pursued(&team.agents[j])),
+                track: pursuer.and_then(|j| team.sensor(j).pursued()),
             });
         }
     }
     out
-}
-
-/// Whether sensor `s` is of a kind that captures and within `radius` of `p`.
-fn in_reach(s: &SensorAgent, p: glam::Vec2, radius: f32) -> bool {
-    s.automaton.kind.can_capture() && s.run.state.position.distance(p) <= radius
 }

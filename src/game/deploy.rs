@@ -36,14 +36,14 @@ impl Deployments {
     /// Ends the tasks whose target has left the game or whose time ran out.
     /// Without ids the team cannot see a target leave: only time ends them.
     pub(super) fn expire(&mut self, team: &mut Team, targets: &[TargetAgent], now: f64) {
-        let knows_ids = team.sensing.knows_ids();
-        for j in 0..team.agents.len() {
-            let target = match team.agents[j].task {
+        let knows_ids = team.sensing().knows_ids();
+        for j in 0..team.len() {
+            let target = match team.sensor(j).task() {
                 Task::Idle => continue,
                 Task::Investigate { target } | Task::Pursue { target } => target,
             };
             let gone = knows_ids && targets.iter().any(|t| t.id == target && t.is_gone());
-            if gone || now > team.agents[j].task_until {
+            if gone || now > team.sensor(j).task_until() {
                 team.set_idle(j);
                 self.investigator.retain(|_, s| *s != j);
                 self.pursuer.retain(|_, s| *s != j);
@@ -55,8 +55,8 @@ impl Deployments {
     /// ids only a capture by its pursuer releases a track, and the team then
     /// takes its target for caught.
     pub(super) fn release(&mut self, team: &mut Team, target: u64) {
-        if !team.sensing.knows_ids() {
-            team.sensing.close(target);
+        if !team.sensing().knows_ids() {
+            team.close_track(target);
         }
         for j in [
             self.investigator.remove(&target),
@@ -79,35 +79,34 @@ impl Deployments {
         target: u64,
         k: u32,
     ) -> Option<Vec<bool>> {
-        let knows_ids = team.sensing.knows_ids();
+        let knows_ids = team.sensing().knows_ids();
         let in_play = if knows_ids {
             targets
                 .iter()
                 .any(|t| t.id == target && t.is_moving() && t.captured_by.is_none())
         } else {
-            !team.sensing.is_closed(target)
+            !team.sensing().is_closed(target)
         };
-        let track = team.known.get(&target)?;
+        let track = team.track(target)?;
         if !in_play || track.line().is_none() {
             return None;
         }
         let pursued = self.pursuer.contains_key(&target);
         match TaskKind::needed(track.observation(k), k)? {
             TaskKind::Pursue if !pursued => Some(
-                team.agents
-                    .iter()
-                    .map(|s| matches!(s.task, Task::Pursue { .. }))
+                (team.sensors().iter())
+                    .map(|s| s.pursued().is_some())
                     .collect(),
             ),
             TaskKind::Investigate if !pursued && !self.investigator.contains_key(&target) => {
                 // A sensor holding an undelivered detection of this target
                 // detected it too, even if the team does not know yet: it
                 // may not investigate it. (Without ids nobody can tell.)
-                let holds = |(source, _): &(Option<u64>, _)| knows_ids && *source == Some(target);
                 Some(
-                    team.agents
-                        .iter()
-                        .map(|s| s.task != Task::Idle || s.outbox.iter().any(holds))
+                    (team.sensors().iter())
+                        .map(|s| {
+                            s.task() != Task::Idle || (knows_ids && s.holds_detection_of(target))
+                        })
                         .collect(),
                 )
             }
@@ -134,21 +133,26 @@ impl Deployments {
                 }
                 team.set_idle(j);
                 self.investigator.retain(|_, s| *s != j);
-                let s = &mut team.agents[j];
-                s.task = Task::Pursue { target };
-                s.task_until = now + scenario.game.pursuit_timeout;
-                s.route = a.path.iter().copied().collect();
                 // The path leads to the first waypoint.
-                s.goals = a.waypoints.iter().skip(1).copied().collect();
+                team.assign(
+                    j,
+                    Task::Pursue { target },
+                    now + scenario.game.pursuit_timeout,
+                    a.path.iter().copied(),
+                    a.waypoints.iter().skip(1).copied(),
+                );
                 self.pursuer.insert(target, j);
             }
             TaskKind::Investigate => {
                 let sweep_timeout = scenario.plan.investigation.sweep_timeout;
-                let s = &mut team.agents[j];
-                s.task = Task::Investigate { target };
-                s.task_until = now + (a.length / s.speed) as f64 + sweep_timeout as f64;
-                s.route = a.path.iter().copied().collect();
-                s.goals = a.waypoints.iter().copied().collect();
+                let travel = (a.length / team.sensor(j).speed()) as f64;
+                team.assign(
+                    j,
+                    Task::Investigate { target },
+                    now + travel + sweep_timeout as f64,
+                    a.path.iter().copied(),
+                    a.waypoints.iter().copied(),
+                );
                 self.investigator.insert(target, j);
             }
         }
@@ -160,7 +164,7 @@ impl Deployments {
             reward: a.reward,
             candidates: a.candidates,
             waypoints: a.waypoints.iter().map(|p| p.to_array()).collect(),
-            until: team.agents[j].task_until,
+            until: team.sensor(j).task_until(),
         }
     }
 }

@@ -19,10 +19,13 @@
 //! Each part steps its own state and returns what happened: `targets.rs`
 //! (drawing and moving targets), `team.rs` (the sensors and the shared track
 //! database), `sensing.rs` (missed detections, false alarms, how detections
-//! are filed into tracks, and the books that score it), `deploy.rs` (who is on which target), `capture.rs` (who
-//! captures); `run/` is the loop that applies it all in SPEC §7's order and
-//! writes the trace (`trace.rs`, with the optional field records of
-//! `trace_fields.rs`); `state.rs` is the game seen from outside.
+//! are filed into tracks), `deploy.rs` (who is on which target),
+//! `capture.rs` (who captures); `run/` is the loop that applies it all in
+//! SPEC §7's order and tells every event (`events.rs`) to the sinks of
+//! `sinks.rs`: the
+//! trace (`trace.rs`, with the optional field records of `trace_fields.rs`),
+//! the summary (`summary.rs`), the scoring books (`books.rs`) and a
+//! controller's interval; `state.rs` is the game seen from outside.
 //!
 //! Modelling choices where SPEC is silent (documented in the README too):
 //! detections travel over G_c and are held by a sensor with no neighbour
@@ -36,13 +39,17 @@
 //! break v·v₀ > 0 is dropped for that step, and a speed that noise pushes out
 //! of [v_min, v_max] is reflected back into it.
 
+mod books;
 mod capture;
 pub mod control;
 mod deploy;
+mod events;
 mod run;
 pub mod sensing;
 pub mod sensor;
+mod sinks;
 mod state;
+mod summary;
 pub mod target;
 mod targets;
 mod team;

@@ -12,7 +12,6 @@
 //! With the default, perfect sensors nothing here draws from the generator,
 //! so a run is the run it always was.
 
-use super::trace::SensingStats;
 use crate::tracking::{Association, AssociationGate, Detection, Track};
 use crate::world::{AssociationMode, Scenario, SensingParams};
 use glam::Vec2;
@@ -25,16 +24,7 @@ use std::collections::{BTreeMap, BTreeSet};
 /// target id (targets are numbered from 0, at most 100 000 of them).
 pub const FALSE_ALARM_IDS: u64 = 1 << 32;
 
-/// A track's true origin, by the majority of its detections.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Label {
-    /// Most detections came from this target.
-    Target(u64),
-    /// More than half its detections are false alarms.
-    False,
-}
-
-/// The game's sensor model and its books.
+/// The game's sensor model.
 pub(super) struct Sensing {
     params: SensingParams,
     gate: AssociationGate,
@@ -49,11 +39,10 @@ pub(super) struct Sensing {
     /// Tracks the team takes for caught (their pursuer captured a target)
     /// when it knows no ids: they take no more detections and no tasks.
     closed: BTreeSet<u64>,
-    /// Per track, how many of its detections came from each source (`None`:
-    /// false alarms). For scoring only.
-    sources: BTreeMap<u64, BTreeMap<Option<u64>, u32>>,
-    /// The counts so far (completed by [`Sensing::stats`]).
-    counts: SensingStats,
+    /// Entries into a disc that were a chance to detect, and those missed
+    /// (counted only when `p_detect` < 1), for the books.
+    entries: u32,
+    missed_entries: u32,
 }
 
 impl Sensing {
@@ -71,8 +60,8 @@ impl Sensing {
                 AssociationMode::GatedNearest => 0,
             },
             closed: BTreeSet::new(),
-            sources: BTreeMap::new(),
-            counts: SensingStats::default(),
+            entries: 0,
+            missed_entries: 0,
         }
     }
 
@@ -109,10 +98,10 @@ impl Sensing {
         if self.inside.contains(&(j, id)) {
             return false;
         }
-        self.counts.entries += 1;
+        self.entries += 1;
         let detected = rng.random::<f64>() < self.params.p_detect;
         if !detected {
-            self.counts.missed_entries += 1;
+            self.missed_entries += 1;
         }
         detected
     }
@@ -139,7 +128,6 @@ impl Sensing {
         let count = Poisson::new(rate)
             .expect("a positive, finite rate")
             .sample(rng) as usize;
-        self.counts.false_alarms += count as u32;
         (0..count)
             .map(|_| {
                 // Uniform in the disc: the radius's square is uniform.
@@ -158,7 +146,7 @@ impl Sensing {
         source: Option<u64>,
         d: Detection,
     ) -> Association {
-        let filed = match (self.params.association, source) {
+        match (self.params.association, source) {
             (AssociationMode::KnownIds, Some(target)) => insert(known, target, d),
             (AssociationMode::KnownIds, None) => {
                 let id = self.next_id;
@@ -169,77 +157,12 @@ impl Sensing {
                 self.gate
                     .associate(known, d, &mut self.next_id, &self.closed)
             }
-        };
-        if !self.is_perfect() {
-            *self
-                .sources
-                .entry(filed.track())
-                .or_default()
-                .entry(source)
-                .or_default() += 1;
-        }
-        filed
-    }
-
-    /// Track `track`'s true origin now.
-    pub(super) fn label(&self, track: u64) -> Option<Label> {
-        let counts = self.sources.get(&track)?;
-        let total: u32 = counts.values().sum();
-        let false_alarms = counts.get(&None).copied().unwrap_or(0);
-        if 2 * false_alarms > total {
-            return Some(Label::False);
-        }
-        // The most detections; ties to the lower id (iteration order).
-        let mut best: Option<(u32, u64)> = None;
-        for (&source, &n) in counts {
-            if let Some(id) = source {
-                if best.is_none_or(|(b, _)| n > b) {
-                    best = Some((n, id));
-                }
-            }
-        }
-        best.map(|(_, id)| Label::Target(id))
-    }
-
-    /// Counts a deployment on `track`: investigations and pursuits of false
-    /// tracks.
-    pub(super) fn count_deployment(&mut self, track: u64, pursuit: bool) {
-        if self.label(track) == Some(Label::False) {
-            if pursuit {
-                self.counts.pursuits_of_false_tracks += 1;
-            } else {
-                self.counts.investigations_of_false_tracks += 1;
-            }
         }
     }
 
-    /// The run's counts: the running ones, and the tracks and wrong
-    /// associations of the final database.
-    pub(super) fn stats(&self) -> SensingStats {
-        let mut stats = self.counts.clone();
-        stats.tracks_started = self.sources.len() as u32;
-        for (&track, counts) in &self.sources {
-            let label = self.label(track);
-            if label == Some(Label::False) {
-                stats.false_tracks += 1;
-            }
-            for (&source, &n) in counts {
-                let right = match (label, source) {
-                    (Some(Label::False), None) => true,
-                    (Some(Label::Target(id)), Some(s)) => id == s,
-                    _ => false,
-                };
-                if !right {
-                    stats.misassociated_detections += n;
-                }
-            }
-        }
-        let mut tracks_of: BTreeMap<u64, u32> = BTreeMap::new();
-        for target in self.sources.values().flat_map(|c| c.keys().flatten()) {
-            *tracks_of.entry(*target).or_default() += 1;
-        }
-        stats.targets_split = tracks_of.values().filter(|&&n| n > 1).count() as u32;
-        stats
+    /// Disc entries that were a chance to detect, and those missed.
+    pub(super) fn entries(&self) -> (u32, u32) {
+        (self.entries, self.missed_entries)
     }
 }
 
@@ -285,29 +208,6 @@ mod tests {
     }
 
     #[test]
-    fn a_track_is_false_only_when_more_than_half_its_detections_are() {
-        let mut s = sensing("known_ids");
-        let mut known = BTreeMap::new();
-        // Track 5: two of target 5, one false alarm filed into it by hand.
-        s.file(&mut known, Some(5), det(0.0, 1.0));
-        s.file(&mut known, Some(5), det(1.0, 2.0));
-        *s.sources.get_mut(&5).unwrap().entry(None).or_default() += 1;
-        assert_eq!(s.label(5), Some(Label::Target(5)));
-        // Half false is not false: the real target keeps the track.
-        *s.sources.get_mut(&5).unwrap().entry(None).or_default() += 1;
-        assert_eq!(s.label(5), Some(Label::Target(5)));
-        *s.sources.get_mut(&5).unwrap().entry(None).or_default() += 1;
-        assert_eq!(s.label(5), Some(Label::False));
-        // A false alarm under known ids starts a track of its own.
-        let a = s.file(&mut known, None, det(2.0, 3.0));
-        assert_eq!(a, Association::Started(FALSE_ALARM_IDS));
-        let stats = s.stats();
-        assert_eq!((stats.tracks_started, stats.false_tracks), (2, 2));
-        // Track 5 (false) holds two real detections: both misassociated.
-        assert_eq!(stats.misassociated_detections, 2);
-    }
-
-    #[test]
     fn without_ids_a_closed_track_is_passed_over() {
         let mut s = sensing("gated_nearest");
         let mut known = BTreeMap::new();
@@ -317,7 +217,5 @@ mod tests {
         assert!(s.is_closed(0));
         let next = s.file(&mut known, Some(1), det(1.0, 1.5));
         assert_eq!(next, Association::Started(1));
-        assert_eq!(s.stats().misassociated_detections, 0);
-        assert_eq!(s.stats().targets_split, 1);
     }
 }

@@ -11,8 +11,9 @@ use glam::Vec2;
 use serde::Serialize;
 
 /// Sensor modes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, strum::IntoStaticStr)]
 #[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
 pub enum SensorMode {
     /// Watching from its place (or wandering, for the random-walk baseline).
     Sensing,

@@ -12,8 +12,9 @@ use glam::Vec2;
 use serde::Serialize;
 
 /// Target modes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, strum::IntoStaticStr)]
 #[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
 pub enum TargetMode {
     /// Before its entry time.
     Entering,

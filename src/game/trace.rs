@@ -104,7 +104,9 @@ pub enum Record {
         target: u64,
         /// Measured position.
         position: [f32; 2],
-        /// Distinct sensors that have now detected this target.
+        /// Distinct sensors that have now detected this target, by the
+        /// truth (delivered or not): not the team's count, which is its
+        /// track's.
         distinct: usize,
         /// What that count makes of the target ([`Observation::of`]): the
         /// replay draws the C-targets of `partial` ones.
@@ -144,10 +146,10 @@ pub enum Record {
         agent: &'static str,
         /// Agent id.
         id: u64,
-        /// Old mode.
-        from: String,
-        /// New mode.
-        to: String,
+        /// Old mode (snake case).
+        from: &'static str,
+        /// New mode (snake case).
+        to: &'static str,
     },
     /// A deployment decision.
     Deploy {

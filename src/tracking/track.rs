@@ -55,6 +55,15 @@ pub enum Observation {
 }
 
 impl Observation {
+    /// Whether the detection that made the count of distinct sensors
+    /// `distinct` is the k-th: the one that makes a track fully observed
+    /// (SPEC §5), and the one an investigation is sent for (SPEC §6). The
+    /// one rule: the truth's count, a track's count and the rewards all ask
+    /// it here.
+    pub fn is_kth(distinct: usize, k: u32) -> bool {
+        distinct == k as usize
+    }
+
     /// The observation of a target detected by `distinct` sensors, k needed.
     pub fn of(distinct: usize, k: u32) -> Observation {
         if distinct >= k as usize {

@@ -14,6 +14,7 @@
 //! game.
 
 use crate::game::Record;
+use crate::tracking::Observation;
 
 /// The weights of the reward.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,7 +53,7 @@ impl RewardWeights {
                     sensor, distinct, ..
                 } if sensor < r.len() => {
                     r[sensor] += self.detection;
-                    if distinct == k as usize {
+                    if Observation::is_kth(distinct, k) {
                         r[sensor] += self.kth;
                     }
                 }
@@ -71,7 +72,6 @@ impl RewardWeights {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tracking::Observation;
 
     fn detection(sensor: usize, distinct: usize) -> Record {
         Record::Detection {

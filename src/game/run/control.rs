@@ -12,7 +12,6 @@ use crate::game::control::{Action, ControlError};
 use crate::game::sensor::Task;
 use crate::game::Record;
 use glam::Vec2;
-use std::collections::VecDeque;
 
 /// The state of outside control.
 pub(super) struct Controlled {
@@ -22,28 +21,11 @@ pub(super) struct Controlled {
     pending_goto: Vec<bool>,
     /// Whether the client's action also overrides a deployment.
     full_control: bool,
-    /// This interval's detections, deployments, captures and escapes.
-    events: Vec<Record>,
     /// Per sensor, the task whose route a MOVE or GOTO (under
     /// `full_control`) replaced, and where that route was going: the route
     /// is planned again from wherever the sensor is when AUTO returns.
     /// (`None` inside: it had no route left.)
     resume: Vec<Option<(Task, Option<Vec2>)>>,
-}
-
-impl Controlled {
-    /// Books `record` if it is an event of the interval.
-    pub(super) fn witness(&mut self, record: &Record) {
-        if matches!(
-            record,
-            Record::Detection { .. }
-                | Record::Deploy { .. }
-                | Record::Capture { .. }
-                | Record::Escape { .. }
-        ) {
-            self.events.push(record.clone());
-        }
-    }
 }
 
 /// What an interval played: its events in order, and the metres each
@@ -112,7 +94,7 @@ impl Game<'_> {
         controlled: &[usize],
         full_control: bool,
     ) -> Result<(), ControlError> {
-        let n = self.team.agents.len();
+        let n = self.team.len();
         let mut actions = vec![None; n];
         for (index, &sensor) in controlled.iter().enumerate() {
             if sensor >= n {
@@ -130,9 +112,9 @@ impl Game<'_> {
             actions,
             pending_goto: vec![false; n],
             full_control,
-            events: Vec::new(),
             resume: vec![None; n],
         });
+        self.sinks.keep_intervals();
         Ok(())
     }
 
@@ -140,7 +122,7 @@ impl Game<'_> {
     /// Every action is checked before any applies, so a refused set leaves
     /// the game as it was.
     pub fn set_actions(&mut self, given: &[(usize, Action)]) -> Result<(), ControlError> {
-        let n = self.team.agents.len();
+        let n = self.team.len();
         let Some(control) = &self.control else {
             return match given.first() {
                 Some(&(sensor, _)) => Err(ControlError::NotControlled { index: 0, sensor }),
@@ -168,7 +150,7 @@ impl Game<'_> {
                         return Err(ControlError::NotFinite { index, axis, value });
                     }
                 }
-                let kind = self.team.agents[sensor].automaton.kind;
+                let kind = self.team.sensor(sensor).kind();
                 let cell = self.grid.shape.cell_at(p);
                 if !cell.is_some_and(|c| self.grid.is_free(kind, c)) {
                     return Err(ControlError::NotFree {
@@ -187,8 +169,8 @@ impl Game<'_> {
         for &(sensor, action) in given {
             let before = control.actions[sensor].replace(action);
             // A route of another action is not this one's.
-            if before != Some(action) && self.team.agents[sensor].task == Task::Idle {
-                self.team.agents[sensor].route.clear();
+            if before != Some(action) && self.team.sensor(sensor).task() == Task::Idle {
+                self.team.set_route(sensor, []);
             }
             control.pending_goto[sensor] = matches!(action, Action::Goto(_));
         }
@@ -203,26 +185,17 @@ impl Game<'_> {
     /// Plays up to `steps` steps of `dt` (fewer when the duration comes
     /// first) — the loop's own [`Game::step`] — and returns what happened.
     pub fn advance(&mut self, steps: u64) -> Result<Interval, GameError> {
-        let before = self.odometers();
-        if let Some(c) = &mut self.control {
-            c.events.clear();
-        }
+        let before = self.team.odometers();
+        self.sinks.take_interval();
         let mut played = 0;
         while played < steps && !self.is_over() {
             self.step()?;
             played += 1;
         }
-        let moved = self
-            .odometers()
-            .iter()
-            .zip(&before)
+        let moved = (self.team.odometers().iter().zip(&before))
             .map(|(a, b)| a - b)
             .collect();
-        let events = self
-            .control
-            .as_mut()
-            .map(|c| std::mem::take(&mut c.events))
-            .unwrap_or_default();
+        let events = self.sinks.take_interval();
         Ok(Interval {
             events,
             moved,
@@ -230,27 +203,12 @@ impl Game<'_> {
         })
     }
 
-    fn odometers(&self) -> Vec<f64> {
-        self.team
-            .agents
-            .iter()
-            .map(|s| s.run.state.distance)
-            .collect()
-    }
-
     /// The observations of `sensors` now.
     pub fn observe(&self, sensors: &[usize], options: &ObservationOptions) -> TeamObservation {
-        let discs: Vec<(Vec2, f32)> = self
-            .team
-            .agents
-            .iter()
-            .map(|s| (s.run.state.position, s.radius))
+        let discs: Vec<(Vec2, f32)> = (self.team.sensors().iter())
+            .map(|s| (s.position(), s.radius()))
             .collect();
-        let detections = self
-            .team
-            .known
-            .values()
-            .flat_map(|t| t.detections.iter().map(|d| d.position));
+        let detections = (self.team.tracks()).flat_map(|t| t.detections.iter().map(|d| d.position));
         // Per track of the latest fields, whether it was partial then: the
         // `p_r` channel reads those only.
         let partial: Vec<bool> = self
@@ -265,20 +223,19 @@ impl Game<'_> {
             &discs,
             detections,
         );
-        let (p_track_k, area_coverage) =
-            self.coverage_samples.last().copied().unwrap_or((0.0, 0.0));
+        let (p_track_k, area_coverage) = self.sinks.summary().last_coverage().unwrap_or((0.0, 0.0));
         let sensors = sensors
             .iter()
             .map(|&j| {
-                let s = &self.team.agents[j];
+                let s = self.team.sensor(j);
                 SensorObservation {
                     sensor: j,
-                    kind: s.automaton.kind,
-                    mode: s.run.mode,
-                    position: s.run.state.position,
-                    radius: s.radius,
-                    speed: s.speed,
-                    window: scene.window(j, s.automaton.kind, options.window),
+                    kind: s.kind(),
+                    mode: s.mode(),
+                    position: s.position(),
+                    radius: s.radius(),
+                    speed: s.speed(),
+                    window: scene.window(j, s.kind(), options.window),
                 }
             })
             .collect();
@@ -297,7 +254,7 @@ impl Game<'_> {
         let Some(control) = &mut self.control else {
             return Ok(None);
         };
-        let task = self.team.agents[j].task;
+        let task = self.team.sensor(j).task();
         let action = match control.actions[j] {
             None | Some(Action::Auto) => {
                 // Back on AUTO with the task a MOVE or GOTO interrupted:
@@ -305,7 +262,7 @@ impl Game<'_> {
                 if let Some((_, Some(goal))) = control.resume[j].take().filter(|&(t, _)| t == task)
                 {
                     let route = self.ask(|planner, s| planner.route(s, j, goal))?;
-                    self.team.agents[j].route = route.unwrap_or_default().into_iter().collect();
+                    self.team.set_route(j, route.unwrap_or_default());
                 }
                 return Ok(None);
             }
@@ -315,20 +272,20 @@ impl Game<'_> {
         let interrupts = matches!(action, Action::Move(_) | Action::Goto(_)) && task != Task::Idle;
         if interrupts && control.resume[j].is_none_or(|(t, _)| t != task) {
             // Only the first interruption's: later ones see the MOVE's own route.
-            control.resume[j] = Some((task, self.team.agents[j].route.back().copied()));
+            control.resume[j] = Some((task, self.team.sensor(j).route().back().copied()));
         }
         let pending = std::mem::take(&mut control.pending_goto[j]);
         match action {
             Action::Auto => unreachable!("decided above"),
             Action::Stay => return Ok(Some(Vec2::ZERO)),
             Action::Move(direction) => {
-                let s = &mut self.team.agents[j];
-                let reach = s.speed * dt as f32;
-                s.route = VecDeque::from([s.run.state.position + direction.unit() * reach]);
+                let s = self.team.sensor(j);
+                let step = s.position() + direction.unit() * (s.speed() * dt as f32);
+                self.team.set_route(j, [step]);
             }
             Action::Goto(goal) if pending => {
                 let route = self.ask(|planner, s| planner.route(s, j, goal))?;
-                self.team.agents[j].route = route.unwrap_or_default().into_iter().collect();
+                self.team.set_route(j, route.unwrap_or_default());
             }
             Action::Goto(_) => {}
         }
@@ -361,28 +318,32 @@ mod tests {
             game.set_actions(&auto).unwrap();
             game.advance(1).unwrap();
             let sent = (0..all.len()).find(|&j| {
-                matches!(game.team.agents[j].task, Task::Pursue { .. })
-                    && game.team.agents[j].route.len() > 1
+                matches!(game.team.sensor(j).task(), Task::Pursue { .. })
+                    && game.team.sensor(j).route().len() > 1
             });
             if let Some(j) = sent {
                 break j;
             }
         };
-        let task = game.team.agents[j].task;
-        let end = *game.team.agents[j].route.back().unwrap();
+        let task = game.team.sensor(j).task();
+        let end = *game.team.sensor(j).route().back().unwrap();
         let mut moving = auto.clone();
         moving[j].1 = Action::Move(Direction::ALL[0]);
         game.set_actions(&moving).unwrap();
         game.advance(3).unwrap();
         assert_ne!(
-            game.team.agents[j].route.back(),
+            game.team.sensor(j).route().back(),
             Some(&end),
             "MOVE replaced the route"
         );
-        assert_eq!(game.team.agents[j].task, task, "the task outlived the MOVE");
+        assert_eq!(
+            game.team.sensor(j).task(),
+            task,
+            "the task outlived the MOVE"
+        );
         game.set_actions(&auto).unwrap();
         game.advance(1).unwrap();
-        let route = &game.team.agents[j].route;
+        let route = &game.team.sensor(j).route();
         assert_eq!(
             route.back(),
             Some(&end),

@@ -1,19 +1,23 @@
 //! The game loop: its state, one step in SPEC §7's order (Figure 3), and
 //! the run. Each part steps its own state and returns what happened —
 //! targets (`targets.rs`), sensors (`team.rs`), deployments (`deploy.rs`),
-//! captures (`capture.rs`) — and this loop applies it: trace records, the
-//! summary, task releases (`phases.rs`, one method per phase of a step).
-//! Every field, route and deployment decision is asked of the planner
-//! (`ask`).
+//! captures (`capture.rs`) — and this loop applies it: task releases, and
+//! the events every sink reads (`phases.rs`, one method per phase of a
+//! step; the sinks in `events.rs`). Every field, route and deployment
+//! decision is asked of the planner (`ask`).
 
 mod control;
 mod phases;
 
 pub use control::{Interval, PlayError, Played};
 
+use super::books::Books;
 use super::deploy::Deployments;
+use super::events::Event;
 use super::sensor::SensorAutomaton;
+use super::sinks::Sinks;
 use super::state::{FinalState, SensorView, TargetView};
+use super::summary::{SummaryBook, Totals};
 use super::target::{TargetAutomaton, TargetMode};
 use super::targets::{draw_targets, step_targets, TargetAgent};
 use super::team::Team;
@@ -24,12 +28,10 @@ use crate::fields::FieldBackend;
 use crate::grid::CellGrid;
 use crate::hybrid::Execution;
 use crate::plan::{LocalPlanner, PlanError, Planner};
-use crate::tracking::Observation;
 use crate::world::{Scenario, SensorStrategy};
 use glam::Vec2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use std::collections::BTreeMap;
 use std::io::Write;
 
 /// Why a game could not run.
@@ -61,10 +63,8 @@ pub struct Game<'a> {
     /// When the next map refresh and the next `state` record are due, s.
     next_refresh: f64,
     next_state: f64,
-    /// (P_S^k, area coverage) at each map refresh.
-    coverage_samples: Vec<(f64, f64)>,
-    summary: Summary,
-    trace: Option<&'a mut dyn Write>,
+    /// Where every event goes: the summary, the books, the trace.
+    sinks: Sinks<'a>,
     /// Whether map refreshes write `fields` records, and the fields last
     /// written (so unchanged fields are not written again).
     trace_fields: bool,
@@ -114,11 +114,8 @@ impl<'a> Game<'a> {
         }
         let team = Team::new(scenario, &positions);
         let targets = draw_targets(scenario, &mut rng);
-        let summary = Summary {
-            seed,
-            strategy: format!("{:?}", scenario.game.strategy).to_lowercase(),
-            ..Summary::default()
-        };
+        let strategy = format!("{:?}", scenario.game.strategy).to_lowercase();
+        let summary = SummaryBook::new(seed, strategy, scenario.coverage.k);
         let mut game = Game {
             scenario,
             grid,
@@ -131,52 +128,43 @@ impl<'a> Game<'a> {
             deployments: Deployments::default(),
             next_refresh: 0.0,
             next_state: 0.0,
-            coverage_samples: Vec::new(),
-            summary,
-            trace,
+            sinks: Sinks::new(summary, Books::default(), trace),
             trace_fields: false,
             last_fields: None,
             control: None,
         };
-        let header = game.header(seed);
-        game.emit(&header)?;
+        let header = game.header();
+        game.record(header)?;
         Ok(game)
     }
 
-    fn emit(&mut self, record: &Record) -> Result<(), GameError> {
-        // Test builds check that serde's `type` is the listed name (both are
-        // derived, configured separately).
-        #[cfg(test)]
-        assert_eq!(
-            serde_json::to_value(record).unwrap()["type"],
-            <&str>::from(record)
-        );
-        if let Some(control) = &mut self.control {
-            control.witness(record);
-        }
-        if let Some(out) = self.trace.as_deref_mut() {
-            serde_json::to_writer(&mut *out, record).map_err(std::io::Error::from)?;
-            out.write_all(b"\n")?;
-        }
-        Ok(())
+    /// Gives `event` to every sink.
+    fn emit(&mut self, event: Event) -> Result<(), GameError> {
+        Ok(self.sinks.take(&event)?)
     }
 
-    fn header(&self, seed: u64) -> Record {
-        let sensors = self.team.agents.iter().enumerate();
+    /// Gives trace record `record` to every sink.
+    fn record(&mut self, record: Record) -> Result<(), GameError> {
+        self.emit(Event::Record(record))
+    }
+
+    fn header(&self) -> Record {
+        let sensors = self.team.sensors().iter().enumerate();
         let sensors = sensors
             .map(|(id, s)| SensorInfo {
                 id,
-                kind: s.automaton.kind.name(),
-                radius: s.radius,
-                speed: s.speed,
-                position: s.run.state.position.to_array(),
+                kind: s.kind().name(),
+                radius: s.radius(),
+                speed: s.speed(),
+                position: s.position().to_array(),
             })
             .collect();
+        let summary = self.sinks.summary();
         Record::header(
             self.scenario,
             &self.grid,
-            seed,
-            &self.summary.strategy,
+            summary.seed(),
+            summary.strategy(),
             sensors,
         )
     }
@@ -200,15 +188,13 @@ impl<'a> Game<'a> {
 
     /// Sensors now.
     pub fn sensors(&self) -> Vec<SensorView> {
-        self.team
-            .agents
-            .iter()
+        (self.team.sensors().iter())
             .map(|s| SensorView {
-                kind: s.automaton.kind,
-                position: s.run.state.position,
-                radius: s.radius,
-                mode: s.run.mode,
-                task: s.task,
+                kind: s.kind(),
+                position: s.position(),
+                radius: s.radius(),
+                mode: s.mode(),
+                task: s.task(),
             })
             .collect()
     }
@@ -234,7 +220,7 @@ impl<'a> Game<'a> {
         Vec<&Execution<TargetAutomaton>>,
     ) {
         (
-            self.team.agents.iter().map(|s| &s.run).collect(),
+            self.team.sensors().iter().map(|s| s.execution()).collect(),
             self.targets.iter().map(|t| &t.run).collect(),
         )
     }
@@ -249,12 +235,9 @@ impl<'a> Game<'a> {
 
     /// Ends the run: the summary record and the final state.
     pub fn finish(mut self) -> Result<(Summary, FinalState), GameError> {
-        self.complete_summary();
-        let summary = self.summary.clone();
-        self.emit(&Record::Summary(summary.clone()))?;
-        if let Some(out) = self.trace.as_deref_mut() {
-            out.flush()?;
-        }
+        let summary = self.summary();
+        self.record(Record::Summary(summary.clone()))?;
+        self.sinks.flush()?;
         let final_state = self.state();
         Ok((summary, final_state))
     }
@@ -262,21 +245,15 @@ impl<'a> Game<'a> {
     /// The state now, as pictures draw it (the final state once finished).
     pub fn state(&self) -> FinalState {
         let k = self.scenario.coverage.k;
-        let cones = self
-            .team
-            .known
-            .values()
+        let cones = (self.team.tracks())
             .filter_map(|t| TrackCone::from_track(t, k))
             .filter(|c| c.partial)
             .collect();
-        let detections = self
-            .team
-            .known
-            .values()
+        let detections = (self.team.tracks())
             .flat_map(|t| t.detections.iter().map(|d| d.position))
             .collect();
         FinalState {
-            seed: self.summary.seed,
+            seed: self.sinks.summary().seed(),
             time: self.t,
             detections,
             sensors: self.sensors(),
@@ -290,46 +267,16 @@ impl<'a> Game<'a> {
         }
     }
 
-    /// The summary's totals, from the run's books.
-    fn complete_summary(&mut self) {
-        let summary = &mut self.summary;
-        summary.sim_time = self.t;
-        summary.steps = self.steps;
-        summary.distance_per_sensor = self
-            .team
-            .agents
-            .iter()
-            .map(|s| s.run.state.distance)
-            .collect();
-        let times = &summary.capture_times;
-        summary.mean_capture_time =
-            (!times.is_empty()).then(|| times.iter().sum::<f64>() / times.len() as f64);
-        let n = self.coverage_samples.len().max(1) as f64;
-        // Folded from +0.0: `sum()` starts at −0.0, which a run without map
-        // refreshes would report.
-        let mean = |f: fn(&(f64, f64)) -> f64| {
-            self.coverage_samples.iter().map(f).fold(0.0, |a, b| a + b) / n
+    /// The summary as it stands: the sinks' books and the run's totals.
+    fn summary(&self) -> Summary {
+        let sensing = self.team.sensing();
+        let totals = Totals {
+            sim_time: self.t,
+            steps: self.steps,
+            distance_per_sensor: self.team.odometers(),
+            sensing: (!sensing.is_perfect()).then(|| self.sinks.books().stats(sensing.entries())),
         };
-        summary.mean_p_track_k = mean(|c| c.0);
-        summary.mean_area_coverage = mean(|c| c.1);
-        let k = self.scenario.coverage.k;
-        let mut per_target: BTreeMap<u64, usize> = BTreeMap::new();
-        for &(_, target) in &self.team.detected {
-            *per_target.entry(target).or_default() += 1;
-        }
-        // Counts only grow, so a target at or past Partial once was partial.
-        let reached = |level: Observation| {
-            per_target
-                .values()
-                .filter(|&&c| Observation::of(c, k) >= level)
-                .count() as u32
-        };
-        summary.targets_detected = per_target.len() as u32;
-        summary.targets_partially_observed = reached(Observation::Partial);
-        summary.targets_fully_observed = reached(Observation::Full);
-        if !self.team.sensing.is_perfect() {
-            summary.sensing = Some(self.team.sensing.stats());
-        }
+        self.sinks.summary().complete(totals)
     }
 
     /// One step of Figure 3 (SPEC §7): targets, then sensors (map refresh,

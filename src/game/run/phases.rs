@@ -1,15 +1,15 @@
 //! The phases of one step that the loop in `mod.rs` applies: each part's
-//! result booked and recorded — target switches, the map refresh, sensor
-//! motion, detections, deliveries, captures and deployments — and the one
-//! way to put a question to the planner (`ask`).
+//! result applied and told to the sinks as events — target switches, the
+//! map refresh, sensor motion, detections, deliveries, captures and
+//! deployments — and the one way to put a question to the planner (`ask`).
 
 use super::{Game, GameError};
 use crate::fields::FieldSet;
 use crate::game::capture::captures;
+use crate::game::events::Event;
 use crate::game::target::TargetMode;
 use crate::game::trace::{AgentState, Record};
 use crate::game::trace_fields::Snapshot;
-use crate::plan::task::TaskKind;
 use crate::plan::{PlanError, Planner, Situation};
 use crate::tracking::{Association, Observation};
 use crate::world::SensorStrategy;
@@ -24,24 +24,20 @@ impl Game<'_> {
         to: TargetMode,
         position: Vec2,
     ) -> Result<(), GameError> {
-        self.mode_record("target", id, from, to)?;
+        self.mode_record("target", id, from.into(), to.into())?;
         match to {
-            TargetMode::Active if from == TargetMode::Entering => {
-                self.summary.targets_entered += 1;
-                self.emit(&Record::Enter {
-                    t: self.t,
-                    target: id,
-                    position: position.to_array(),
-                })
-            }
+            TargetMode::Active if from == TargetMode::Entering => self.record(Record::Enter {
+                t: self.t,
+                target: id,
+                position: position.to_array(),
+            }),
             TargetMode::Escaped => {
-                self.summary.targets_escaped += 1;
-                self.emit(&Record::Escape {
+                self.record(Record::Escape {
                     t: self.t,
                     target: id,
                 })?;
                 // Only a team that knows ids can tell its target left.
-                if self.team.sensing.knows_ids() {
+                if self.team.sensing().knows_ids() {
                     self.deployments.release(&mut self.team, id);
                 }
                 Ok(())
@@ -51,15 +47,11 @@ impl Game<'_> {
     }
 
     pub(super) fn record_state(&mut self) -> Result<(), GameError> {
-        let sensors = self
-            .team
-            .agents
-            .iter()
-            .enumerate()
+        let sensors = (self.team.sensors().iter().enumerate())
             .map(|(id, s)| AgentState {
                 id: id as u64,
-                position: s.run.state.position.to_array(),
-                mode: s.run.mode,
+                position: s.position().to_array(),
+                mode: s.mode(),
             })
             .collect();
         let targets = self
@@ -72,27 +64,27 @@ impl Game<'_> {
                 mode: t.run.mode,
             })
             .collect();
-        self.emit(&Record::State {
+        self.record(Record::State {
             t: self.t,
             sensors,
             targets,
         })
     }
 
+    /// A mode switch of `agent` `id`, its modes by their snake-case names.
     fn mode_record(
         &mut self,
         agent: &'static str,
         id: u64,
-        from: impl std::fmt::Debug,
-        to: impl std::fmt::Debug,
+        from: &'static str,
+        to: &'static str,
     ) -> Result<(), GameError> {
-        let name = |m: String| snake(&m);
-        self.emit(&Record::Mode {
+        self.record(Record::Mode {
             t: self.t,
             agent,
             id,
-            from: name(format!("{from:?}")),
-            to: name(format!("{to:?}")),
+            from,
+            to,
         })
     }
 
@@ -117,7 +109,7 @@ impl Game<'_> {
     /// A map refresh: the fields for the current positions and knowledge
     /// (cached by the planner), sampled and recorded.
     pub(super) fn refresh_map(&mut self) -> Result<(), GameError> {
-        let (t, packed) = (self.t, self.trace_fields && self.trace.is_some());
+        let (t, packed) = (self.t, self.trace_fields && self.sinks.traces());
         let (p, a, fields) = self.ask(|planner, s| {
             planner.fields(s).map(|f: &FieldSet| {
                 (
@@ -127,15 +119,14 @@ impl Game<'_> {
                 )
             })
         })?;
-        self.coverage_samples.push((p, a));
-        self.emit(&Record::Coverage {
+        self.record(Record::Coverage {
             t,
             p_track_k: p,
             area_coverage: a,
         })?;
         if let Some(snapshot) = fields {
             if self.last_fields.as_ref() != Some(&snapshot) {
-                self.emit(&Record::Fields(snapshot.record(t)))?;
+                self.record(Record::Fields(snapshot.record(t)))?;
                 self.last_fields = Some(snapshot);
             }
         }
@@ -147,8 +138,8 @@ impl Game<'_> {
     /// Motion: every sensor's control, then the one-step look-ahead, then
     /// the move and its mode records.
     pub(super) fn move_sensors(&mut self, dt: f64) -> Result<(), GameError> {
-        let mut controls: Vec<Vec2> = Vec::with_capacity(self.team.agents.len());
-        for j in 0..self.team.agents.len() {
+        let mut controls: Vec<Vec2> = Vec::with_capacity(self.team.len());
+        for j in 0..self.team.len() {
             let u = self.control(j, dt)?;
             controls.push(u);
         }
@@ -156,7 +147,7 @@ impl Game<'_> {
             .team
             .conflicts(&controls, dt, self.scenario.game.min_separation);
         for (j, from, to) in self.team.advance(&controls, &conflict, dt) {
-            self.mode_record("sensor", j as u64, from, to)?;
+            self.mode_record("sensor", j as u64, from.into(), to.into())?;
         }
         Ok(())
     }
@@ -171,11 +162,11 @@ impl Game<'_> {
         if strategy == SensorStrategy::Static {
             return Ok(Vec2::ZERO);
         }
-        if self.team.agents[j].route.is_empty() {
+        if self.team.sensor(j).route().is_empty() {
             let goal = self.team.next_goal(j, strategy, &self.grid, &mut self.rng);
             if let Some(goal) = goal {
                 if let Some(route) = self.ask(|planner, s| planner.route(s, j, goal))? {
-                    self.team.agents[j].route = route.into_iter().collect();
+                    self.team.set_route(j, route);
                 }
             }
         }
@@ -183,59 +174,54 @@ impl Game<'_> {
         Ok(self.team.velocity(j, dt, &self.scenario.world))
     }
 
-    /// Detections this step: outboxes, the summary and the records.
+    /// Detections this step: their records, and investigations that
+    /// succeed by one.
     pub(super) fn detect(&mut self) -> Result<(), GameError> {
         let sightings = self
             .team
             .detect(self.scenario, &self.targets, self.t, &mut self.rng);
         let k = self.scenario.coverage.k;
-        let knows_ids = self.team.sensing.knows_ids();
+        let knows_ids = self.team.sensing().knows_ids();
         for s in sightings {
             let Some(target) = s.target else {
-                self.emit(&Record::FalseAlarm {
+                self.record(Record::FalseAlarm {
                     t: self.t,
                     sensor: s.sensor,
                     position: s.position.to_array(),
                 })?;
                 continue;
             };
-            self.summary.detections += 1;
             // SPEC §6: an investigation succeeds when the investigating
             // sensor itself makes the k-th distinct detection in time (tasks
             // past their timeout were ended before this). Without ids, that
             // is known only on delivery (`deliver`).
             if knows_ids
                 && self.deployments.investigator(target) == Some(s.sensor)
-                && s.distinct == k as usize
+                && Observation::is_kth(s.detectors, k)
             {
-                self.summary.investigations_succeeded += 1;
+                self.emit(Event::InvestigationSucceeded)?;
             }
-            self.emit(&Record::Detection {
+            self.record(Record::Detection {
                 t: self.t,
                 sensor: s.sensor,
                 target,
                 position: s.position.to_array(),
-                distinct: s.distinct,
-                observation: Observation::of(s.distinct, k),
+                distinct: s.detectors,
+                observation: Observation::of(s.detectors, k),
             })?;
         }
         Ok(())
     }
 
-    /// Captures this step: the target's books, the summary, the records,
-    /// and the end of every task on it.
+    /// Captures this step: the target's books, the records, and the end of
+    /// every task on it.
     pub(super) fn capture(&mut self) -> Result<(), GameError> {
         let made = captures(self.scenario, &self.targets, &self.team, &self.deployments);
         for c in made {
             let target = &mut self.targets[c.index];
             target.captured_by = Some(c.sensor);
             let (id, time_to_capture) = (target.id, self.t - target.run.state.entry_time);
-            self.summary.targets_captured += 1;
-            if c.by_pursuer {
-                self.summary.captures_by_pursuer += 1;
-            }
-            self.summary.capture_times.push(time_to_capture);
-            self.emit(&Record::Capture {
+            self.record(Record::Capture {
                 t: self.t,
                 sensor: c.sensor,
                 target: id,
@@ -254,19 +240,20 @@ impl Game<'_> {
     /// succeed by a delivery. Returns the tracks that changed.
     pub(super) fn deliver(&mut self) -> Result<BTreeSet<u64>, GameError> {
         let (changed, deliveries) = self.team.communicate(self.scenario);
-        if self.team.sensing.is_perfect() {
+        if self.team.sensing().is_perfect() {
             return Ok(changed);
         }
-        let k = self.scenario.coverage.k as usize;
+        let k = self.scenario.coverage.k;
         for d in deliveries {
             let track = d.filed.track();
-            if !self.team.sensing.knows_ids()
+            let sensors = self.team.track(track).map_or(0, |t| t.distinct_sensors());
+            if !self.team.sensing().knows_ids()
                 && self.deployments.investigator(track) == Some(d.sensor)
-                && self.team.known[&track].distinct_sensors() == k
+                && Observation::is_kth(sensors, k)
             {
-                self.summary.investigations_succeeded += 1;
+                self.emit(Event::InvestigationSucceeded)?;
             }
-            self.emit(&Record::Associate {
+            self.record(Record::Associate {
                 t: self.t,
                 sensor: d.sensor,
                 detected_at: d.detected_at,
@@ -291,32 +278,9 @@ impl Game<'_> {
         let Some(a) = self.ask(|planner, s| planner.deploy(s, target, &busy))? else {
             return Ok(());
         };
-        match a.kind {
-            TaskKind::Pursue => self.summary.pursuits += 1,
-            TaskKind::Investigate => self.summary.investigations += 1,
-        }
-        self.team
-            .sensing
-            .count_deployment(target, a.kind == TaskKind::Pursue);
         let record = self
             .deployments
             .book(&mut self.team, self.scenario, target, &a, self.t);
-        self.emit(&record)
+        self.record(record)
     }
-}
-
-/// `AvoidingObstacles` → `avoiding_obstacles`.
-fn snake(name: &str) -> String {
-    let mut out = String::new();
-    for (i, c) in name.chars().enumerate() {
-        if c.is_uppercase() {
-            if i > 0 {
-                out.push('_');
-            }
-            out.extend(c.to_lowercase());
-        } else {
-            out.push(c);
-        }
-    }
-    out
 }
