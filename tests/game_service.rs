@@ -37,8 +37,28 @@ async fn an_all_auto_episode_is_sims_for_three_seeds() {
             .into_inner();
         let replies = play_out(&mut c, &made.game_id, |_| auto.clone()).await;
         let last = replies.last().unwrap();
-        let got: serde_json::Value = serde_json::from_str(&last.summary_json).unwrap();
+        let got = summary_value(last.summary.as_ref().expect("a summary once truncated"));
         assert_eq!(got, sim_summary(seed), "seed {seed}");
+        // The deprecated JSON still says the same.
+        #[allow(deprecated)]
+        let json: serde_json::Value = serde_json::from_str(&last.summary_json).unwrap();
+        assert_eq!(json, got);
+        let typed_events = replies.iter().flat_map(|r| &r.events);
+        for e in typed_events {
+            use proto::game_event::Detail;
+            let kind = proto::GameEventKind::try_from(e.kind).unwrap();
+            let matches = matches!(
+                (kind, &e.detail),
+                (proto::GameEventKind::Detection, Some(Detail::Detection(_)))
+                    | (
+                        proto::GameEventKind::Deployment,
+                        Some(Detail::Deployment(_))
+                    )
+                    | (proto::GameEventKind::Capture, Some(Detail::Capture(_)))
+                    | (proto::GameEventKind::Escape, Some(Detail::Escape(_)))
+            );
+            assert!(matches, "{kind:?} with {:?}", e.detail);
+        }
         assert!(replies.iter().all(|r| !r.terminated));
         let steps: u64 = replies.iter().map(|r| r.steps).sum();
         assert_eq!(serde_json::json!(steps), got["steps"]);
@@ -56,7 +76,7 @@ async fn an_all_auto_episode_is_sims_for_three_seeds() {
             })
             .await
             .unwrap();
-        assert_eq!(closed.into_inner().summary_json, last.summary_json);
+        assert_eq!(closed.into_inner().summary, last.summary);
     }
     server.stop().await;
 }
@@ -93,9 +113,72 @@ async fn a_snapshot_with_the_files_game_sections_is_the_same_game() {
         act(5, A::Auto(proto::Auto {})),
     ];
     let replies = play_out(&mut c, &made.game_id, |_| auto.clone()).await;
-    let got: serde_json::Value =
-        serde_json::from_str(&replies.last().unwrap().summary_json).unwrap();
+    let got = summary_value(replies.last().unwrap().summary.as_ref().unwrap());
     assert_eq!(got, sim_summary(4));
+    // The same sections as typed settings: the same game again.
+    let mut request = create(FIGURE2, 4, vec![0, 5], 20.0);
+    request.scenario = Some(typed_snapshot_game(FIGURE2));
+    let made = c.create_game(request).await.unwrap().into_inner();
+    let replies = play_out(&mut c, &made.game_id, |_| auto.clone()).await;
+    let typed = summary_value(replies.last().unwrap().summary.as_ref().unwrap());
+    assert_eq!(typed, sim_summary(4));
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_detections_typed_event_says_what_its_trace_record_says() {
+    let server = start(ServiceConfig::default()).await;
+    let mut c = client(&server).await;
+    let made = c
+        .create_game(create(FIGURE2, 1, vec![0], 10.0))
+        .await
+        .unwrap()
+        .into_inner();
+    let auto = vec![act(0, A::Auto(proto::Auto {}))];
+    let replies = play_out(&mut c, &made.game_id, |_| auto.clone()).await;
+    let mut seen = 0;
+    for e in replies.iter().flat_map(|r| &r.events) {
+        #[allow(deprecated)]
+        let record: serde_json::Value = serde_json::from_str(&e.record_json).unwrap();
+        use proto::game_event::Detail;
+        match &e.detail {
+            Some(Detail::Detection(d)) => {
+                let p = d.position.as_ref().unwrap();
+                let xy = |i: usize| record["position"][i].as_f64().unwrap() as f32;
+                assert_eq!((xy(0), xy(1)), (p.x, p.y));
+                assert_eq!(record["distinct"], serde_json::json!(d.distinct));
+                let name = proto::Observation::try_from(d.observation)
+                    .unwrap()
+                    .as_str_name();
+                let word = record["observation"].as_str().unwrap().to_uppercase();
+                assert_eq!(name, format!("OBSERVATION_{word}"));
+                seen += 1;
+            }
+            Some(Detail::Deployment(d)) => {
+                let task = proto::Task::try_from(d.task).unwrap().as_str_name();
+                let word = record["task"].as_str().unwrap().to_uppercase();
+                assert_eq!(task, format!("TASK_{word}"));
+                assert!((record["until"].as_f64().unwrap() - d.until).abs() <= 1e-9 * d.until);
+                assert_eq!(
+                    record["waypoints"].as_array().unwrap().len(),
+                    d.waypoints.len()
+                );
+                seen += 1;
+            }
+            Some(Detail::Capture(d)) => {
+                assert_eq!(record["by_pursuer"], serde_json::json!(d.by_pursuer));
+                let t = record["time_to_capture"].as_f64().unwrap();
+                assert!((t - d.time_to_capture).abs() <= 1e-9 * t);
+                seen += 1;
+            }
+            Some(Detail::Escape(_)) => assert_eq!(record["type"], "escape"),
+            None => panic!("an event without detail: {record}"),
+        }
+    }
+    assert!(
+        seen > 3,
+        "the episode has detections, deployments and captures"
+    );
     server.stop().await;
 }
 

@@ -184,6 +184,36 @@ async fn a_bad_create_names_the_field() {
         snapshot("", -1.0),
         "scenario.snapshot.world.sensors[1].radius",
     ));
+    // Typed settings: a value, an unknown enum value, and both forms at once.
+    let typed = |edit: &dyn Fn(&mut proto::SnapshotGame)| {
+        let mut game = typed_snapshot_game(OPEN_FIELD);
+        let Some(proto::game_scenario::Source::Snapshot(g)) = &mut game.source else {
+            unreachable!("the snapshot form")
+        };
+        edit(g);
+        let mut r = create(OPEN_FIELD, 1, vec![0], 1.0);
+        r.scenario = Some(game);
+        r
+    };
+    cases.push((
+        typed(&|g| g.settings.as_mut().unwrap().game.as_mut().unwrap().dt = Some(-1.0)),
+        "scenario.snapshot.settings.game.dt",
+    ));
+    cases.push((
+        typed(&|g| g.settings.as_mut().unwrap().game.as_mut().unwrap().strategy = 99),
+        "scenario.snapshot.settings.game.strategy",
+    ));
+    cases.push((
+        typed(&|g| {
+            g.settings.as_mut().unwrap().targets.as_mut().unwrap().speed =
+                Some(proto::Range { min: 2.0, max: 1.0 })
+        }),
+        "scenario.snapshot.settings.targets.speed",
+    ));
+    cases.push((
+        typed(&|g| g.settings_toml = "[game]\ndt = 1.0".into()),
+        "scenario.snapshot.settings",
+    ));
     for (r, field) in cases {
         let status = c.create_game(r).await.unwrap_err();
         assert_eq!(status.code(), Code::InvalidArgument, "{field}: {status:?}");

@@ -22,7 +22,7 @@ pub use scenario::{
     TargetParams, DEFAULT_MAX_MEMORY_MIB, MAX_COORDINATE, MAX_FALSE_ALARM_RATE,
 };
 // The file format's structs, for the service's snapshot conversion.
-pub(crate) use scenario::{file as scenario_file, grid_cells};
+pub(crate) use scenario::{association_gate, detections, file as scenario_file, grid_cells};
 pub use sensor::{valid_sensor_ids, KindSpec, Sensor, SensorKind};
 
 use crate::tracking::Track;

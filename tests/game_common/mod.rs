@@ -123,7 +123,130 @@ pub fn snapshot_game(path: &str) -> proto::GameScenario {
             proto::SnapshotGame {
                 world: Some(world),
                 settings_toml: toml::to_string(&sections).unwrap(),
+                settings: None,
             },
         )),
     }
+}
+
+/// `path`'s world as a snapshot and its game sections as a typed
+/// `GameSettings`, every key the file sets given (the rest unset).
+pub fn typed_snapshot_game(path: &str) -> proto::GameScenario {
+    let table: toml::Table = toml(path).parse().unwrap();
+    let section = |name: &str| {
+        table
+            .get(name)
+            .and_then(|v| v.as_table())
+            .cloned()
+            .unwrap_or_default()
+    };
+    let f = |t: &toml::Table, k: &str| {
+        t.get(k)
+            .map(|v| v.as_float().or(v.as_integer().map(|i| i as f64)).unwrap())
+    };
+    let range = |t: &toml::Table, k: &str| {
+        t.get(k).map(|v| {
+            let a = v.as_array().unwrap();
+            let n = |i: usize| {
+                a[i].as_float()
+                    .or(a[i].as_integer().map(|i| i as f64))
+                    .unwrap()
+            };
+            proto::Range {
+                min: n(0),
+                max: n(1),
+            }
+        })
+    };
+    let (targets, game, noise, sensing) = (
+        section("targets"),
+        section("game"),
+        section("noise"),
+        section("sensing"),
+    );
+    let strategy = match game.get("strategy").and_then(|v| v.as_str()) {
+        None => proto::SensorStrategy::Unspecified,
+        Some("reward") => proto::SensorStrategy::Reward,
+        Some("static") => proto::SensorStrategy::Static,
+        Some("random_walk") => proto::SensorStrategy::RandomWalk,
+        Some(other) => panic!("strategy {other}"),
+    };
+    assert!(sensing.is_empty(), "the helper sets no [sensing]");
+    let settings = proto::GameSettings {
+        targets: Some(proto::TargetSettings {
+            count: targets.get("count").map(|v| v.as_integer().unwrap()),
+            mean_interarrival: f(&targets, "mean_interarrival"),
+            speed: range(&targets, "speed"),
+            heading_interval: range(&targets, "heading_interval"),
+        }),
+        game: Some(proto::GameLoopSettings {
+            seed: game.get("seed").map(|v| v.as_integer().unwrap() as u64),
+            dt: f(&game, "dt"),
+            duration: f(&game, "duration"),
+            map_refresh: f(&game, "map_refresh"),
+            comm_range: f(&game, "comm_range"),
+            state_interval: f(&game, "state_interval"),
+            initial_placement: game.get("initial_placement").map(|v| v.as_bool().unwrap()),
+            strategy: strategy.into(),
+            min_separation: f(&game, "min_separation"),
+            pursuit_timeout: f(&game, "pursuit_timeout"),
+        }),
+        noise: Some(proto::NoiseSettings {
+            position: f(&noise, "position"),
+            velocity: f(&noise, "velocity"),
+            detection: f(&noise, "detection"),
+        }),
+        sensing: None,
+    };
+    let mut scenario = snapshot_game(path);
+    let Some(proto::game_scenario::Source::Snapshot(g)) = &mut scenario.source else {
+        unreachable!("snapshot_game makes the snapshot form")
+    };
+    g.settings_toml.clear();
+    g.settings = Some(settings);
+    scenario
+}
+
+/// A typed summary as `sim --json` writes its summary (timing keys aside),
+/// to compare the two.
+pub fn summary_value(s: &proto::GameSummary) -> serde_json::Value {
+    let mut v = serde_json::json!({
+        "seed": s.seed,
+        "strategy": s.strategy,
+        "targets_entered": s.targets_entered,
+        "targets_detected": s.targets_detected,
+        "targets_partially_observed": s.targets_partially_observed,
+        "targets_fully_observed": s.targets_fully_observed,
+        "targets_captured": s.targets_captured,
+        "captures_by_pursuer": s.captures_by_pursuer,
+        "targets_escaped": s.targets_escaped,
+        "detections": s.detections,
+        "investigations": s.investigations,
+        "investigations_succeeded": s.investigations_succeeded,
+        "pursuits": s.pursuits,
+        "mean_capture_time": s.mean_capture_time,
+        "capture_times": s.capture_times,
+        "sim_time": s.sim_time,
+        "steps": s.steps,
+        "distance_per_sensor": s.distance_per_sensor,
+        "mean_p_track_k": s.mean_p_track_k,
+        "mean_area_coverage": s.mean_area_coverage,
+        "backend": s.backend,
+    });
+    if let Some(b) = &s.sensing {
+        v["sensing"] = serde_json::json!({
+            "entries": b.entries,
+            "missed_entries": b.missed_entries,
+            "false_alarms": b.false_alarms,
+            "tracks_started": b.tracks_started,
+            "false_tracks": b.false_tracks,
+            "investigations_of_false_tracks": b.investigations_of_false_tracks,
+            "pursuits_of_false_tracks": b.pursuits_of_false_tracks,
+            "misassociated_detections": b.misassociated_detections,
+            "targets_split": b.targets_split,
+        });
+    }
+    // Through text, as `sim --json`'s is read: serde_json parses a float to
+    // within one ulp, so two summaries compare alike only read alike.
+    serde_json::from_str(&v.to_string()).unwrap()
 }

@@ -295,3 +295,46 @@ def test_windows_too_large_for_every_sensor_are_refused_when_the_env_is_made(sta
         marcopolo.env.parallel_env(small.address, FIGURE2, window=255)
     assert refused.value.code.name == "RESOURCE_EXHAUSTED" and refused.value.field == "observation.window"
     marcopolo.env.parallel_env(small.address, FIGURE2, window=255, controlled=[0]).close()
+
+
+def test_typed_settings_are_the_same_game_as_their_toml(server: Server) -> None:
+    world = marcopolo.World.from_scenario(OPEN_FIELD)
+    auto = {2: marcopolo.Action.AUTO}
+    summaries = []
+    with marcopolo.Client(server.address, timeout=60) as client:
+        for form in (
+            {"settings_toml": '[game]\nduration = 60.0\nstrategy = "random_walk"\n[targets]\nspeed = [0.5, 0.9]\n'},
+            {"settings": {"game": {"duration": 60.0, "strategy": "random_walk"}, "targets": {"speed": [0.5, 0.9]}}},
+        ):
+            with client.create_game(snapshot=world, controlled=[2], decision_interval=10.0, **form) as g:
+                while not (step := g.step(auto)).truncated:
+                    pass
+                summaries.append(step.summary)
+        assert summaries[0] == summaries[1]
+        assert summaries[0]["sim_time"] == 60.0 and summaries[0]["distance_per_sensor"][2] > 0
+        with pytest.raises(ValueError, match=r"settings\.game\.speeed: unknown key"):
+            client.create_game(snapshot=world, settings={"game": {"speeed": 3}})
+        with pytest.raises(ValueError, match=r"settings\.game\.strategy: unknown value"):
+            client.create_game(snapshot=world, settings={"game": {"strategy": "teleport"}})
+        with pytest.raises(marcopolo.ServiceError) as refused:
+            client.create_game(snapshot=world, settings={"game": {"dt": -1.0}})
+        assert refused.value.field == "scenario.snapshot.settings.game.dt"
+
+
+def test_events_carry_their_typed_detail(server: Server) -> None:
+    with marcopolo.Client(server.address, timeout=60) as client:
+        with client.create_game(FIGURE2, seed=1, controlled=[0], decision_interval=20.0) as g:
+            events = []
+            while not (step := g.step({0: marcopolo.Action.AUTO})).truncated:
+                events += step.events
+    kinds = {e.kind for e in events}
+    assert {"detection", "deployment", "capture"} <= kinds
+    for e in events:
+        if e.kind == "detection":
+            assert e.detail["observation"] in ("detected", "partial", "full")
+            assert e.detail["position"] == pytest.approx(e.record["position"])
+            assert e.detail["distinct"] == e.record["distinct"]
+        elif e.kind == "deployment":
+            assert e.detail["task"] == e.record["task"] and e.detail["task"] in ("investigate", "pursue")
+        elif e.kind == "capture":
+            assert e.detail["by_pursuer"] == e.record["by_pursuer"]

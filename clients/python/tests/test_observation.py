@@ -75,3 +75,17 @@ def test_a_window_of_the_wrong_size_is_an_error():
     short = np.zeros((len(CHANNELS), w, w - 1), np.float32)
     with pytest.raises(ValueError):
         Observation.from_proto(message([good, short], [True, True]), spaces(w))
+
+
+def test_a_kind_newer_than_the_stubs_is_named_not_an_index_error() -> None:
+    # A third kind (the server's test-build kind, value 3): the kinds come
+    # from the proto's enum, so an unknown value gets a name of its own.
+    from marcopolo.game import kind_name, mode_name
+
+    assert (kind_name(1), kind_name(2)) == ("ugv", "uav")
+    assert kind_name(3) == "sensor_kind_3"
+    assert mode_name(5) == "avoiding_obstacles"
+    o = message([np.zeros((5, 3, 3), np.float32)], [True])
+    o.sensors[0].kind = 3
+    observed = Observation.from_proto(o, spaces(3))
+    assert observed.sensors[0].kind == "sensor_kind_3"

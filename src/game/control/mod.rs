@@ -100,6 +100,24 @@ impl Direction {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ControlError {
+    /// A sensor to control that the game does not have.
+    #[error("controlled[{index}]: no sensor {sensor} (the game has {sensors})")]
+    UnknownControlled {
+        /// Place in the list.
+        index: usize,
+        /// The id given.
+        sensor: usize,
+        /// Sensors in the game.
+        sensors: usize,
+    },
+    /// A sensor listed twice among those to control.
+    #[error("controlled[{index}]: sensor {sensor} is listed twice")]
+    ControlledTwice {
+        /// Place in the list (the second mention).
+        index: usize,
+        /// The id given.
+        sensor: usize,
+    },
     /// No sensor with that id.
     #[error("actions[{index}].sensor: no sensor {sensor} (the game has {sensors})")]
     UnknownSensor {
@@ -156,10 +174,41 @@ pub enum ControlError {
     },
 }
 
+/// Checks the sensors a client asks to control in a game of `sensors`
+/// sensors: each exists and is listed once. The one check, made where a
+/// request arrives and by [`Game::take_control`](crate::game::Game::take_control).
+pub fn check_controlled(controlled: &[usize], sensors: usize) -> Result<(), ControlError> {
+    let mut seen = vec![false; sensors];
+    for (index, &sensor) in controlled.iter().enumerate() {
+        if sensor >= sensors {
+            return Err(ControlError::UnknownControlled {
+                index,
+                sensor,
+                sensors,
+            });
+        }
+        if std::mem::replace(&mut seen[sensor], true) {
+            return Err(ControlError::ControlledTwice { index, sensor });
+        }
+    }
+    Ok(())
+}
+
 impl ControlError {
+    /// What is wrong, without the field's name (the message adds it).
+    pub fn problem(&self) -> String {
+        let text = self.to_string();
+        let prefix = format!("{}: ", self.field());
+        text.strip_prefix(&prefix)
+            .map(str::to_string)
+            .unwrap_or(text)
+    }
+
     /// The field at fault, as a client wrote it (`actions[2].goto.x`).
     pub fn field(&self) -> String {
         match self {
+            ControlError::UnknownControlled { index, .. }
+            | ControlError::ControlledTwice { index, .. } => format!("controlled[{index}]"),
             ControlError::UnknownSensor { index, .. }
             | ControlError::NotControlled { index, .. }
             | ControlError::Duplicate { index, .. } => format!("actions[{index}].sensor"),

@@ -8,7 +8,7 @@ use crate::game::control::observation::{
     ObservationOptions, Scene, SensorObservation, TeamObservation,
 };
 use crate::game::control::reward::RewardWeights;
-use crate::game::control::{Action, ControlError};
+use crate::game::control::{check_controlled, Action, ControlError};
 use crate::game::sensor::Task;
 use crate::game::Record;
 use glam::Vec2;
@@ -95,18 +95,10 @@ impl Game<'_> {
         full_control: bool,
     ) -> Result<(), ControlError> {
         let n = self.team.len();
+        check_controlled(controlled, n)?;
         let mut actions = vec![None; n];
-        for (index, &sensor) in controlled.iter().enumerate() {
-            if sensor >= n {
-                return Err(ControlError::UnknownSensor {
-                    index,
-                    sensor,
-                    sensors: n,
-                });
-            }
-            if actions[sensor].replace(Action::Auto).is_some() {
-                return Err(ControlError::Duplicate { index, sensor });
-            }
+        for &sensor in controlled {
+            actions[sensor] = Some(Action::Auto);
         }
         self.control = Some(Controlled {
             actions,

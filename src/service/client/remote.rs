@@ -18,6 +18,7 @@ use crate::fields::FieldSet;
 use crate::plan::task::{Assignment, TaskKind};
 use crate::plan::{FieldCache, PlanError, Planner, Situation};
 use crate::service::proto;
+use crate::service::wire::enums::ProtoEnum;
 use crate::service::wire::field_encoding::values_of;
 use crate::service::wire::snapshot::snapshot_of;
 use glam::Vec2;
@@ -234,10 +235,9 @@ impl Planner for RemotePlanner {
         let reply = self
             .servers()
             .call(async |c| c.deploy(request.clone()).await)?;
-        let kind = match reply.task() {
-            proto::Task::Investigate => TaskKind::Investigate,
-            proto::Task::Pursue => TaskKind::Pursue,
-            proto::Task::None => return Ok(None),
+        // TASK_NONE (0): nobody is deployed.
+        let Ok(kind) = TaskKind::from_wire(reply.task) else {
+            return Ok(None);
         };
         let Some(sensor) = reply.chosen else {
             return Ok(None);

@@ -2,15 +2,18 @@
 //! detections without ids, filed by [`AssociationGate::associate_all`], the
 //! rule the game uses under `[sensing] association = "gated_nearest"`.
 //!
-//! Only the checks and the conversion live here; the rule is
-//! `world::association`'s.
+//! Only the conversion lives here: the gate's parameters and the detections
+//! are checked by the scenario's own checks (a gate is what a scenario
+//! file's `[targets] speed`, `[noise] detection` and `[sensing]` give; a
+//! track's detections are a scenario track's, of any sensor ids and from
+//! one detection on), and the rule is `tracking::association`'s.
 
 use crate::service::proto;
 use crate::service::wire::snapshot::to_track;
 use crate::service::wire::snapshot_error::SnapshotError;
 use crate::tracking::{Association, AssociationGate, Detection, Track};
-use crate::world::{NoiseParams, SensingParams, TargetParams, MAX_COORDINATE};
-use glam::Vec2;
+use crate::world::scenario_file::{DetectionFile, NoiseFile, SensingFile, TargetsFile};
+use crate::world::{association_gate, detections, ScenarioError, TargetParams};
 
 /// The most detections one request may hold, in its tracks and new ones
 /// together: association compares each new detection with every detection
@@ -71,82 +74,65 @@ fn invalid(field: String, message: impl Into<String>) -> SnapshotError {
     }
 }
 
-/// The gate, unset fields at the scenario file's defaults.
-fn gate(g: Option<&proto::AssociationGate>) -> Result<AssociationGate, SnapshotError> {
-    let targets = TargetParams::default();
-    let sensing = SensingParams::default();
-    let g = g.cloned().unwrap_or_default();
-    let speed = |field: &str, v: Option<f32>, default: f32| match v {
-        Some(v) if !(v.is_finite() && v > 0.0) => Err(invalid(
-            format!("gate.{field}"),
-            format!("{v} is not a speed > 0 (m/s)"),
-        )),
-        v => Ok(v.unwrap_or(default)),
+/// A refusal of the scenario's own checks in the request's words: the gate's
+/// keys of `[targets]`, `[noise]` and `[sensing]` are the fields of `gate`.
+fn renamed(e: ScenarioError) -> SnapshotError {
+    let field = match e.field() {
+        "targets.speed[0]" => "gate.target_speed_min".to_string(),
+        "targets.speed[1]" | "targets.speed" => "gate.target_speed_max".to_string(),
+        "noise.detection" => "gate.detection_sigma".to_string(),
+        "sensing.gate_probability" => "gate.gate_probability".to_string(),
+        "sensing.max_coast" => "gate.max_coast".to_string(),
+        other => other.to_string(),
     };
-    let v_min = speed("target_speed_min", g.target_speed_min, targets.speed[0])?;
-    let v_max = speed("target_speed_max", g.target_speed_max, targets.speed[1])?;
-    if v_max < v_min {
-        return Err(invalid(
-            "gate.target_speed_max".into(),
-            format!("{v_max} is below target_speed_min ({v_min})"),
-        ));
-    }
-    let sigma = g
-        .detection_sigma
-        .unwrap_or(NoiseParams::default().detection);
-    if !(sigma.is_finite() && sigma >= 0.0) {
-        return Err(invalid(
-            "gate.detection_sigma".into(),
-            format!("{sigma} is not a standard deviation >= 0 (m)"),
-        ));
-    }
-    let p = g.gate_probability.unwrap_or(sensing.gate_probability);
-    if !(p > 0.0 && p < 1.0) {
-        return Err(invalid(
-            "gate.gate_probability".into(),
-            format!("{p} is not a probability in (0, 1)"),
-        ));
-    }
-    let coast = g.max_coast.unwrap_or(sensing.max_coast);
-    if coast.is_nan() || coast <= 0.0 {
-        return Err(invalid(
-            "gate.max_coast".into(),
-            format!("{coast} is not a duration > 0 (s)"),
-        ));
-    }
-    Ok(AssociationGate::new([v_min, v_max], sigma, p).with_max_coast(coast))
+    invalid(field, e.problem())
 }
 
-fn detection(d: &proto::Detection, field: &str) -> Result<Detection, SnapshotError> {
-    if !d.t.is_finite() {
-        return Err(invalid(format!("{field}.t"), "not a finite time (s)"));
-    }
-    let p = d
-        .position
-        .as_ref()
-        .ok_or_else(|| invalid(format!("{field}.position"), "missing"))?;
-    for (axis, v) in [("x", p.x), ("y", p.y)] {
-        if !(v.is_finite() && (v.abs() as f64) <= MAX_COORDINATE) {
-            return Err(invalid(
-                format!("{field}.position.{axis}"),
-                format!("{v} is not a coordinate within ±1e6 (m)"),
-            ));
-        }
-    }
-    Ok(Detection {
+/// The gate: the fields a scenario file would hold in `[targets] speed`,
+/// `[noise] detection` and `[sensing]`, each unset one at the file's
+/// default, checked by the scenario's own checks.
+fn gate(g: Option<&proto::AssociationGate>) -> Result<AssociationGate, SnapshotError> {
+    let g = g.cloned().unwrap_or_default();
+    let defaults = TargetParams::default().speed;
+    let speed = match (g.target_speed_min, g.target_speed_max) {
+        (None, None) => None,
+        (lo, hi) => Some([lo.unwrap_or(defaults[0]), hi.unwrap_or(defaults[1])].map(f64::from)),
+    };
+    let targets = TargetsFile {
+        speed,
+        ..TargetsFile::default()
+    };
+    let noise = NoiseFile {
+        detection: g.detection_sigma.map(f64::from),
+        ..NoiseFile::default()
+    };
+    let sensing = SensingFile {
+        gate_probability: g.gate_probability,
+        max_coast: g.max_coast,
+        ..SensingFile::default()
+    };
+    association_gate(&targets, &noise, &sensing).map_err(renamed)
+}
+
+/// A detection as the file format holds it (the scenario's checks then run
+/// on it): a missing position is the one thing the format cannot express.
+fn detection_file(d: &proto::Detection, field: &str) -> Result<DetectionFile, SnapshotError> {
+    let p = (d.position.as_ref()).ok_or_else(|| invalid(format!("{field}.position"), "missing"))?;
+    Ok(DetectionFile {
         t: d.t,
-        position: Vec2::new(p.x, p.y),
-        sensor: d.sensor as usize,
+        position: [p.x as f64, p.y as f64],
+        sensor: d.sensor as i64,
     })
 }
 
+fn detection(d: &proto::Detection, field: &str) -> Result<Detection, SnapshotError> {
+    detection_file(d, field)?
+        .validate(field, None)
+        .map_err(renamed)
+}
+
 fn track(t: &proto::Track, i: usize) -> Result<Track, SnapshotError> {
-    let detections = t
-        .detections
-        .iter()
-        .enumerate()
-        .map(|(d, det)| detection(det, &format!("tracks[{i}].detections[{d}]")))
-        .collect::<Result<Vec<_>, _>>()?;
+    let field = format!("tracks[{i}].detections");
     if t.target > i64::MAX as u64 {
         // The ids of new tracks count up from the largest, and a scenario
         // file (TOML integers are i64) could hold no larger one.
@@ -155,32 +141,15 @@ fn track(t: &proto::Track, i: usize) -> Result<Track, SnapshotError> {
             format!("{} is over the largest track id, {}", t.target, i64::MAX),
         ));
     }
-    if detections.is_empty() {
-        return Err(invalid(
-            format!("tracks[{i}].detections"),
-            "empty: a track has at least one detection",
-        ));
+    if t.detections.is_empty() {
+        return Err(invalid(field, "empty: a track has at least one detection"));
     }
-    // The snapshot's rule for tracks: in time order, one detection per
-    // sensor.
-    if let Some(d) = detections.windows(2).position(|w| w[1].t < w[0].t) {
-        return Err(invalid(
-            format!("tracks[{i}].detections[{}].t", d + 1),
-            "earlier than the detection before it: a track's detections are in time order",
-        ));
-    }
-    for (d, det) in detections.iter().enumerate() {
-        if detections[..d].iter().any(|e| e.sensor == det.sensor) {
-            return Err(invalid(
-                format!("tracks[{i}].detections[{d}].sensor"),
-                format!(
-                    "sensor {} already detected this track's target; each sensor gives at \
-                     most one detection per target",
-                    det.sensor
-                ),
-            ));
-        }
-    }
+    let files = (t.detections.iter().enumerate())
+        .map(|(d, det)| detection_file(det, &format!("{field}[{d}]")))
+        .collect::<Result<Vec<_>, _>>()?;
+    // The scenario's rule for tracks: valid detections, in time order, one
+    // per sensor (with any sensor ids: the request has no sensors).
+    let detections = detections(&field, &files, None).map_err(renamed)?;
     Ok(Track {
         target: t.target,
         detections,

@@ -12,6 +12,7 @@ use crate::plan::{free_cell_at, nearest_free_cell, shortest_route};
 use crate::plan::{GridSearch, PlanError, SearchOutcome};
 use crate::service::proto;
 use crate::service::wire::convert::scenario_from_snapshot;
+use crate::service::wire::enums::ProtoEnum;
 use crate::service::wire::limits::Limits;
 use crate::service::wire::status::ServiceError;
 use crate::world::valid_sensor_ids;
@@ -157,7 +158,7 @@ pub(super) fn deploy(
         })
         .collect();
     let mut reply = proto::DeployResponse {
-        task: to_task(plan.kind).into(),
+        task: plan.kind.to_proto().into(),
         waypoints: points(&plan.waypoints),
         candidates,
         ..Default::default()
@@ -180,12 +181,5 @@ fn busy_in_mode(mode: i32, task: TaskKind) -> bool {
         Ok(proto::SensorMode::Pursuing) => true,
         Ok(proto::SensorMode::Investigating) => task == TaskKind::Investigate,
         _ => false,
-    }
-}
-
-fn to_task(kind: TaskKind) -> proto::Task {
-    match kind {
-        TaskKind::Investigate => proto::Task::Investigate,
-        TaskKind::Pursue => proto::Task::Pursue,
     }
 }

@@ -19,9 +19,12 @@
 //! A snapshot has no `[targets]`: the service simulates none, so its
 //! scenario has `targets.count = 0` (and a boundary that no target could
 //! enter is no reason to refuse it). A game's scenario
-//! ([`game_scenario_from_snapshot`]) takes those sections from the text
-//! beside the snapshot, through the same validation.
+//! ([`game_scenario_from_snapshot`]) takes those sections from the
+//! settings beside the snapshot (`game_settings.rs`), through the same
+//! validation.
 
+use super::enums::ProtoEnum;
+use super::game_settings::GameSections;
 use super::limits::{check_caps, Limits, Sizes};
 use super::snapshot::last_detection;
 use super::snapshot_error::invalid;
@@ -44,32 +47,14 @@ pub fn scenario_from_snapshot(
     scenario_with(s, limits, |_| Ok(()))
 }
 
-/// The game sections a snapshot lacks, as a scenario file writes them.
-#[derive(Debug, Default, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-struct GameSections {
-    #[serde(default)]
-    targets: TargetsFile,
-    #[serde(default)]
-    game: crate::world::scenario_file::GameFile,
-    #[serde(default)]
-    noise: crate::world::scenario_file::NoiseFile,
-    #[serde(default)]
-    sensing: crate::world::scenario_file::SensingFile,
-}
-
-/// A game's scenario: the snapshot's world with `sections`, the TOML text
-/// of a scenario file's `[targets]`, `[game]`, `[noise]` and `[sensing]`
-/// tables (each key left out takes the file's default; any other table is
-/// refused). The snapshot's tracks, like a file's `[[tracks]]`, play no
-/// part in a game (its team starts knowing none), as in `sim`.
+/// A game's scenario: the snapshot's world with the game `sections`
+/// (`game_settings.rs`). The snapshot's tracks, like a file's `[[tracks]]`,
+/// play no part in a game (its team starts knowing none), as in `sim`.
 pub(crate) fn game_scenario_from_snapshot(
     s: &proto::WorldSnapshot,
-    sections: &str,
+    sections: GameSections,
     limits: &Limits,
 ) -> Result<Scenario, SnapshotError> {
-    let sections: GameSections = toml::from_str(sections)
-        .map_err(|e| invalid("settings_toml", e.to_string().trim_end().to_string()))?;
     let mut sections = Some(sections);
     scenario_with(s, limits, move |file| {
         let g = sections.take().expect("called once");
@@ -308,28 +293,9 @@ fn reward_file(w: &proto::RewardWeights) -> RewardFile {
 }
 
 fn pursuit_file(p: &proto::Pursuit) -> Result<PursuitFile, SnapshotError> {
-    let strategy = match proto::PursuitStrategy::try_from(p.strategy) {
-        Ok(proto::PursuitStrategy::Unspecified | proto::PursuitStrategy::Paper) => {
-            PursuitStrategy::Paper
-        }
-        Ok(proto::PursuitStrategy::Intercept) => PursuitStrategy::Intercept,
-        Err(_) => {
-            return Err(invalid(
-                "pursuit.strategy",
-                "must be PURSUIT_STRATEGY_PAPER or PURSUIT_STRATEGY_INTERCEPT",
-            ))
-        }
-    };
-    let capture = match proto::CaptureRule::try_from(p.capture) {
-        Ok(proto::CaptureRule::Any) => CaptureRule::Any,
-        Ok(proto::CaptureRule::Observed) => CaptureRule::Observed,
-        Err(_) => {
-            return Err(invalid(
-                "pursuit.capture",
-                "must be CAPTURE_RULE_ANY or CAPTURE_RULE_OBSERVED",
-            ))
-        }
-    };
+    let strategy =
+        PursuitStrategy::from_wire(p.strategy).map_err(|m| invalid("pursuit.strategy", m))?;
+    let capture = CaptureRule::from_wire(p.capture).map_err(|m| invalid("pursuit.capture", m))?;
     Ok(PursuitFile {
         strategy: Some(strategy),
         capture_radius: p.capture_radius.map(f64::from),

@@ -6,11 +6,12 @@
 //! numbers: a game driven through the service must decide as the in-process
 //! one does, bit for bit.
 
+use super::enums::ProtoEnum;
 use crate::service::proto;
 use crate::tracking::Track;
 use crate::world::{
-    default_half_angle, CaptureRule, CoverageParams, GridParams, HeadingPrior, PursuitParams,
-    PursuitStrategy, Scenario, Sensor, World,
+    default_half_angle, CoverageParams, GridParams, HeadingPrior, PursuitParams, Scenario, Sensor,
+    World,
 };
 
 /// The target and time of the world's latest detection, if any.
@@ -133,16 +134,8 @@ pub(crate) fn to_track(t: &Track) -> proto::Track {
 
 fn to_pursuit(p: &PursuitParams) -> proto::Pursuit {
     proto::Pursuit {
-        strategy: match p.strategy {
-            PursuitStrategy::Paper => proto::PursuitStrategy::Paper,
-            PursuitStrategy::Intercept => proto::PursuitStrategy::Intercept,
-        }
-        .into(),
+        strategy: p.strategy.to_proto().into(),
         capture_radius: Some(p.capture_radius),
-        capture: match p.capture {
-            CaptureRule::Any => proto::CaptureRule::Any,
-            CaptureRule::Observed => proto::CaptureRule::Observed,
-        }
-        .into(),
+        capture: p.capture.to_proto().into(),
     }
 }

@@ -174,13 +174,11 @@ impl TrackFile {
                 ),
             });
         }
-        let mut detections: Vec<Detection> = Vec::with_capacity(self.detections.len());
-        for (i, d) in self.detections.iter().enumerate() {
-            let dfield = format!("{field}.detections[{i}]");
-            let detection = d.validate(&dfield, n_sensors)?;
-            check_after(&dfield, &detection, &detections)?;
-            detections.push(detection);
-        }
+        let detections = detections(
+            &format!("{field}.detections"),
+            &self.detections,
+            Some(n_sensors),
+        )?;
         let track = Track {
             target: self.target,
             detections,
@@ -195,12 +193,36 @@ impl TrackFile {
     }
 }
 
+/// A track's detections, named `field` (each `field[i]`): each valid, in
+/// time order, one per sensor. What a scenario's tracks and the
+/// `Associate` RPC's go through.
+pub(crate) fn detections(
+    field: &str,
+    files: &[file::DetectionFile],
+    n_sensors: Option<usize>,
+) -> Result<Vec<Detection>, ScenarioError> {
+    let mut detections: Vec<Detection> = Vec::with_capacity(files.len());
+    for (i, d) in files.iter().enumerate() {
+        let dfield = format!("{field}[{i}]");
+        let detection = d.validate(&dfield, n_sensors)?;
+        check_after(&dfield, &detection, &detections)?;
+        detections.push(detection);
+    }
+    Ok(detections)
+}
+
 impl file::DetectionFile {
     /// This detection alone, named `field`: finite, inside the coordinate
-    /// range, by a sensor the scenario has.
-    fn validate(&self, field: &str, n_sensors: usize) -> Result<Detection, ScenarioError> {
+    /// range, by a sensor the scenario has (any sensor id when
+    /// `n_sensors` is `None`: the detections of a world without sensors).
+    pub(crate) fn validate(
+        &self,
+        field: &str,
+        n_sensors: Option<usize>,
+    ) -> Result<Detection, ScenarioError> {
         let t = finite(&format!("{field}.t"), self.t)?;
         let position = point(&format!("{field}.position"), self.position)?;
+        let n_sensors = n_sensors.unwrap_or(usize::MAX);
         if self.sensor < 0 || self.sensor as usize >= n_sensors {
             return Err(ScenarioError::InvalidTrack {
                 field: format!("{field}.sensor"),

@@ -23,6 +23,7 @@ mod sensing;
 mod validate;
 mod validated;
 
+pub(crate) use assemble::detections;
 pub(crate) use budget::grid_cells;
 pub use error::ScenarioError;
 pub use file::DEFAULT_MAX_MEMORY_MIB;
@@ -33,4 +34,5 @@ pub use plan_params::{
 };
 pub use sensing::{AssociationMode, SensingParams, MAX_FALSE_ALARM_RATE};
 pub use validate::MAX_COORDINATE;
+pub(crate) use validated::association_gate;
 pub use validated::Scenario;

@@ -3,7 +3,8 @@
 //! `assemble.rs`'s.
 
 use super::error::ScenarioError;
-use super::file::ScenarioFile;
+use super::file::{GameFile, NoiseFile, ScenarioFile, SensingFile, TargetsFile};
+use super::game_params;
 use super::{
     CoverageParams, GameParams, GridParams, NoiseParams, PlanParams, SensingParams, TargetParams,
 };
@@ -37,12 +38,7 @@ impl Scenario {
     /// The association gate of the scenario's targets, detection noise and
     /// `[sensing]`.
     pub fn association_gate(&self) -> AssociationGate {
-        AssociationGate::new(
-            self.targets.speed,
-            self.noise.detection,
-            self.sensing.gate_probability,
-        )
-        .with_max_coast(self.sensing.max_coast)
+        gate(&self.targets, &self.noise, &self.sensing)
     }
 
     /// Reads and validates a scenario file.
@@ -64,4 +60,24 @@ impl Scenario {
         })?;
         file.validate()
     }
+}
+
+/// The association gate of targets with `targets`' speeds, detections with
+/// `noise`'s σ and `sensing`'s gate probability and coasting limit.
+fn gate(targets: &TargetParams, noise: &NoiseParams, sensing: &SensingParams) -> AssociationGate {
+    AssociationGate::new(targets.speed, noise.detection, sensing.gate_probability)
+        .with_max_coast(sensing.max_coast)
+}
+
+/// The association gate of the parameters a scenario file would give in
+/// `[targets] speed`, `[noise] detection`, `[sensing] gate_probability`
+/// and `max_coast` (each key left out at its default), checked by the
+/// file's own checks: what the `Associate` RPC's gate goes through.
+pub(crate) fn association_gate(
+    targets: &TargetsFile,
+    noise: &NoiseFile,
+    sensing: &SensingFile,
+) -> Result<AssociationGate, ScenarioError> {
+    let (targets, _, noise) = game_params::validate(targets, &GameFile::default(), noise)?;
+    Ok(gate(&targets, &noise, &sensing.validate()?))
 }

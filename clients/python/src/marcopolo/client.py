@@ -23,7 +23,7 @@ from .channel import Endpoint, open_channel, parse_address
 from .errors import ServiceError
 from .game import Game
 from .replies import Association, Deployment, Fields, PathPlan
-from .world import Detection, Track, World, detection_message, point, track_message
+from .world import Detection, Track, World, detection_message, game_settings, point, track_message
 
 Reply = TypeVar("Reply")
 
@@ -176,6 +176,7 @@ class Client:
         scenario_toml: str | None = None,
         snapshot: World | None = None,
         settings_toml: str = "",
+        settings: Mapping[str, Mapping[str, Any]] | pb.GameSettings | None = None,
         seed: int | None = None,
         controlled: Iterable[int] = (),
         decision_interval: float | None = None,
@@ -186,7 +187,10 @@ class Client:
     ) -> Game:
         """`CreateGame`: a game held by the server, from a scenario file
         (`scenario`, a path, or its text as `scenario_toml`) or a `World`
-        (`snapshot`) with the file's game sections as `settings_toml`.
+        (`snapshot`) with the file's game sections as `settings` (a dict of
+        tables as the file writes them, `{"game": {"duration": 300},
+        "targets": {"speed": [0.5, 1.0]}}`, or a `GameSettings` message) or
+        as their TOML text `settings_toml`.
 
         `seed` unset is the scenario's `[game] seed`; `controlled` the sensor
         ids this client steps (the others are AUTO); `decision_interval` the
@@ -215,10 +219,15 @@ class Client:
             raise ValueError("scenario, scenario_toml, snapshot: give exactly one")
         if scenario is not None:
             scenario_toml = Path(scenario).read_text()
+        if (settings is not None or settings_toml) and snapshot is None:
+            raise ValueError("settings, settings_toml: only with snapshot (a scenario file has its own)")
+        if settings is not None and settings_toml:
+            raise ValueError("settings, settings_toml: give one or the other")
         if snapshot is not None:
-            source = pb.GameScenario(
-                snapshot=pb.SnapshotGame(world=_snapshot(snapshot), settings_toml=settings_toml)
-            )
+            game = pb.SnapshotGame(world=_snapshot(snapshot), settings_toml=settings_toml)
+            if settings is not None:
+                game.settings.CopyFrom(game_settings(settings))
+            source = pb.GameScenario(snapshot=game)
         else:
             source = pb.GameScenario(scenario_toml=scenario_toml)
         request = pb.CreateGameRequest(

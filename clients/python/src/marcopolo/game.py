@@ -20,17 +20,28 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ._default import DEFAULT
+from ._plain import enum_name, plain
 from ._proto import pb
 from .errors import ServiceError
 
 #: The window's channels, in order (the server sends the same list).
 CHANNELS = ("free", "gain", "p_r", "others", "detections")
 
-#: Sensor modes by their proto value (SENSOR_MODE_SENSING = 1, ...).
-MODES = ("sensing", "communicating", "investigating", "pursuing", "avoiding_obstacles")
 
-#: Sensor kinds by their proto value (SENSOR_KIND_UGV = 1, ...).
-KINDS = ("ugv", "uav")
+def kind_name(value: int) -> str:
+    """A sensor kind's name ("ugv", "uav", ...) from its proto value, read
+    from the proto's own enum (a kind newer than these stubs: "sensor_kind_<n>")."""
+    return enum_name(pb.SensorKind.DESCRIPTOR, value)
+
+
+def mode_name(value: int) -> str:
+    """A sensor mode's name ("sensing", "avoiding_obstacles", ...)."""
+    return enum_name(pb.SensorMode.DESCRIPTOR, value)
+
+
+#: Sensor modes in the order of their proto values (SENSOR_MODE_SENSING =
+#: 1, ...), read from the proto.
+MODES = tuple(mode_name(v.number) for v in pb.SensorMode.DESCRIPTOR.values if v.number != 0)
 
 
 class Direction(enum.IntEnum):
@@ -117,7 +128,7 @@ class Spaces:
             nx=o.nx,
             ny=o.ny,
             origin=(o.origin.x, o.origin.y),
-            kinds=tuple(KINDS[k - 1] for k in o.kinds),
+            kinds=tuple(kind_name(k) for k in o.kinds),
             dt=o.dt,
             duration=o.duration,
             steps_per_decision=o.steps_per_decision,
@@ -180,8 +191,8 @@ class Observation:
         for s, window, position in zip(listed, windows, positions, strict=True):
             sensors[s.sensor] = SensorObservation(
                 sensor=s.sensor,
-                kind=KINDS[s.kind - 1],
-                mode=MODES[s.mode - 1],
+                kind=kind_name(s.kind),
+                mode=mode_name(s.mode),
                 position=position,
                 radius=s.radius,
                 speed=s.speed,
@@ -200,17 +211,24 @@ class Event:
     #: The detecting, deployed or capturing sensor; None for an escape.
     sensor: int | None
     target: int
-    #: The event as `marcopolo sim --trace` writes it.
+    #: What else the event says, by kind: a detection's `position` [x, y],
+    #: `distinct` and `observation` ("partial", ...); a deployment's `task`,
+    #: `reward`, `candidates`, `waypoints` and `until`; a capture's
+    #: `time_to_capture` and `by_pursuer`; nothing for an escape.
+    detail: dict[str, Any]
+    #: Deprecated: the event as `marcopolo sim --trace` writes it (read
+    #: `detail`); {} from a server that no longer sends it.
     record: dict[str, Any]
 
     @classmethod
     def from_proto(cls, e: pb.GameEvent) -> Event:
-        kind = pb.GameEventKind.Name(e.kind).removeprefix("GAME_EVENT_KIND_").lower()
+        which = e.WhichOneof("detail")
         return cls(
-            kind=kind,
+            kind=enum_name(pb.GameEventKind.DESCRIPTOR, e.kind),
             t=e.t,
             sensor=e.sensor if e.HasField("sensor") else None,
             target=e.target,
+            detail=plain(getattr(e, which)) if which else {},
             record=json.loads(e.record_json) if e.record_json else {},
         )
 
@@ -261,7 +279,7 @@ class Game:
             actions=[action.message(sensor) for sensor, action in actions.items()],
         )
         reply = self._call(self._stub.Step, request, timeout)
-        summary = json.loads(reply.summary_json) if reply.summary_json else None
+        summary = plain(reply.summary) if reply.HasField("summary") else None
         if summary is not None:
             self.summary = summary
         return Step(
@@ -294,8 +312,8 @@ class Game:
                 self._closed = True
                 return self.summary or {}
             self._closed = True
-            if reply.summary_json:
-                self.summary = json.loads(reply.summary_json)
+            if reply.HasField("summary"):
+                self.summary = plain(reply.summary)
         return self.summary or {}
 
     def __enter__(self) -> Game:

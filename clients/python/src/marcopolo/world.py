@@ -18,6 +18,7 @@ from pathlib import Path
 from tempfile import TemporaryDirectory
 from typing import Any, TypeAlias
 
+from google.protobuf.internal.enum_type_wrapper import EnumTypeWrapper
 from google.protobuf.message import DecodeError, Message
 
 from ._proto import pb
@@ -269,6 +270,52 @@ def _sensor(sensor: Sensor, name: str) -> pb.Sensor:
     if sensor.mode is not None:
         message.mode = _enum(sensor.mode, pb.SensorMode, "SENSOR_MODE_", f"{name}.mode")
     return message
+
+
+def game_settings(settings: Mapping[str, Mapping[str, Any]] | pb.GameSettings) -> pb.GameSettings:
+    """A `GameSettings` message from the game tables of a scenario file as a
+    dict (`{"game": {"duration": 300, "strategy": "random_walk"},
+    "targets": {"speed": [0.5, 1.0]}}`): ranges as [min, max], enum values
+    by name; a key left out takes the file's default. The server checks the
+    values; an unknown table or key is refused here, naming it."""
+    if isinstance(settings, pb.GameSettings):
+        return settings
+    if not isinstance(settings, Mapping):
+        raise TypeError(f"settings: expected a dict of tables, got {type(settings).__name__}")
+    message = pb.GameSettings()
+    tables = {f.name: f for f in message.DESCRIPTOR.fields}
+    for table, values in settings.items():
+        if table not in tables:
+            raise ValueError(f"settings.{table}: unknown table (one of {', '.join(tables)})")
+        if not isinstance(values, Mapping):
+            raise TypeError(f"settings.{table}: expected a dict of keys, got {type(values).__name__}")
+        section = getattr(message, table)
+        section.SetInParent()
+        keys = {f.name: f for f in section.DESCRIPTOR.fields}
+        for key, value in values.items():
+            name = f"settings.{table}.{key}"
+            field = keys.get(key)
+            if field is None:
+                raise ValueError(f"{name}: unknown key (one of {', '.join(keys)})")
+            if field.message_type is not None:
+                lo, hi = _pair(value, name)
+                getattr(section, key).CopyFrom(pb.Range(min=lo, max=hi))
+            elif field.enum_type is not None:
+                enum = field.enum_type
+                prefix = enum.values[0].name.removesuffix("UNSPECIFIED")
+                setattr(section, key, _enum(value, EnumTypeWrapper(enum), prefix, name))
+            else:
+                try:
+                    setattr(section, key, value)
+                except (TypeError, ValueError) as e:
+                    raise type(e)(f"{name}: {e}") from None
+    return message
+
+
+def _pair(value: Any, name: str) -> tuple[float, float]:
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
+        raise ValueError(f"{name}: expected [min, max], got {value!r}")
+    return _number(value[0], f"{name}[0]"), _number(value[1], f"{name}[1]")
 
 
 def _section(message_type: type[Message], values: SectionLike, name: str) -> Message:

@@ -8,6 +8,7 @@
 //! The one part of `service` that imports `game`: `FieldService` stays
 //! stateless and game-free.
 
+mod records;
 mod session;
 mod wire;
 
@@ -209,6 +210,7 @@ impl GameServer {
         })
     }
 
+    #[allow(deprecated)] // `summary_json` is still filled for clients of earlier releases
     async fn step(&self, r: proto::StepRequest) -> Result<proto::StepResponse, Status> {
         let call = self.game(&r.game_id)?;
         let actions = wire::actions(&r.actions).map_err(Status::from)?;
@@ -225,9 +227,14 @@ impl GameServer {
             )),
             terminated: false,
             truncated: played.summary.is_some(),
-            events: played.events.iter().map(wire::event).collect(),
+            events: played.events.iter().map(records::event).collect(),
             steps: played.steps,
-            summary_json: played.summary.unwrap_or_default(),
+            summary_json: played
+                .summary
+                .as_ref()
+                .map(records::summary_json)
+                .unwrap_or_default(),
+            summary: played.summary.as_ref().map(records::summary),
         })
     }
 
@@ -247,6 +254,7 @@ impl GameServer {
         ))
     }
 
+    #[allow(deprecated)] // `summary_json` is still filled for clients of earlier releases
     async fn close(&self, r: proto::CloseGameRequest) -> Result<proto::CloseGameResponse, Status> {
         let held = self
             .games
@@ -257,8 +265,14 @@ impl GameServer {
         // The slot is free once the game is out of the map, whatever its
         // thread still does.
         held.slot.lock().unwrap_or_else(|p| p.into_inner()).take();
-        let summary_json = held.session.close().await.map_err(session_status)?;
-        Ok(proto::CloseGameResponse { summary_json })
+        let summary = held.session.close().await.map_err(session_status)?;
+        Ok(proto::CloseGameResponse {
+            summary_json: summary
+                .as_ref()
+                .map(records::summary_json)
+                .unwrap_or_default(),
+            summary: summary.as_ref().map(records::summary),
+        })
     }
 }
 

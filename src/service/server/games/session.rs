@@ -64,7 +64,7 @@ pub(super) struct Played {
     pub(super) events: Vec<Record>,
     pub(super) steps: u64,
     /// Set once the game reached its duration.
-    pub(super) summary: Option<String>,
+    pub(super) summary: Option<Summary>,
 }
 
 enum Command {
@@ -72,7 +72,7 @@ enum Command {
         Vec<(usize, Action)>,
         oneshot::Sender<Result<Played, SessionError>>,
     ),
-    Close(oneshot::Sender<Result<String, SessionError>>),
+    Close(oneshot::Sender<Result<Option<Summary>, SessionError>>),
     /// A picture `width` pixels wide (0: its own width).
     Render(u32, oneshot::Sender<Result<Rgb, SessionError>>),
 }
@@ -114,22 +114,15 @@ impl Session {
         answer.await.map_err(|_| SessionError::Gone)?
     }
 
-    /// Ends the game: its summary as played.
-    pub(super) async fn close(&self) -> Result<String, SessionError> {
+    /// Ends the game: its summary as played (none when it failed and
+    /// has none).
+    pub(super) async fn close(&self) -> Result<Option<Summary>, SessionError> {
         let (reply, answer) = oneshot::channel();
         self.commands
             .send(Command::Close(reply))
             .map_err(|_| SessionError::Gone)?;
         answer.await.map_err(|_| SessionError::Gone)?
     }
-}
-
-/// The summary as `sim --json` prints it, timing keys aside.
-fn summary_json(summary: &Summary) -> String {
-    let mut v = serde_json::to_value(summary).expect("a summary is JSON");
-    // The backend every held game computes its fields on.
-    v["backend"] = serde_json::json!("cpu");
-    v.to_string()
 }
 
 /// The game's thread.
@@ -158,7 +151,7 @@ fn play(
             return;
         }
     };
-    let mut summary: Option<String> = None;
+    let mut summary: Option<Summary> = None;
     // What the pictures of a game that reached its duration draw.
     let mut last_state: Option<FinalState> = None;
     while let Ok(command) = inbox.recv() {
@@ -172,9 +165,8 @@ fn play(
                     Ok(mut p) if game.as_ref().is_some_and(|g| g.is_over()) => {
                         match game.take().expect("playing").finish() {
                             Ok((s, state)) => {
-                                let text = summary_json(&s);
-                                p.summary = Some(text.clone());
-                                summary = Some(text);
+                                p.summary = Some(s.clone());
+                                summary = Some(s);
                                 last_state = Some(state);
                                 Ok(p)
                             }
@@ -191,14 +183,11 @@ fn play(
                 let _ = reply.send(answer);
             }
             Command::Close(reply) => {
-                let text = match game.take() {
-                    Some(g) => g
-                        .finish()
-                        .map(|(s, _)| summary_json(&s))
-                        .map_err(Into::into),
-                    None => Ok(summary.take().unwrap_or_default()),
+                let answer = match game.take() {
+                    Some(g) => g.finish().map(|(s, _)| Some(s)).map_err(Into::into),
+                    None => Ok(summary.take()),
                 };
-                let _ = reply.send(text);
+                let _ = reply.send(answer);
                 return;
             }
             Command::Render(width, reply) => {

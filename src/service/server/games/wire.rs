@@ -8,14 +8,14 @@ use crate::game::control::observation::{
     ObservationOptions, TeamObservation, CHANNELS, MAX_WINDOW,
 };
 use crate::game::control::reward::RewardWeights;
-use crate::game::control::{decision_steps, Action, Direction};
-use crate::game::sensor::SensorMode;
-use crate::game::Record;
+use crate::game::control::{check_controlled, decision_steps, Action, Direction};
 use crate::grid::GridShape;
 use crate::service::proto;
 use crate::service::wire::convert::game_scenario_from_snapshot;
+use crate::service::wire::enums::ProtoEnum;
 use crate::service::wire::field_encoding::little_endian;
 pub(super) use crate::service::wire::field_encoding::Encoding;
+use crate::service::wire::game_settings::GameSections;
 use crate::service::wire::limits::Limits;
 use crate::service::wire::snapshot_error::SnapshotError;
 use crate::service::wire::status::ServiceError;
@@ -33,44 +33,13 @@ fn bad(field: impl Into<String>, message: impl Into<String>) -> ServiceError {
     }
 }
 
-/// The checked set-up of a CreateGame request, and its grid.
+/// The checked set-up of a CreateGame request.
 pub(super) fn setup(r: &proto::CreateGameRequest, limits: &Limits) -> Result<Setup, ServiceError> {
-    use proto::game_scenario::Source;
-    let source = r.scenario.as_ref().and_then(|s| s.source.as_ref());
-    let scenario = match source {
-        None => return Err(bad("scenario", "missing (`scenario_toml` or `snapshot`)")),
-        Some(Source::ScenarioToml(text)) => Scenario::from_toml_str(text, "scenario_toml")
-            .map_err(|e| bad("scenario.scenario_toml", e.to_string()))?,
-        Some(Source::Snapshot(g)) => {
-            let world = g
-                .world
-                .as_ref()
-                .ok_or_else(|| bad("scenario.snapshot.world", "missing"))?;
-            game_scenario_from_snapshot(world, &g.settings_toml, limits).map_err(|e| match e {
-                SnapshotError::Invalid { field, message } => settings_or_world(&field, message),
-                other => other.into(),
-            })?
-        }
-    };
+    let scenario = scenario(r.scenario.as_ref(), limits)?;
     check_size(&scenario, limits)?;
-    let n = scenario.world.sensors.len();
-    let mut controlled = Vec::with_capacity(r.controlled.len());
-    for (i, &j) in r.controlled.iter().enumerate() {
-        let j = j as usize;
-        if j >= n {
-            return Err(bad(
-                format!("controlled[{i}]"),
-                format!("no sensor {j} (the game has {n})"),
-            ));
-        }
-        if controlled.contains(&j) {
-            return Err(bad(
-                format!("controlled[{i}]"),
-                format!("sensor {j} is listed twice"),
-            ));
-        }
-        controlled.push(j);
-    }
+    let controlled: Vec<usize> = r.controlled.iter().map(|&j| j as usize).collect();
+    check_controlled(&controlled, scenario.world.sensors.len())
+        .map_err(|e| bad(e.field(), e.problem()))?;
     let dt = scenario.game.dt;
     let interval = r.decision_interval.unwrap_or(dt);
     let Some(steps) = decision_steps(interval, dt) else {
@@ -90,23 +59,7 @@ pub(super) fn setup(r: &proto::CreateGameRequest, limits: &Limits) -> Result<Set
         r.observation.as_ref().map_or(0, |o| o.encoding),
         "observation.encoding",
     )?;
-    let mut reward = RewardWeights::with_w_d(scenario.plan.reward.w_d as f64);
-    if let Some(o) = &r.reward {
-        let weights = [
-            ("reward.detection", o.detection, &mut reward.detection),
-            ("reward.kth", o.kth, &mut reward.kth),
-            ("reward.capture", o.capture, &mut reward.capture),
-            ("reward.w_d", o.w_d, &mut reward.w_d),
-        ];
-        for (field, given, slot) in weights {
-            match given {
-                Some(v) if !v.is_finite() => return Err(bad(field, format!("{v} is not finite"))),
-                Some(v) => *slot = v,
-                None => {}
-            }
-        }
-        reward.team_reward = o.team_reward;
-    }
+    let reward = reward(r.reward.as_ref(), scenario.plan.reward.w_d as f64)?;
     Ok(Setup {
         seed: r.seed.unwrap_or(scenario.game.seed),
         scenario,
@@ -119,19 +72,74 @@ pub(super) fn setup(r: &proto::CreateGameRequest, limits: &Limits) -> Result<Set
     })
 }
 
-/// A snapshot-form refusal under its field: the game sections'
-/// (`game.dt`) are keys of `settings_toml`, the rest the world's.
-fn settings_or_world(field: &str, message: String) -> ServiceError {
+/// The game's scenario: a whole scenario file, or a world and its game
+/// sections (typed or as TOML), through the scenario's one validation.
+fn scenario(s: Option<&proto::GameScenario>, limits: &Limits) -> Result<Scenario, ServiceError> {
+    use proto::game_scenario::Source;
+    let g = match s.and_then(|s| s.source.as_ref()) {
+        None => return Err(bad("scenario", "missing (`scenario_toml` or `snapshot`)")),
+        Some(Source::ScenarioToml(text)) => {
+            return Scenario::from_toml_str(text, "scenario_toml")
+                .map_err(|e| bad("scenario.scenario_toml", e.to_string()))
+        }
+        Some(Source::Snapshot(g)) => g,
+    };
+    let world = (g.world.as_ref()).ok_or_else(|| bad("scenario.snapshot.world", "missing"))?;
+    let (sections, typed) = match (&g.settings, g.settings_toml.is_empty()) {
+        (Some(_), false) => {
+            return Err(bad(
+                "scenario.snapshot.settings",
+                "give `settings` or `settings_toml`, not both",
+            ))
+        }
+        (Some(settings), true) => (GameSections::from_message(settings), true),
+        (None, _) => (GameSections::from_toml(&g.settings_toml), false),
+    };
+    let under = |e: SnapshotError| match e {
+        SnapshotError::Invalid { field, message } => settings_or_world(&field, message, typed),
+        other => other.into(),
+    };
+    game_scenario_from_snapshot(world, sections.map_err(under)?, limits).map_err(under)
+}
+
+/// The reward weights: each unset one 1 (w_d the scenario's), each given
+/// one finite.
+fn reward(o: Option<&proto::RewardOptions>, w_d: f64) -> Result<RewardWeights, ServiceError> {
+    let mut reward = RewardWeights::with_w_d(w_d);
+    let Some(o) = o else { return Ok(reward) };
+    let weights = [
+        ("reward.detection", o.detection, &mut reward.detection),
+        ("reward.kth", o.kth, &mut reward.kth),
+        ("reward.capture", o.capture, &mut reward.capture),
+        ("reward.w_d", o.w_d, &mut reward.w_d),
+    ];
+    for (field, given, slot) in weights {
+        match given {
+            Some(v) if !v.is_finite() => return Err(bad(field, format!("{v} is not finite"))),
+            Some(v) => *slot = v,
+            None => {}
+        }
+    }
+    reward.team_reward = o.team_reward;
+    Ok(reward)
+}
+
+/// A snapshot-form refusal under its field: the game sections' (`game.dt`)
+/// are `settings`' fields (typed) or keys of `settings_toml`, the rest the
+/// world's.
+fn settings_or_world(field: &str, message: String, typed: bool) -> ServiceError {
     let section = field.split(['.', '[']).next().unwrap_or_default();
-    if field == "settings_toml" {
-        bad("scenario.snapshot.settings_toml", message)
-    } else if ["targets", "game", "noise", "sensing"].contains(&section) {
+    if field == "settings_toml" || field.starts_with("settings.") {
+        bad(format!("scenario.snapshot.{field}"), message)
+    } else if !["targets", "game", "noise", "sensing"].contains(&section) {
+        bad(format!("scenario.snapshot.world.{field}"), message)
+    } else if typed {
+        bad(format!("scenario.snapshot.settings.{field}"), message)
+    } else {
         bad(
             "scenario.snapshot.settings_toml",
             format!("{field}: {message}"),
         )
-    } else {
-        bad(format!("scenario.snapshot.world.{field}"), message)
     }
 }
 
@@ -181,31 +189,17 @@ pub(super) fn actions(given: &[proto::Action]) -> Result<Vec<(usize, Action)>, S
                 }
                 Some(A::Auto(_)) => Action::Auto,
                 Some(A::Stay(_)) => Action::Stay,
-                Some(A::Move(d)) => {
-                    let d = usize::try_from(*d).ok().filter(|d| (1..=8).contains(d));
-                    let d = d.ok_or_else(|| {
-                        bad(
-                            format!("actions[{i}].move"),
-                            "not one of the eight directions",
-                        )
-                    })?;
-                    Action::Move(Direction::ALL[d - 1])
-                }
+                Some(A::Move(d)) => Action::Move(Direction::from_wire(*d).map_err(|_| {
+                    bad(
+                        format!("actions[{i}].move"),
+                        "not one of the eight directions",
+                    )
+                })?),
                 Some(A::Goto(p)) => Action::Goto(Vec2::new(p.x, p.y)),
             };
             Ok((a.sensor as usize, action))
         })
         .collect()
-}
-
-fn mode(m: SensorMode) -> proto::SensorMode {
-    match m {
-        SensorMode::Sensing => proto::SensorMode::Sensing,
-        SensorMode::Communicating => proto::SensorMode::Communicating,
-        SensorMode::Investigating => proto::SensorMode::Investigating,
-        SensorMode::Pursuing => proto::SensorMode::Pursuing,
-        SensorMode::AvoidingObstacles => proto::SensorMode::AvoidingObstacles,
-    }
 }
 
 /// An observation, with each controlled sensor's reward, its windows in
@@ -227,7 +221,7 @@ pub(super) fn observation(
             proto::SensorObservation {
                 sensor: s.sensor as u32,
                 kind: s.kind.spec().proto,
-                mode: mode(s.mode).into(),
+                mode: s.mode.to_proto().into(),
                 position: Some(proto::Point {
                     x: s.position.x,
                     y: s.position.y,
@@ -245,31 +239,6 @@ pub(super) fn observation(
         p_track_k: o.p_track_k,
         area_coverage: o.area_coverage,
         sensors,
-    }
-}
-
-/// An event of the interval.
-pub(super) fn event(r: &Record) -> proto::GameEvent {
-    use proto::GameEventKind as K;
-    let (kind, t, sensor, target) = match *r {
-        Record::Detection {
-            t, sensor, target, ..
-        } => (K::Detection, t, Some(sensor), target),
-        Record::Deploy {
-            t, sensor, target, ..
-        } => (K::Deployment, t, Some(sensor), target),
-        Record::Capture {
-            t, sensor, target, ..
-        } => (K::Capture, t, Some(sensor), target),
-        Record::Escape { t, target } => (K::Escape, t, None, target),
-        _ => (K::Unspecified, 0.0, None, 0),
-    };
-    proto::GameEvent {
-        kind: kind.into(),
-        t,
-        sensor: sensor.map(|s| s as u32),
-        target,
-        record_json: serde_json::to_string(r).unwrap_or_default(),
     }
 }
 
