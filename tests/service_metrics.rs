@@ -286,3 +286,39 @@ fn a_metrics_address_in_use_is_an_error_naming_the_flag() {
         "{err}"
     );
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_call_the_server_abandons_is_booked_as_cancelled() {
+    let mut server = start_with_metrics(ServiceConfig {
+        request_timeout: Some(std::time::Duration::from_millis(300)),
+        ..ServiceConfig::default()
+    })
+    .await;
+    let metrics = server.metrics_addr.unwrap();
+    // About ten seconds of work, cut off at 300 ms.
+    let mut huge = good();
+    huge.grid.as_mut().unwrap().cell = 0.2;
+    let cov = huge.coverage.as_mut().unwrap();
+    (cov.n_theta, cov.n_rho) = (Some(1440), Some(2048));
+    let req = request(huge);
+    let sent = req.encoded_len();
+    let status = server.client.compute_fields(req).await.unwrap_err();
+    assert_eq!(status.code(), Code::Cancelled, "{status:?}");
+    let (_, text) = tokio::task::spawn_blocking(move || get(metrics, "/metrics"))
+        .await
+        .unwrap();
+    let count = |name: &str| sample(&text, name).unwrap_or_else(|| panic!("{name} in\n{text}"));
+    assert_eq!(
+        count(r#"marcopolo_requests_total{code="CANCELLED",method="ComputeFields"}"#),
+        1.0
+    );
+    assert_eq!(
+        count(r#"marcopolo_request_bytes_total{method="ComputeFields"}"#),
+        sent as f64
+    );
+    assert_eq!(
+        count(r#"marcopolo_response_bytes_total{method="ComputeFields"}"#),
+        0.0
+    );
+    server.stop().await;
+}

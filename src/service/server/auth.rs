@@ -11,7 +11,6 @@
 //! This is not TLS (`tls.rs`): a token over plaintext can be read off the
 //! wire, so the two go together off loopback. Tokens are never logged.
 
-use super::metrics::Metrics;
 use std::path::Path;
 use std::pin::Pin;
 use std::sync::{Arc, RwLock};
@@ -20,7 +19,7 @@ use subtle::ConstantTimeEq;
 use tonic::body::Body;
 use tonic::codegen::http;
 use tonic::codegen::Service;
-use tonic::{Code, Status};
+use tonic::Status;
 
 /// What is wrong with a token file.
 #[derive(Debug, thiserror::Error)]
@@ -148,7 +147,6 @@ pub fn first_token(path: &Path) -> Result<String, TokenError> {
 #[derive(Clone)]
 pub(crate) struct AuthLayer {
     pub(crate) tokens: Option<Tokens>,
-    pub(crate) metrics: Arc<Metrics>,
 }
 
 impl<S> tower_layer::Layer<S> for AuthLayer {
@@ -171,8 +169,6 @@ pub(crate) struct Auth<S> {
 
 /// The health service's path prefix: open to all.
 const HEALTH: &str = "/grpc.health.v1.Health/";
-/// The services' path prefixes, whose refusals the metrics count.
-const COUNTED: [&str; 2] = ["/marcopolo.v1.FieldService/", "/marcopolo.v1.GameService/"];
 
 impl<S, B> Service<http::Request<B>> for Auth<S>
 where
@@ -194,12 +190,10 @@ where
             None => Box::pin(self.inner.call(request)),
             Some(status) => {
                 let path = request.uri().path();
-                if let Some(method) = COUNTED.iter().find_map(|p| path.strip_prefix(p)) {
-                    self.layer.metrics.refused(method, Code::Unauthenticated);
-                }
                 // Debug, not info: anyone who can connect can make these,
                 // and a scanner must not be able to flood the log. The
-                // metrics count the marcopolo services' refusals.
+                // metrics layer in front counts the marcopolo services'
+                // refusals.
                 tracing::debug!(path, "refused: {}", status.message());
                 Box::pin(std::future::ready(Ok(status.into_http())))
             }

@@ -15,7 +15,6 @@ use crate::service::proto::{self, field_service_server::FieldService};
 use crate::service::wire::field_encoding::Encoding;
 use crate::service::wire::limits::Limits;
 use crate::service::wire::status::ServiceError;
-use prost::Message;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use tokio::sync::Semaphore;
@@ -205,43 +204,41 @@ impl FieldService for FieldServer {
         &self,
         request: Request<proto::ComputeFieldsRequest>,
     ) -> Result<Response<proto::ComputeFieldsResponse>, Status> {
-        let call = self
-            .metrics
-            .call("ComputeFields", request.get_ref().encoded_len());
-        call.finish(self.fields_reply(request.into_inner()).await)
+        self.fields_reply(request.into_inner())
+            .await
+            .map(Response::new)
     }
 
     async fn plan_path(
         &self,
         request: Request<proto::PlanPathRequest>,
     ) -> Result<Response<proto::PlanPathResponse>, Status> {
-        let call = self
-            .metrics
-            .call("PlanPath", request.get_ref().encoded_len());
-        call.finish(self.path_reply(request.into_inner()).await)
+        self.path_reply(request.into_inner())
+            .await
+            .map(Response::new)
     }
 
     async fn deploy(
         &self,
         request: Request<proto::DeployRequest>,
     ) -> Result<Response<proto::DeployResponse>, Status> {
-        let call = self.metrics.call("Deploy", request.get_ref().encoded_len());
-        call.finish(self.deploy_reply(request.into_inner()).await)
+        self.deploy_reply(request.into_inner())
+            .await
+            .map(Response::new)
     }
 
     async fn associate(
         &self,
         request: Request<proto::AssociateRequest>,
     ) -> Result<Response<proto::AssociateResponse>, Status> {
-        let call = self
-            .metrics
-            .call("Associate", request.get_ref().encoded_len());
-        call.finish(self.associate_reply(request.into_inner()).await)
+        self.associate_reply(request.into_inner())
+            .await
+            .map(Response::new)
     }
 }
 
-/// Each RPC's work, apart from the books kept around it (above), so that
-/// every way out, an early `?` included, is counted with its code.
+/// Each RPC's work (the metrics layer books every way out, an early `?`
+/// included, with its code).
 impl FieldServer {
     async fn fields_reply(
         &self,

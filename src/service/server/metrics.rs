@@ -23,21 +23,33 @@ use prometheus::{
     HistogramOpts, HistogramVec, IntCounter, IntCounterVec, IntGauge, Opts, Registry, TextEncoder,
 };
 use std::sync::Arc;
-use std::time::Instant;
 use tonic::Code;
 
-/// The RPCs, so each method's histogram and byte counters exist (at 0) from
-/// the start: a rate over a series that appears late misses its first step.
-const METHODS: [&str; 8] = [
-    "ComputeFields",
-    "PlanPath",
-    "Deploy",
-    "Associate",
-    "CreateGame",
-    "Step",
-    "CloseGame",
-    "RenderGame",
-];
+/// The marcopolo services' RPCs, read from the proto's descriptor set:
+/// each path (`/marcopolo.v1.FieldService/Deploy`) and the method name its
+/// books are labelled with. Every method's histogram and byte counters
+/// exist (at 0) from the start: a rate over a series that appears late
+/// misses its first step.
+static METHODS: std::sync::LazyLock<Vec<(String, &'static str)>> = std::sync::LazyLock::new(|| {
+    use prost::Message as _;
+    let set = prost_types::FileDescriptorSet::decode(crate::service::proto::FILE_DESCRIPTOR_SET)
+        .expect("the build's own descriptor set decodes");
+    let mut methods = Vec::new();
+    for file in set.file {
+        let package = file.package.unwrap_or_default();
+        for service in file.service {
+            let service_name = service.name.unwrap_or_default();
+            for method in service.method {
+                let name = method.name.unwrap_or_default();
+                let path = format!("/{package}.{service_name}/{name}");
+                // Label values must outlive every registry: leaked once per
+                // process, a few dozen bytes.
+                methods.push((path, &*Box::leak(name.into_boxed_str())));
+            }
+        }
+    }
+    methods
+});
 
 /// Upper bounds of the latency buckets, seconds: a refusal takes
 /// microseconds, a large field set on the CPU a minute.
@@ -117,7 +129,7 @@ impl Metrics {
             )
             .expect("valid counter"),
         );
-        for m in METHODS {
+        for &(_, m) in METHODS.iter() {
             seconds.with_label_values(&[m]);
             request_bytes.with_label_values(&[m]);
             response_bytes.with_label_values(&[m]);
@@ -134,27 +146,35 @@ impl Metrics {
         }
     }
 
-    /// Starts the books of one request of `request_bytes` encoded bytes.
-    pub(crate) fn call(&self, method: &'static str, request_bytes: usize) -> Call<'_> {
-        self.request_bytes
-            .with_label_values(&[method])
-            .inc_by(request_bytes as u64);
-        Call {
-            metrics: self,
-            method,
-            started: Instant::now(),
-            finished: false,
-        }
+    /// The method a request path books as: one of the marcopolo services'
+    /// RPCs (never a name a client makes up, so a scanner cannot grow the
+    /// label set).
+    pub(crate) fn method_of(&self, path: &str) -> Option<&'static str> {
+        METHODS.iter().find(|(p, _)| p == path).map(|&(_, m)| m)
     }
 
-    /// Books a call refused before it reached the service (no valid
-    /// token): its code and time, no bytes. Only the service's own method
-    /// names become labels, so a scanner cannot grow the label set.
-    pub(crate) fn refused(&self, method: &str, code: Code) {
-        if let Some(&m) = METHODS.iter().find(|&&m| m == method) {
-            let mut call = self.call(m, 0);
-            call.book(code, 0);
-        }
+    /// Books one answered call: its code, its time to the answer, and the
+    /// encoded sizes of its request and reply messages.
+    pub(crate) fn book(
+        &self,
+        method: &'static str,
+        code: Code,
+        seconds: std::time::Duration,
+        request_bytes: u64,
+        response_bytes: u64,
+    ) {
+        self.requests
+            .with_label_values(&[method, code_name(code)])
+            .inc();
+        self.seconds
+            .with_label_values(&[method])
+            .observe(seconds.as_secs_f64());
+        self.request_bytes
+            .with_label_values(&[method])
+            .inc_by(request_bytes);
+        self.response_bytes
+            .with_label_values(&[method])
+            .inc_by(response_bytes);
     }
 
     /// Counts a request waiting for a slot until the guard drops.
@@ -177,53 +197,6 @@ impl Metrics {
         TextEncoder::new()
             .encode_to_string(&self.registry.gather())
             .unwrap_or_else(|e| format!("# encoding failed: {e}\n"))
-    }
-}
-
-/// One request's books: finished with its code, or, if dropped unfinished
-/// (the client went away, the deadline passed), counted as CANCELLED, which
-/// is what tonic answers then.
-pub(crate) struct Call<'a> {
-    metrics: &'a Metrics,
-    method: &'static str,
-    started: Instant,
-    finished: bool,
-}
-
-impl Call<'_> {
-    /// Books `result` (its code, and the reply's size) and passes it on.
-    pub(crate) fn finish<R: prost::Message>(
-        mut self,
-        result: Result<R, tonic::Status>,
-    ) -> Result<tonic::Response<R>, tonic::Status> {
-        let (code, bytes) = match &result {
-            Ok(reply) => (Code::Ok, reply.encoded_len()),
-            Err(status) => (status.code(), 0),
-        };
-        self.book(code, bytes);
-        result.map(tonic::Response::new)
-    }
-
-    fn book(&mut self, code: Code, response_bytes: usize) {
-        self.finished = true;
-        let m = self.metrics;
-        m.requests
-            .with_label_values(&[self.method, code_name(code)])
-            .inc();
-        m.seconds
-            .with_label_values(&[self.method])
-            .observe(self.started.elapsed().as_secs_f64());
-        m.response_bytes
-            .with_label_values(&[self.method])
-            .inc_by(response_bytes as u64);
-    }
-}
-
-impl Drop for Call<'_> {
-    fn drop(&mut self) {
-        if !self.finished {
-            self.book(Code::Cancelled, 0);
-        }
     }
 }
 
@@ -364,17 +337,10 @@ mod tests {
             assert_eq!(sample(&text, "marcopolo_requests_waiting"), Some(1.0));
             assert_eq!(sample(&text, "marcopolo_requests_in_flight"), Some(1.0));
         }
-        let ok = m.call("PlanPath", 10);
-        ok.finish(Ok(crate::service::proto::PlanPathResponse {
-            found: true,
-            ..Default::default()
-        }))
-        .unwrap();
-        let refused = m.call("PlanPath", 3);
-        let _ = refused.finish::<crate::service::proto::PlanPathResponse>(Err(
-            tonic::Status::invalid_argument("goal: missing"),
-        ));
-        drop(m.call("Deploy", 0));
+        let ms = std::time::Duration::from_millis(1);
+        m.book("PlanPath", Code::Ok, ms, 10, 2);
+        m.book("PlanPath", Code::InvalidArgument, ms, 3, 0);
+        m.book("Deploy", Code::Cancelled, ms, 0, 0);
         let text = m.render();
         let get = |name: &str| sample(&text, name).unwrap_or_else(|| panic!("{name} in\n{text}"));
         assert_eq!(get("marcopolo_requests_waiting"), 0.0);
@@ -399,7 +365,6 @@ mod tests {
             get(r#"marcopolo_request_bytes_total{method="PlanPath"}"#),
             13.0
         );
-        // `found: true` is one key byte and one value byte.
         assert_eq!(
             get(r#"marcopolo_response_bytes_total{method="PlanPath"}"#),
             2.0
@@ -408,5 +373,21 @@ mod tests {
             get(r#"marcopolo_request_seconds_count{method="Associate"}"#),
             0.0
         );
+    }
+
+    #[test]
+    fn the_methods_are_the_protos_and_nothing_else() {
+        let m = Metrics::new();
+        let field = "/marcopolo.v1.FieldService/";
+        let game = "/marcopolo.v1.GameService/";
+        for name in ["ComputeFields", "PlanPath", "Deploy", "Associate"] {
+            assert_eq!(m.method_of(&format!("{field}{name}")), Some(name));
+        }
+        for name in ["CreateGame", "Step", "CloseGame", "RenderGame"] {
+            assert_eq!(m.method_of(&format!("{game}{name}")), Some(name));
+        }
+        assert_eq!(m.method_of("/grpc.health.v1.Health/Check"), None);
+        assert_eq!(m.method_of(&format!("{field}Made_Up")), None);
+        assert_eq!(METHODS.len(), 8, "every RPC of the proto");
     }
 }

@@ -1,8 +1,8 @@
 //! The server side: the `FieldService` ([`FieldServer`], `field_service.rs`,
 //! with its answers in `compute.rs`, `planning.rs` and `associate.rs`), the
 //! `GameService` ([`GameServer`], `games/`), and what runs around them — the
-//! Prometheus books and endpoint (`metrics.rs`, one tower layer for every
-//! RPC), bearer tokens (`auth.rs`), the grids of recent maps
+//! Prometheus books and endpoint (`metrics.rs`), the one tower layer that
+//! books every RPC (`metrics_layer.rs`), bearer tokens (`auth.rs`), the grids of recent maps
 //! (`grid_cache.rs`), polite connection close (`linger.rs`) — and [`serve`],
 //! which runs it all with health, reflection and graceful shutdown.
 
@@ -14,6 +14,7 @@ mod games;
 mod grid_cache;
 mod linger;
 mod metrics;
+mod metrics_layer;
 mod planning;
 
 pub use associate::MAX_ASSOCIATION_DETECTIONS;
@@ -78,7 +79,7 @@ pub async fn serve_secured(
     let (game_limits, snapshot_limits) = (config.games, config.limits);
     let server = FieldServer::new(config)?;
     let books = server.metrics();
-    let games = GameServer::new(game_limits, snapshot_limits, max, books.clone());
+    let games = GameServer::new(game_limits, snapshot_limits, max);
     // Both aborted when this function returns, whichever way.
     let _reaper = AbortOnDrop(tokio::spawn(games.reaper()));
     let _metrics_task = metrics.map(|listener| {
@@ -116,14 +117,16 @@ pub async fn serve_secured(
         // Combined with each request's grpc-timeout: the earlier wins.
         builder = builder.timeout(limit);
     }
+    // The metrics outside the token check: every call is booked, a token
+    // refusal included.
     let auth = auth::AuthLayer {
         tokens: security.tokens,
-        metrics: books,
     };
+    let layers = tower_layer::Stack::new(auth, metrics_layer::MetricsLayer::new(books));
     builder
         .initial_stream_window_size(Some(8 << 20))
         .initial_connection_window_size(Some(16 << 20))
-        .layer(auth)
+        .layer(layers)
         .add_service(health)
         .add_service(reflection_v1)
         .add_service(reflection_v1alpha)

@@ -14,7 +14,6 @@ mod wire;
 
 pub use wire::MAX_GAME_STEPS;
 
-use super::metrics::Metrics;
 use crate::service::proto::{self, game_service_server::GameService};
 use crate::service::wire::limits::Limits;
 use crate::service::wire::status::ServiceError;
@@ -85,7 +84,6 @@ pub struct GameServer {
     snapshot_limits: Limits,
     /// The largest reply the server may send (`--max-message-mib`).
     max_reply_bytes: usize,
-    metrics: Arc<Metrics>,
 }
 
 impl GameServer {
@@ -93,7 +91,6 @@ impl GameServer {
         limits: GameLimits,
         snapshot_limits: Limits,
         max_reply_bytes: usize,
-        metrics: Arc<Metrics>,
     ) -> GameServer {
         GameServer {
             games: Arc::default(),
@@ -101,7 +98,6 @@ impl GameServer {
             limits,
             snapshot_limits,
             max_reply_bytes,
-            metrics,
         }
     }
 
@@ -362,10 +358,7 @@ impl GameService for GameServer {
         request: Request<proto::CreateGameRequest>,
     ) -> Result<Response<proto::CreateGameResponse>, Status> {
         let r = request.into_inner();
-        let call = self
-            .metrics
-            .call("CreateGame", prost::Message::encoded_len(&r));
-        call.finish(self.create(r).await)
+        self.create(r).await.map(Response::new)
     }
 
     async fn step(
@@ -373,8 +366,7 @@ impl GameService for GameServer {
         request: Request<proto::StepRequest>,
     ) -> Result<Response<proto::StepResponse>, Status> {
         let r = request.into_inner();
-        let call = self.metrics.call("Step", prost::Message::encoded_len(&r));
-        call.finish(GameServer::step(self, r).await)
+        GameServer::step(self, r).await.map(Response::new)
     }
 
     async fn close_game(
@@ -382,10 +374,7 @@ impl GameService for GameServer {
         request: Request<proto::CloseGameRequest>,
     ) -> Result<Response<proto::CloseGameResponse>, Status> {
         let r = request.into_inner();
-        let call = self
-            .metrics
-            .call("CloseGame", prost::Message::encoded_len(&r));
-        call.finish(self.close(r).await)
+        self.close(r).await.map(Response::new)
     }
 
     async fn render_game(
@@ -393,9 +382,6 @@ impl GameService for GameServer {
         request: Request<proto::RenderGameRequest>,
     ) -> Result<Response<proto::RenderGameResponse>, Status> {
         let r = request.into_inner();
-        let call = self
-            .metrics
-            .call("RenderGame", prost::Message::encoded_len(&r));
-        call.finish(self.render(r).await)
+        self.render(r).await.map(Response::new)
     }
 }
