@@ -24,7 +24,7 @@ mod server;
 mod tls;
 mod wire;
 
-pub use client::{Bearer, Client, RemoteOptions, RemotePlanner};
+pub use client::{Bearer, Client, RemoteOptions, RemotePlanner, SERVICE_CONFIG};
 pub use server::{
     first_token, serve, serve_secured, serve_with_metrics, FieldServer, GameLimits, GameServer,
     Security, ServiceConfig, TokenError, Tokens, MAX_ASSOCIATION_DETECTIONS, MAX_GAME_STEPS,

@@ -38,3 +38,18 @@ def test_one_server_is_a_dns_target_and_several_an_address_list():
     assert target_of([parse_address("[::1]:5", "a"), parse_address("[::1]:6", "b")]) == "ipv6:[::1]:5,[::1]:6"
     with pytest.raises(ValueError, match="all be reachable over IPv4 or all over IPv6"):
         target_of([parse_address("127.0.0.1:5", "a"), parse_address("[::1]:6", "b")])
+
+
+def test_the_retry_policy_is_the_protos_service_config_and_spares_the_game_calls() -> None:
+    import json
+    from pathlib import Path
+
+    from marcopolo.channel import RETRY_POLICY, SERVICE_CONFIG
+
+    repo = Path(__file__).resolve().parents[3] / "proto" / "marcopolo" / "v1" / "service_config.json"
+    assert SERVICE_CONFIG == json.loads(repo.read_text())
+    assert RETRY_POLICY["retryableStatusCodes"] == ["UNAVAILABLE"]
+    named = [n for m in SERVICE_CONFIG["methodConfig"] for n in m["name"]]
+    for never in ("CreateGame", "Step", "CloseGame"):
+        assert {"service": "marcopolo.v1.GameService", "method": never} not in named
+    assert {"service": "marcopolo.v1.GameService"} not in named

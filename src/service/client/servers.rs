@@ -3,29 +3,24 @@
 //! through; how to reach each server is `client.rs`.
 //!
 //! Calls go round robin over the servers. A call that fails because a
-//! server is not there (`UNAVAILABLE`, or a failure this side saw as
-//! `UNKNOWN`/`INTERNAL`/`CANCELLED`: the connection could not be made, or
-//! it broke before or while the reply came) is tried again on the next
-//! server, after a short backoff, a bounded number of times; the failed
-//! server is skipped for a while, then tried again (a restarted replica
-//! gets calls back). Every other code (`INVALID_ARGUMENT`,
-//! `RESOURCE_EXHAUSTED`, `UNAUTHENTICATED`, …) is the answer and is not
-//! retried. Retrying is safe because the service keeps no state between
-//! calls.
+//! server is not there (the clients' one retry policy, `retry.rs`) is tried
+//! again on the next server, after the policy's backoff, as many times as
+//! it allows; the failed server is skipped for a while, then tried again
+//! (a restarted replica gets calls back). Every other code
+//! (`INVALID_ARGUMENT`, `RESOURCE_EXHAUSTED`, `UNAUTHENTICATED`, …) is the
+//! answer and is not retried. Retrying is safe because the service keeps
+//! no state between calls.
 //!
 //! (tonic's balanced channel is not used: a server that went away stays in
 //! its rotation and fails the calls picked for it, with no way for the
 //! caller to steer the retry elsewhere.)
 
 use super::options::{remote_error, Client, RemoteOptions};
+use super::retry::POLICY;
 use crate::plan::PlanError;
 use std::time::{Duration, Instant};
 use tonic::{Code, Status};
 
-/// Tries per call, on as many servers.
-const ATTEMPTS: usize = 5;
-/// The wait before the second try; it doubles each try after.
-const FIRST_BACKOFF: Duration = Duration::from_millis(50);
 /// How long a server that failed is passed over.
 const PASS_OVER: Duration = Duration::from_secs(2);
 
@@ -113,8 +108,9 @@ impl Servers {
         &mut self,
         call: impl AsyncFn(&mut Client) -> Result<tonic::Response<T>, Status>,
     ) -> Result<T, PlanError> {
-        let mut backoff = FIRST_BACKOFF;
-        for attempt in 1..=ATTEMPTS {
+        let mut backoff = POLICY.initial_backoff;
+        let attempts = POLICY.max_attempts.max(1);
+        for attempt in 1..=attempts {
             let i = self.pick();
             let server = &mut self.servers[i];
             match self.runtime.block_on(call(&mut server.client)) {
@@ -122,7 +118,7 @@ impl Servers {
                     server.down_until = None;
                     return Ok(reply.into_inner());
                 }
-                Err(status) if attempt < ATTEMPTS && server_went_away(&status) => {
+                Err(status) if attempt < attempts && POLICY.server_went_away(&status) => {
                     server.down_until = Some(Instant::now() + PASS_OVER);
                     tracing::warn!(
                         server = %server.address,
@@ -133,7 +129,7 @@ impl Servers {
                     // Made inside the runtime: tokio's timer needs its context.
                     self.runtime
                         .block_on(async { tokio::time::sleep(backoff).await });
-                    backoff *= 2;
+                    backoff = POLICY.next_backoff(backoff);
                 }
                 Err(status) => {
                     return Err(remote_error(
@@ -145,23 +141,6 @@ impl Servers {
             }
         }
         unreachable!("the last attempt returns")
-    }
-}
-
-/// Whether `status` says the server was not there rather than answering:
-/// UNAVAILABLE, or UNKNOWN / INTERNAL / CANCELLED that this side made from
-/// an error of its own. tonic gives such a status the error as its source
-/// (the connection failed before the reply, or broke while the reply's
-/// body streamed in, a hyper error); a status the server sent is read from
-/// its trailers and has no source. (This side sets no deadline of its
-/// own, whose expiry would also be a CANCELLED with a source.)
-fn server_went_away(status: &Status) -> bool {
-    match status.code() {
-        Code::Unavailable => true,
-        Code::Unknown | Code::Internal | Code::Cancelled => {
-            std::error::Error::source(status).is_some()
-        }
-        _ => false,
     }
 }
 
@@ -179,26 +158,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn only_absence_is_retried() {
-        assert!(server_went_away(&Status::unavailable("gone")));
-        assert!(!server_went_away(&Status::unknown("the server said so")));
-        assert!(!server_went_away(&Status::invalid_argument(
-            "goal: missing"
-        )));
-        assert!(!server_went_away(&Status::unauthenticated("no token")));
-        // A status the server sent has no source.
-        assert!(!server_went_away(&Status::cancelled("the server gave up")));
-        assert!(!server_went_away(&Status::internal("the server failed")));
-    }
-
-    #[test]
-    fn a_failure_made_on_this_side_is_retried() {
+    fn a_failure_made_on_this_side_names_its_cause() {
         // What tonic's decoder makes of a reply body that broke off: the
         // error as the source of an UNKNOWN status.
         let broken = std::io::Error::new(std::io::ErrorKind::ConnectionReset, "reset by peer");
         let status = Status::from_error(Box::new(broken));
         assert_eq!(status.code(), Code::Unknown);
-        assert!(server_went_away(&status));
+        assert!(POLICY.server_went_away(&status));
         assert_eq!(describe(&status), "reset by peer");
     }
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ipaddress
 import json
+from importlib import resources
 import socket
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -20,26 +21,20 @@ from pathlib import Path
 
 import grpc
 
-#: How often a call is tried in all (the first try included) when a
-#: server answers UNAVAILABLE, and the backoff between tries (gRPC's retry
-#: policy: randomised, exponential).
-RETRY_POLICY = {
-    "maxAttempts": 5,
-    "initialBackoff": "0.1s",
-    "maxBackoff": "2s",
-    "backoffMultiplier": 2,
-    "retryableStatusCodes": ["UNAVAILABLE"],
-}
+#: The gRPC service config both clients load (the proto's
+#: `marcopolo/v1/service_config.json`, which the package carries): round
+#: robin over the servers, and the one retry policy of the idempotent calls
+#: (every FieldService RPC, RenderGame and health; never CreateGame, Step
+#: or CloseGame): how often a call is tried in all when a server answers
+#: UNAVAILABLE, and the backoff between tries (randomised, exponential).
+SERVICE_CONFIG = json.loads(resources.files("marcopolo.v1").joinpath("service_config.json").read_text())
 
-SERVICE_CONFIG = {
-    "loadBalancingConfig": [{"round_robin": {}}],
-    "methodConfig": [
-        {
-            "name": [{"service": "marcopolo.v1.FieldService"}, {"service": "grpc.health.v1.Health"}],
-            "retryPolicy": RETRY_POLICY,
-        }
-    ],
-}
+#: The FieldService's retry policy in it.
+RETRY_POLICY = next(
+    m["retryPolicy"]
+    for m in SERVICE_CONFIG["methodConfig"]
+    if {"service": "marcopolo.v1.FieldService"} in m["name"]
+)
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ from grpc_health.v1 import health_pb2, health_pb2_grpc
 
 from ._default import DEFAULT
 from ._proto import pb, rpc
-from .channel import Endpoint, open_channel, parse_address
+from .channel import RETRY_POLICY, Endpoint, open_channel, parse_address
 from .errors import ServiceError
 from .game import Game
 from .replies import Association, Deployment, Fields, PathPlan
@@ -31,8 +31,12 @@ Reply = TypeVar("Reply")
 _PATH_COSTS = {"reward": pb.PATH_COST_REWARD, "length": pb.PATH_COST_LENGTH}
 
 #: Tries of a call that met UNAVAILABLE after gRPC's own retries (see
-#: `Client._call`), and the first pause between them (doubling).
-_ATTEMPTS, _FIRST_BACKOFF_S = 3, 0.1
+#: `Client._call`), and the first pause between them (growing by the
+#: multiplier): the retry policy of the service config both clients load.
+_ATTEMPTS = int(RETRY_POLICY["maxAttempts"])
+_FIRST_BACKOFF_S = float(RETRY_POLICY["initialBackoff"].removesuffix("s"))
+_MULTIPLIER = float(RETRY_POLICY["backoffMultiplier"])
+_MAX_BACKOFF_S = float(RETRY_POLICY["maxBackoff"].removesuffix("s"))
 
 
 class Client:
@@ -295,7 +299,7 @@ class Client:
                 # stateless, so it is sent again (to the next server of a list).
                 if error.code == grpc.StatusCode.UNAVAILABLE and attempt < _ATTEMPTS and not past:
                     time.sleep(backoff if left is None else min(backoff, max(left, 0.0)))
-                    backoff *= 2
+                    backoff = min(backoff * _MULTIPLIER, _MAX_BACKOFF_S)
                     continue
                 # The server keeps the deadline too (grpc-timeout) and answers
                 # its passing with CANCELLED, which can arrive before grpcio's
