@@ -12,7 +12,9 @@ mod common;
 use common::*;
 use glam::Vec2;
 use marcopolo::fields::gpu::{GpuBackend, GpuOptions};
-use marcopolo::fields::{cpu::CpuBackend, FieldBackend, FieldProblem, FieldSet};
+use marcopolo::fields::{
+    cpu::CpuBackend, FieldBackend, FieldProblem, FieldSet, Parity, Values, FIELDS,
+};
 use marcopolo::grid::CellGrid;
 use marcopolo::world::{Polygon, Scenario};
 use rand::{Rng, SeedableRng};
@@ -35,28 +37,33 @@ fn compare(label: &str, cpu: &FieldSet, gpu: &FieldSet) {
         (cpu.area_coverage - gpu.area_coverage).abs() <= 1e-12,
         "{label}: area coverage"
     );
-    let fields = [("gain", &cpu.gain, &gpu.gain), ("P_R", &cpu.p_r, &gpu.p_r)];
-    for (name, c, g) in fields {
-        assert_eq!(c.len(), g.len(), "{label}: {name} length");
-        let mut worst = 0f32;
-        for (i, (c, g)) in c.iter().zip(g).enumerate() {
-            assert_eq!(
-                c.is_nan(),
-                g.is_nan(),
-                "{label}: {name} NaN mask differs at {i}"
-            );
-            if !c.is_nan() {
-                worst = worst.max((c - g).abs());
-                assert!((c - g).abs() <= 1e-4, "{label}: {name}[{i}] {c} vs {g}");
+    // Every field of the table, as the table says the backends agree.
+    for spec in FIELDS {
+        let name = spec.name;
+        match (spec.values(cpu), spec.values(gpu), spec.parity) {
+            (c, g, Parity::Exact) => assert_eq!(c, g, "{label}: {name} differs"),
+            (Values::F32(c), Values::F32(g), Parity::Within(tolerance)) => {
+                assert_eq!(c.len(), g.len(), "{label}: {name} length");
+                let mut worst = 0f32;
+                for (i, (c, g)) in c.iter().zip(g).enumerate() {
+                    assert_eq!(
+                        c.is_nan(),
+                        g.is_nan(),
+                        "{label}: {name} NaN mask differs at {i}"
+                    );
+                    if !c.is_nan() {
+                        worst = worst.max((c - g).abs());
+                        assert!(
+                            (c - g).abs() <= tolerance,
+                            "{label}: {name}[{i}] {c} vs {g}"
+                        );
+                    }
+                }
+                eprintln!("{label}: max |Δ{name}| = {worst:e}");
             }
+            _ => panic!("{name}: a tolerance on a mask"),
         }
-        eprintln!("{label}: max |Δ{name}| = {worst:e}");
     }
-    assert_eq!(cpu.ctarget, gpu.ctarget, "{label}: C-target masks differ");
-    assert_eq!(
-        cpu.observation, gpu.observation,
-        "{label}: observation cells differ"
-    );
 }
 
 fn fields(s: &Scenario, gpu: &mut GpuBackend) -> (FieldSet, FieldSet) {

@@ -169,13 +169,21 @@ impl Summary<'_> {
         let s = &self.grid.shape;
         let cov = &self.scenario.coverage;
         println!("{} — backend {backend}, {elapsed:.3} s", path.display());
+        let free: Vec<String> = (SensorKind::ALL.iter())
+            .map(|&k| {
+                format!(
+                    "{} {}-free",
+                    Self::count(self.grid.free_mask(k)),
+                    k.spec().label
+                )
+            })
+            .collect();
         println!(
-            "grid {} x {} cells of {} ({} UGV-free, {} UAV-free); lines {} x {}",
+            "grid {} x {} cells of {} ({}); lines {} x {}",
             s.nx,
             s.ny,
             s.cell,
-            Self::count(self.grid.free_mask(SensorKind::Ugv)),
-            Self::count(self.grid.free_mask(SensorKind::Uav)),
+            free.join(", "),
             cov.n_theta,
             cov.n_rho
         );

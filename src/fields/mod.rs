@@ -4,7 +4,10 @@
 //!
 //! The math that decides what a line, a disc or a cone is lives in
 //! [`linespace`] and [`ctarget`]; a [`FieldBackend`] evaluates it over the
-//! grid. Backends take a [`FieldProblem`] and give a [`FieldSet`], both plain
+//! grid. What a backend gives is a [`FieldSet`], whose fields are listed
+//! once in [`FIELDS`] (`set.rs`): name, layout, dtype, kernel and how the
+//! backends must agree on it, which the service, the remote planner and
+//! the parity tests read instead of naming each field. Backends take a [`FieldProblem`] and give a [`FieldSet`], both plain
 //! data (no references into the world), so the game and the service never
 //! know which backend ran. [`cpu::CpuBackend`] is the reference.
 
@@ -14,6 +17,9 @@ pub mod ctarget;
 pub mod gpu;
 pub mod linespace;
 pub mod select;
+mod set;
+
+pub use set::{Dtype, FieldSet, FieldSpec, Layout, Parity, Values, FIELDS};
 
 use crate::grid::GridShape;
 use crate::world::{ConeParams, SensorKind};
@@ -105,97 +111,6 @@ impl FieldProblem {
     }
 }
 
-/// The outputs of one evaluation. Arrays are row-major, cells last.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FieldSet {
-    /// Grid columns.
-    pub nx: usize,
-    /// Grid rows.
-    pub ny: usize,
-    /// Number of sensors.
-    pub n_sensors: usize,
-    /// Number of tracks.
-    pub n_tracks: usize,
-    /// P_S^k of the current placement.
-    pub p_track_k: f64,
-    /// Share of target-free cells within some sensor's disc.
-    pub area_coverage: f64,
-    /// G_j(x), `[sensor][cell]`; NaN where the cell is not free for j's kind.
-    pub gain: Vec<f32>,
-    /// P_R, `[track][sensor][cell]`; NaN where not free for the sensor's kind.
-    pub p_r: Vec<f32>,
-    /// C-target membership (cell centre in S and in the cone), `[track][sensor][cell]`.
-    pub ctarget: Vec<u8>,
-    /// Observation cells, `[sensor][cell]`: free with P_R > ε for some partially
-    /// observed track. The other free cells are void cells.
-    pub observation: Vec<u8>,
-}
-
-impl FieldSet {
-    /// Cells per field.
-    pub fn cells(&self) -> usize {
-        self.nx * self.ny
-    }
-
-    /// Sensor j's gain field.
-    pub fn gain_of(&self, sensor: usize) -> &[f32] {
-        let n = self.cells();
-        &self.gain[sensor * n..(sensor + 1) * n]
-    }
-
-    /// P_R of track t for sensor j.
-    pub fn p_r_of(&self, track: usize, sensor: usize) -> &[f32] {
-        let n = self.cells();
-        let at = (track * self.n_sensors + sensor) * n;
-        &self.p_r[at..at + n]
-    }
-
-    /// Per cell, the largest gain over sensors (NaN where no sensor's kind
-    /// may stand there): what the heat maps of gain show.
-    pub fn best_gain(&self) -> Vec<f32> {
-        (0..self.cells())
-            .map(|c| best((0..self.n_sensors).map(|j| self.gain_of(j)[c])))
-            .collect()
-    }
-
-    /// Per cell, the largest P_R over tracks and sensors (NaN where none has
-    /// a value, every cell when no track is partially observed).
-    pub fn best_p_r(&self) -> Vec<f32> {
-        let n = self.cells();
-        // `[track][sensor][cell]`: the (track, sensor) planes are n apart.
-        (0..n)
-            .map(|c| best((0..self.n_tracks * self.n_sensors).map(|tj| self.p_r[tj * n + c])))
-            .collect()
-    }
-
-    /// C-target mask of track t for sensor j.
-    pub fn ctarget_of(&self, track: usize, sensor: usize) -> &[u8] {
-        let n = self.cells();
-        let at = (track * self.n_sensors + sensor) * n;
-        &self.ctarget[at..at + n]
-    }
-
-    /// Whether two field sets are identical bit for bit (NaN equal to NaN,
-    /// unlike `==`): the check for determinism.
-    pub fn same_bits(&self, other: &FieldSet) -> bool {
-        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-        (self.nx, self.ny, self.n_sensors, self.n_tracks)
-            == (other.nx, other.ny, other.n_sensors, other.n_tracks)
-            && self.p_track_k.to_bits() == other.p_track_k.to_bits()
-            && self.area_coverage.to_bits() == other.area_coverage.to_bits()
-            && bits(&self.gain) == bits(&other.gain)
-            && bits(&self.p_r) == bits(&other.p_r)
-            && self.ctarget == other.ctarget
-            && self.observation == other.observation
-    }
-
-    /// Observation mask of sensor j.
-    pub fn observation_of(&self, sensor: usize) -> &[u8] {
-        let n = self.cells();
-        &self.observation[sensor * n..(sensor + 1) * n]
-    }
-}
-
 /// Why a backend could not evaluate a problem.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -281,8 +196,3 @@ macro_rules! forward_backend {
     )*};
 }
 forward_backend!(Box<B>, &mut B);
-
-/// The largest non-NaN value (NaN if none).
-fn best(values: impl Iterator<Item = f32>) -> f32 {
-    values.filter(|v| !v.is_nan()).fold(f32::NAN, f32::max)
-}

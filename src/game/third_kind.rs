@@ -63,3 +63,35 @@ fn a_mast_runs_through_the_file_the_masks_and_the_game() {
     }
     assert!(tested, "no run had both a mast detection and a pursuit");
 }
+
+#[test]
+fn a_mast_is_drawn_from_its_table_entry() {
+    let text = include_str!("../../scenarios/figure2.toml").replacen(
+        "kind = \"ugv\"",
+        "kind = \"mast\"",
+        1,
+    );
+    let mut scenario = Scenario::from_toml_str(&text, "figure2 with a mast").unwrap();
+    scenario.game.duration = 60.0;
+    let mut trace = Vec::new();
+    let mut backend = CpuBackend::new();
+    let game = Game::new(&scenario, &mut backend, 1, Some(&mut trace)).unwrap();
+    let (_, state) = game.run().unwrap();
+    let spec = SensorKind::Mast.spec();
+    // The picture: its colour on the map and its label in the legend.
+    let svg = crate::render::svg(&scenario, &state, None, "mast");
+    assert!(
+        svg.contains(&format!("fill=\"{}\"", spec.colour)),
+        "no mast square"
+    );
+    assert!(
+        svg.contains(&format!(">{}</text>", spec.label)),
+        "no mast in the legend"
+    );
+    // The replay page: the kind table beside the trace names it.
+    let page = crate::view::html(std::str::from_utf8(&trace).unwrap());
+    assert!(page.contains(&format!(
+        r#"{{"colour":"{}","label":"{}","name":"mast"}}"#,
+        spec.colour, spec.label
+    )));
+}

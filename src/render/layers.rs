@@ -16,9 +16,6 @@ use crate::world::{Scenario, World};
 use glam::Vec2;
 use std::fmt::Write as _;
 
-/// Sensor colours by kind index: UGV red, UAV purple (Figure 2), then others.
-pub(super) const KIND_COLOURS: [&str; 4] = ["red", "purple", "darkorange", "teal"];
-
 /// A pursuer's colour, whatever its kind.
 pub(super) const PURSUER: &str = "green";
 
@@ -207,7 +204,7 @@ pub(super) fn sensors(canvas: &mut Canvas, sensors: &[SensorView]) {
         let colour = if pursuing {
             PURSUER
         } else {
-            KIND_COLOURS[s.kind.index() % KIND_COLOURS.len()]
+            s.kind.spec().colour
         };
         let _ = writeln!(
             canvas.out,

@@ -4,7 +4,7 @@
 //! a heat map, its colour scale with the field's name and range.
 
 use super::canvas::{Canvas, LEGEND, PAD};
-use super::layers::{self, CONE_FILL, KIND_COLOURS, PURSUER, ZONE_FILL};
+use super::layers::{self, CONE_FILL, PURSUER, ZONE_FILL};
 use super::{heat, FieldOverlay};
 use crate::game::SensorView;
 use crate::world::SensorKind;
@@ -103,9 +103,10 @@ pub(super) fn legend(canvas: &mut Canvas, kinds: &[SensorKind], heat: Option<Hea
         y += ROW;
     };
     for &k in kinds {
-        let colour = KIND_COLOURS[k.index() % KIND_COLOURS.len()];
-        let label = k.name().to_uppercase();
-        row(canvas, &label, &|c, x, y| layers::square(c, x, y, colour));
+        let colour = k.spec().colour;
+        row(canvas, k.spec().label, &|c, x, y| {
+            layers::square(c, x, y, colour)
+        });
     }
     row(canvas, "pursuer", &|c, x, y| {
         layers::square(c, x, y, PURSUER)

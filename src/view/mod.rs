@@ -138,7 +138,23 @@ pub fn html(trace: &str) -> String {
     }
     data.push(']');
     let data = data.replace("</", "<\\/");
-    TEMPLATE.replace("/*TRACE_DATA*/[]", &data)
+    TEMPLATE
+        .replace("/*KINDS_DATA*/[]", &kinds_table())
+        .replace("/*TRACE_DATA*/[]", &data)
+}
+
+/// The sensor kinds as the page draws them — name, label, colour — from
+/// the kind table, given beside the trace (whose records name kinds only).
+fn kinds_table() -> String {
+    let kinds: Vec<serde_json::Value> = (crate::world::SensorKind::ALL.iter())
+        .map(|k| {
+            let spec = k.spec();
+            serde_json::json!({"name": spec.name, "label": spec.label, "colour": spec.colour})
+        })
+        .collect();
+    serde_json::Value::from(kinds)
+        .to_string()
+        .replace("</", "<\\/")
 }
 
 /// Reads, checks and converts a trace file into a replay page at `out`.

@@ -8,9 +8,12 @@ use serde::{Deserialize, Serialize};
 
 /// The platform kinds: the paper's two, described once in [`SensorKind::spec`].
 ///
-/// A new kind is an enum value here plus its [`KindSpec`] entry; everything
-/// else (free masks, the GPU's mask bits, pursuit, captures, file and proto
-/// names) reads the table. Tests add a third kind, `Mast`, to prove it.
+/// A new kind is an enum value here plus its [`KindSpec`] entry (and, for
+/// clients, its value in the proto's `SensorKind` enum); everything else —
+/// free masks, the GPU's mask bits, pursuit, captures, file and proto names,
+/// the pictures' colours and legends, the replay page, the CLI's text, the
+/// Python client's names — reads the table. Tests add a third kind, `Mast`,
+/// to prove it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SensorKind {
@@ -28,6 +31,10 @@ pub enum SensorKind {
 pub struct KindSpec {
     /// Lower-case name, as in scenario files, traces and JSON (`"ugv"`).
     pub name: &'static str,
+    /// How people write it, in legends and text (`"UGV"`).
+    pub label: &'static str,
+    /// Its colour in the pictures and the replay page (an SVG / CSS colour).
+    pub colour: &'static str,
     /// Its value in the proto's `SensorKind` enum.
     pub proto: i32,
     /// Whether obstacles block it (comm-poor zones block every kind).
@@ -40,12 +47,16 @@ pub struct KindSpec {
 const SPECS: &[KindSpec] = &[
     KindSpec {
         name: "ugv",
+        label: "UGV",
+        colour: "red",
         proto: 1,
         blocked_by_obstacles: true,
         can_capture: true,
     },
     KindSpec {
         name: "uav",
+        label: "UAV",
+        colour: "purple",
         proto: 2,
         blocked_by_obstacles: false,
         can_capture: false,
@@ -53,6 +64,8 @@ const SPECS: &[KindSpec] = &[
     #[cfg(test)]
     KindSpec {
         name: "mast",
+        label: "mast",
+        colour: "darkorange",
         proto: 3,
         blocked_by_obstacles: true,
         can_capture: false,

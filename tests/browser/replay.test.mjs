@@ -30,6 +30,17 @@ try {
   await page.goto("file://" + resolve(page_path));
   await page.waitForFunction(() => window.marcopolo !== undefined);
   check(errors.length === 0, "page errors: " + errors.join("; "));
+  // The legend lists each sensor kind of the table the page was given.
+  const legend = await page.evaluate(() => {
+    const table = JSON.parse(document.getElementById("kinds").textContent);
+    const swatches = [...document.querySelectorAll("#kindLegend .swatch")].map(s => s.style.background);
+    return { labels: table.map(k => k.label), text: document.getElementById("kindLegend").textContent,
+             colours: table.map(k => k.colour), swatches };
+  });
+  check(legend.labels.length >= 2 && legend.labels.every(l => legend.text.includes(l)),
+        `the legend lacks a kind: ${JSON.stringify(legend)}`);
+  check(JSON.stringify(legend.swatches) === JSON.stringify(legend.colours),
+        `the legend's swatches are not the kinds' colours: ${JSON.stringify(legend)}`);
   const sensors = await page.evaluate(() => window.marcopolo.sensorsCount);
   check(sensors === expected.sensors, `sensor count ${sensors} vs ${expected.sensors}`);
   for (const at of expected.times) {

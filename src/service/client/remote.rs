@@ -14,12 +14,13 @@
 
 use super::options::RemoteOptions;
 use super::servers::Servers;
-use crate::fields::FieldSet;
+use crate::fields::{FieldSet, Layout, FIELDS};
 use crate::plan::task::{Assignment, TaskKind};
 use crate::plan::{FieldCache, PlanError, Planner, Situation};
 use crate::service::proto;
 use crate::service::wire::enums::ProtoEnum;
 use crate::service::wire::field_encoding::values_of;
+use crate::service::wire::field_table::WIRE_FIELDS;
 use crate::service::wire::snapshot::snapshot_of;
 use glam::Vec2;
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -87,14 +88,18 @@ fn point(p: &proto::Point) -> Vec2 {
 
 /// What a refresh asks for: the gain, P_R if `p_r`, as little-endian bytes.
 fn fields_request(snapshot: proto::WorldSnapshot, p_r: bool) -> proto::ComputeFieldsRequest {
-    proto::ComputeFieldsRequest {
+    let mut request = proto::ComputeFieldsRequest {
         snapshot: Some(snapshot),
-        gain: true,
-        p_r,
-        observation: false,
-        ctarget: false,
         encoding: proto::FieldEncoding::LittleEndian.into(),
+        ..Default::default()
+    };
+    for wire in WIRE_FIELDS {
+        (wire.ask)(
+            &mut request,
+            wire.name == "gain" || (p_r && wire.name == "p_r"),
+        );
     }
+    request
 }
 
 /// What a reply must hold for the situation it answers: the client's own
@@ -120,40 +125,58 @@ fn fields_from_reply(
             expected.nx, expected.ny
         ));
     }
-    let take = |name: &str, f: Option<proto::Field>| match f {
-        Some(f) => values_of(f).map_err(|e| format!("{name}: {e}")),
-        None => Ok(Vec::new()),
-    };
     let per_sensor = nx * ny;
-    let gain = take("gain", reply.gain)?;
-    let p_r = take("p_r", reply.p_r)?;
-    if gain.len() != expected.n_sensors * per_sensor {
-        return Err(format!(
-            "gain: {} values, expected {} sensors × {per_sensor} cells",
-            gain.len(),
-            expected.n_sensors
-        ));
-    }
-    let per_track = expected.n_sensors * per_sensor;
-    if per_track > 0 && p_r.len() % per_track != 0 {
-        return Err(format!(
-            "p_r: {} values, not a whole number of tracks × {} sensors × {per_sensor} cells",
-            p_r.len(),
-            expected.n_sensors
-        ));
-    }
-    Ok(FieldSet {
+    let mut fields = FieldSet {
         nx,
         ny,
         n_sensors: expected.n_sensors,
-        n_tracks: p_r.len().checked_div(per_track).unwrap_or(0),
+        n_tracks: 0,
         p_track_k: reply.p_track_k,
         area_coverage: reply.area_coverage,
-        gain,
-        p_r,
+        gain: Vec::new(),
+        p_r: Vec::new(),
         ctarget: Vec::new(),
         observation: Vec::new(),
-    })
+    };
+    let mut reply = reply;
+    let mut tracks: Option<usize> = None;
+    for (spec, wire) in FIELDS.iter().zip(WIRE_FIELDS) {
+        let Some(field) = (wire.take)(&mut reply) else {
+            continue;
+        };
+        let values = values_of(field).map_err(|e| format!("{}: {e}", spec.name))?;
+        let per_track = expected.n_sensors * per_sensor;
+        let fits = match spec.layout {
+            Layout::PerSensor => values.len() == per_track,
+            Layout::PerTrackSensor => {
+                let n = values.len().checked_div(per_track).unwrap_or(0);
+                let whole = per_track == 0 || values.len() % per_track == 0;
+                whole && *tracks.get_or_insert(n) == n
+            }
+        };
+        if !fits {
+            let whole = match spec.layout {
+                Layout::PerSensor => "",
+                Layout::PerTrackSensor => "a whole number of tracks (the same for every field) × ",
+            };
+            return Err(format!(
+                "{}: {} values, expected {whole}{} sensors × {per_sensor} cells",
+                spec.name,
+                values.len(),
+                expected.n_sensors
+            ));
+        }
+        spec.put_f32(&mut fields, values);
+    }
+    if fields.gain.len() != expected.n_sensors * per_sensor {
+        return Err(format!(
+            "gain: {} values, expected {} sensors × {per_sensor} cells",
+            fields.gain.len(),
+            expected.n_sensors
+        ));
+    }
+    fields.n_tracks = tracks.unwrap_or(0);
+    Ok(fields)
 }
 
 impl Planner for RemotePlanner {
@@ -297,6 +320,17 @@ mod tests {
         assert!(refused(reply(4, 3, 12, 0)).starts_with("gain:"));
         assert!(refused(reply(4, 3, 25, 0)).starts_with("gain:"));
         assert!(refused(reply(4, 3, 24, 30)).starts_with("p_r:"));
+        // Masks come back as masks, and every per-track field must count
+        // the same tracks.
+        let mut with_masks = reply(4, 3, 24, 48);
+        with_masks.ctarget = Some(proto::Field {
+            values: (0..48).map(|i| (i % 3 == 0) as u8 as f32).collect(),
+            ..Default::default()
+        });
+        let fields = fields_from_reply(with_masks.clone(), expected).unwrap();
+        assert_eq!(fields.ctarget.iter().filter(|&&b| b == 1).count(), 16);
+        with_masks.ctarget.as_mut().unwrap().values.truncate(24);
+        assert!(refused(with_masks).starts_with("ctarget:"));
     }
 
     #[test]

@@ -3,11 +3,12 @@
 
 use super::grid_cache::GridCache;
 use crate::fields::cancel::Cancel;
-use crate::fields::{FieldBackend, FieldProblem, FieldSet};
+use crate::fields::{FieldBackend, FieldProblem, FieldSet, FIELDS};
 use crate::grid::CellGrid;
 use crate::service::proto;
 use crate::service::wire::convert::scenario_from_snapshot;
 use crate::service::wire::field_encoding::Encoding;
+use crate::service::wire::field_table::WIRE_FIELDS;
 use crate::service::wire::limits::Limits;
 use crate::service::wire::status::ServiceError;
 use crate::world::Scenario;
@@ -24,32 +25,29 @@ pub(super) fn compute_fields(
     cancel: &Cancel,
 ) -> Result<proto::ComputeFieldsResponse, ServiceError> {
     let name = backend.name().to_string();
-    let (_, grid, _, f) = fields_for(snapshot, limits, grids, backend, cancel)?;
-    let (n, t, ny, nx) = (
-        f.n_sensors as u32,
-        f.n_tracks as u32,
-        f.ny as u32,
-        f.nx as u32,
-    );
-    // The field set is ours: its vectors move into the reply.
-    let field = |shape, values| encoding.field(shape, values);
-    let bytes = |v: Vec<u8>| v.into_iter().map(f32::from).collect::<Vec<f32>>();
-    Ok(proto::ComputeFieldsResponse {
+    let (_, grid, _, mut f) = fields_for(snapshot, limits, grids, backend, cancel)?;
+    let mut reply = proto::ComputeFieldsResponse {
         backend: name,
         p_track_k: f.p_track_k,
         area_coverage: f.area_coverage,
-        nx,
-        ny,
+        nx: f.nx as u32,
+        ny: f.ny as u32,
         cell: grid.shape.cell,
         origin: Some(proto::Point {
             x: grid.shape.origin.x,
             y: grid.shape.origin.y,
         }),
-        gain: req.gain.then(|| field(vec![n, ny, nx], f.gain)),
-        p_r: req.p_r.then(|| field(vec![t, n, ny, nx], f.p_r)),
-        observation: (req.observation).then(|| field(vec![n, ny, nx], bytes(f.observation))),
-        ctarget: (req.ctarget).then(|| field(vec![t, n, ny, nx], bytes(f.ctarget))),
-    })
+        ..Default::default()
+    };
+    for (spec, wire) in FIELDS.iter().zip(WIRE_FIELDS) {
+        if (wire.asked)(req) {
+            let shape = spec.shape(&f).into_iter().map(|d| d as u32).collect();
+            // The field set is ours: its vectors move into the reply.
+            let values = spec.take_f32(&mut f);
+            (wire.put)(&mut reply, encoding.field(shape, values, spec.dtype.name()));
+        }
+    }
+    Ok(reply)
 }
 
 /// A snapshot's scenario, its grid (from `grids` when its map was seen

@@ -49,18 +49,22 @@ impl Encoding {
         }
     }
 
-    /// `values` with `shape` as a `Field` in this encoding; the vector moves.
-    pub(crate) fn field(self, shape: Vec<u32>, values: Vec<f32>) -> proto::Field {
+    /// `values` with `shape` as a `Field` of `dtype` in this encoding; the
+    /// vector moves.
+    pub(crate) fn field(self, shape: Vec<u32>, values: Vec<f32>, dtype: &str) -> proto::Field {
+        let dtype = dtype.to_string();
         match self {
             Encoding::Floats => proto::Field {
                 shape,
                 values,
                 little_endian_values: Bytes::new(),
+                dtype,
             },
             Encoding::LittleEndian => proto::Field {
                 shape,
                 values: Vec::new(),
                 little_endian_values: little_endian(values),
+                dtype,
             },
         }
     }
@@ -131,7 +135,8 @@ mod tests {
     #[test]
     fn both_encodings_give_back_the_same_bits() {
         for encoding in [Encoding::Floats, Encoding::LittleEndian] {
-            let field = encoding.field(vec![2, 4], awkward());
+            let field = encoding.field(vec![2, 4], awkward(), "float32");
+            assert_eq!(field.dtype, "float32");
             assert_eq!(field.shape, vec![2, 4]);
             let back = values_of(field).expect("a well-formed field");
             assert_eq!(bits(&back), bits(&awkward()), "{encoding:?}");
@@ -140,7 +145,7 @@ mod tests {
 
     #[test]
     fn little_endian_bytes_are_least_significant_first() {
-        let field = Encoding::LittleEndian.field(vec![2], vec![1.0, -2.0]);
+        let field = Encoding::LittleEndian.field(vec![2], vec![1.0, -2.0], "float32");
         assert!(field.values.is_empty());
         assert_eq!(
             &field.little_endian_values[..],
@@ -180,6 +185,7 @@ mod tests {
             shape: vec![1],
             values: Vec::new(),
             little_endian_values: Bytes::from_static(&[0, 0, 128]),
+            dtype: String::new(),
         };
         let error = values_of(field).unwrap_err();
         assert!(error.contains("3 bytes"), "{error}");
@@ -187,6 +193,7 @@ mod tests {
             shape: vec![1],
             values: vec![1.0],
             little_endian_values: Bytes::from_static(&[0, 0, 128, 63]),
+            dtype: String::new(),
         };
         assert!(values_of(both).unwrap_err().contains("both"));
     }

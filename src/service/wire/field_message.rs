@@ -15,8 +15,8 @@
 
 use prost::bytes::{Buf, BufMut, Bytes};
 use prost::encoding::{
-    bytes, decode_varint, encode_key, encode_varint, float, skip_field, uint32, DecodeContext,
-    WireType,
+    bytes, decode_varint, encode_key, encode_varint, float, skip_field, string, uint32,
+    DecodeContext, WireType,
 };
 use prost::DecodeError;
 
@@ -29,11 +29,14 @@ pub struct Field {
     pub values: Vec<f32>,
     /// 4 little-endian bytes per value (`FIELD_ENCODING_LITTLE_ENDIAN`).
     pub little_endian_values: Bytes,
+    /// What the values stand for (`"float32"`, `"bool"`).
+    pub dtype: String,
 }
 
 const SHAPE: u32 = 1;
 const VALUES: u32 = 2;
 const LITTLE_ENDIAN_VALUES: u32 = 3;
+const DTYPE: u32 = 4;
 
 impl prost::Message for Field {
     fn encode_raw(&self, buf: &mut impl BufMut) {
@@ -45,6 +48,9 @@ impl prost::Message for Field {
         }
         if !self.little_endian_values.is_empty() {
             bytes::encode(LITTLE_ENDIAN_VALUES, &self.little_endian_values, buf);
+        }
+        if !self.dtype.is_empty() {
+            string::encode(DTYPE, &self.dtype, buf);
         }
     }
 
@@ -68,6 +74,7 @@ impl prost::Message for Field {
                 bytes::merge(wire_type, &mut self.little_endian_values, buf, ctx),
                 "little_endian_values",
             ),
+            DTYPE => (string::merge(wire_type, &mut self.dtype, buf, ctx), "dtype"),
             _ => return skip_field(wire_type, tag, buf, ctx),
         };
         result.map_err(|mut e| {
@@ -81,15 +88,21 @@ impl prost::Message for Field {
             true => 0,
             false => bytes::encoded_len(LITTLE_ENDIAN_VALUES, &self.little_endian_values),
         };
+        let dtype = match self.dtype.is_empty() {
+            true => 0,
+            false => string::encoded_len(DTYPE, &self.dtype),
+        };
         uint32::encoded_len_packed(SHAPE, &self.shape)
             + float::encoded_len_packed(VALUES, &self.values)
             + bytes
+            + dtype
     }
 
     fn clear(&mut self) {
         self.shape.clear();
         self.values.clear();
         self.little_endian_values.clear();
+        self.dtype.clear();
     }
 }
 
@@ -169,6 +182,8 @@ mod tests {
         values: Vec<f32>,
         #[prost(bytes = "bytes", tag = "3")]
         little_endian_values: Bytes,
+        #[prost(string, tag = "4")]
+        dtype: String,
     }
 
     fn awkward() -> Vec<f32> {
@@ -184,23 +199,30 @@ mod tests {
     fn pairs() -> Vec<(Field, Derived)> {
         let le = Bytes::from_static(&[0, 0, 0x80, 0x3f]);
         [
-            (vec![3, 5000, 7], awkward(), Bytes::new()),
-            (vec![1], Vec::new(), le),
-            (Vec::new(), Vec::new(), Bytes::new()),
-            (vec![2], vec![1.0, 2.0], Bytes::from_static(&[1, 2, 3, 4])),
+            (vec![3, 5000, 7], awkward(), Bytes::new(), "float32"),
+            (vec![1], Vec::new(), le, "bool"),
+            (Vec::new(), Vec::new(), Bytes::new(), ""),
+            (
+                vec![2],
+                vec![1.0, 2.0],
+                Bytes::from_static(&[1, 2, 3, 4]),
+                "",
+            ),
         ]
         .into_iter()
-        .map(|(shape, values, little_endian_values)| {
+        .map(|(shape, values, little_endian_values, dtype)| {
             (
                 Field {
                     shape: shape.clone(),
                     values: values.clone(),
                     little_endian_values: little_endian_values.clone(),
+                    dtype: dtype.into(),
                 },
                 Derived {
                     shape,
                     values,
                     little_endian_values,
+                    dtype: dtype.into(),
                 },
             )
         })
@@ -222,6 +244,7 @@ mod tests {
             assert_eq!(field.shape, derived.shape);
             assert_eq!(bits(&field.values), bits(&derived.values));
             assert_eq!(field.little_endian_values, derived.little_endian_values);
+            assert_eq!(field.dtype, derived.dtype);
         }
     }
 

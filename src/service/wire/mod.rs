@@ -3,8 +3,9 @@
 //! `snapshot_error`) and back (`snapshot`), a game's sections beside its
 //! world (`game_settings`), the caps checked on a request before anything
 //! is allocated (`limits`), the proto's enums (`enums`, one table each),
-//! field values as packed floats or little-endian bytes (`field_encoding`,
-//! and the `Field` message coded by hand in `field_message`), and the one
+//! each field of the field table on the wire (`field_table`), field values
+//! as packed floats or little-endian bytes (`field_encoding`, and the
+//! `Field` message coded by hand in `field_message`), and the one
 //! mapping of the service's errors to gRPC statuses (`status`). Nothing
 //! here serves or calls: the server and the client both use it.
 
@@ -12,6 +13,7 @@ pub(crate) mod convert;
 pub(crate) mod enums;
 pub(crate) mod field_encoding;
 mod field_message;
+pub(crate) mod field_table;
 pub(crate) mod game_settings;
 pub(crate) mod limits;
 pub(crate) mod snapshot;

@@ -22,7 +22,7 @@ from ._proto import pb, rpc
 from .channel import RETRY_POLICY, Endpoint, open_channel, parse_address
 from .errors import ServiceError
 from .game import Game
-from .replies import Association, Deployment, Fields, PathPlan
+from .replies import Association, Deployment, Fields, PathPlan, field_names
 from .world import Detection, Track, World, detection_message, game_settings, point, track_message
 
 Reply = TypeVar("Reply")
@@ -89,27 +89,25 @@ class Client:
         self._games = rpc.GameServiceStub(self._channel)
         self._health = health_pb2_grpc.HealthStub(self._channel)
 
-    def compute_fields(
-        self,
-        world: World,
-        *,
-        gain: bool = True,
-        p_r: bool = False,
-        observation: bool = False,
-        ctarget: bool = False,
-        timeout: float | None = DEFAULT,
-    ) -> Fields:
-        """`ComputeFields`: P_S^k and area coverage, and the fields asked for."""
+    def compute_fields(self, world: World, *, timeout: float | None = DEFAULT, **fields: bool) -> Fields:
+        """`ComputeFields`: P_S^k and area coverage, and the fields asked for
+        by name, `gain=True` unless told otherwise (`p_r=True`,
+        `observation=True`, `ctarget=True`: the proto's fields, see
+        `Fields`)."""
+        known = field_names()
+        asked = {"gain": True, **fields}
+        for name, on in asked.items():
+            if name not in known:
+                raise ValueError(f"{name}: not a field (one of {', '.join(known)})")
+            if not isinstance(on, bool):
+                raise TypeError(f"{name}: expected True or False, got {on!r}")
         request = pb.ComputeFieldsRequest(
             snapshot=_snapshot(world),
-            gain=gain,
-            p_r=p_r,
-            observation=observation,
-            ctarget=ctarget,
             # Raw bytes, read without a loop (NumPy's frombuffer); a server
             # that predates the option ignores it and answers in `values`,
             # which reads too.
             encoding=pb.FIELD_ENCODING_LITTLE_ENDIAN,
+            **asked,
         )
         return Fields.from_proto(self._call(self._stub.ComputeFields, request, timeout))
 

@@ -32,6 +32,16 @@ class Task(enum.IntEnum):
     PURSUE = pb.TASK_PURSUE
 
 
+def field_names() -> tuple[str, ...]:
+    """The fields a `ComputeFields` reply can hold ("gain", "p_r", ...),
+    read from the proto: its reply's `Field` members, in order."""
+    return tuple(
+        f.name
+        for f in pb.ComputeFieldsResponse.DESCRIPTOR.fields
+        if f.message_type is not None and f.message_type.full_name == "marcopolo.v1.Field"
+    )
+
+
 @dataclass(frozen=True, eq=False)
 class Fields:
     """A `ComputeFields` reply.
@@ -45,15 +55,15 @@ class Fields:
         origin: the bounding box's lower-left corner (x, y), m.
         x: float32 (nx,): the cell centres' x, `x[ix] = origin.x + (ix + 1/2) cell`.
         y: float32 (ny,): the cell centres' y, `y[iy] = origin.y + (iy + 1/2) cell`.
+        fields: every field the reply holds, by name, as NumPy arrays of
+            their shape and dtype (float32, or bool for a mask); each is also
+            an attribute (`fields.gain`), None when it was not asked for:
         gain: float32 (n_sensors, ny, nx): G_j, the change of P_S^k were
-            sensor j in that cell; NaN off the sensor's free cells. None
-            unless asked for.
+            sensor j in that cell; NaN off the sensor's free cells.
         p_r: float32 (n_tracks, n_sensors, ny, nx): P_R per track and sensor,
-            in [0, 1]. None unless asked for.
-        observation: bool (n_sensors, ny, nx): the observation cells. None
-            unless asked for.
+            in [0, 1].
+        observation: bool (n_sensors, ny, nx): the observation cells.
         ctarget: bool (n_tracks, n_sensors, ny, nx): C-target membership.
-            None unless asked for.
     """
 
     backend: str
@@ -65,10 +75,13 @@ class Fields:
     origin: tuple[float, float]
     x: np.ndarray
     y: np.ndarray
-    gain: np.ndarray | None
-    p_r: np.ndarray | None
-    observation: np.ndarray | None
-    ctarget: np.ndarray | None
+    fields: dict[str, np.ndarray]
+
+    def __getattr__(self, name: str) -> np.ndarray | None:
+        # Only for names not found as attributes: the reply's fields.
+        if name in field_names():
+            return self.fields.get(name)
+        raise AttributeError(f"{type(self).__name__!r} has no attribute {name!r}")
 
     @classmethod
     def from_proto(cls, reply: pb.ComputeFieldsResponse) -> Fields:
@@ -79,12 +92,15 @@ class Fields:
         # all in f32), so that the centres equal the server's bit for bit.
         x = np.float32(reply.origin.x) + (np.arange(reply.nx, dtype=np.float32) + np.float32(0.5)) * cell
         y = np.float32(reply.origin.y) + (np.arange(reply.ny, dtype=np.float32) + np.float32(0.5)) * cell
-
-        def values(name: str) -> np.ndarray | None:
-            return field_array(getattr(reply, name), name) if reply.HasField(name) else None
-
-        observation = values("observation")
-        ctarget = values("ctarget")
+        fields = {}
+        for name in field_names():
+            if reply.HasField(name):
+                field = getattr(reply, name)
+                values = field_array(field, name)
+                # A mask travels as 0 and 1 (a server that predates `dtype`
+                # sends none: its masks are the proto's observation and ctarget).
+                mask = field.dtype == "bool" or (not field.dtype and name in ("observation", "ctarget"))
+                fields[name] = values != 0 if mask else values
         return cls(
             backend=reply.backend,
             p_track_k=reply.p_track_k,
@@ -95,18 +111,14 @@ class Fields:
             origin=(reply.origin.x, reply.origin.y),
             x=x,
             y=y,
-            gain=values("gain"),
-            p_r=values("p_r"),
-            observation=None if observation is None else observation != 0,
-            ctarget=None if ctarget is None else ctarget != 0,
+            fields=fields,
         )
 
     def __repr__(self) -> str:
-        given = [n for n in ("gain", "p_r", "observation", "ctarget") if getattr(self, n) is not None]
         return (
             f"Fields(backend={self.backend!r}, p_track_k={self.p_track_k:.6g}, "
             f"area_coverage={self.area_coverage:.6g}, grid {self.nx}x{self.ny} of "
-            f"{self.cell:g} m, fields {given})"
+            f"{self.cell:g} m, fields {list(self.fields)})"
         )
 
 
