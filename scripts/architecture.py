@@ -233,7 +233,12 @@ def main() -> int:
     parser.add_argument("--check", action="store_true", help="fail on a breach of the limits")
     parser.add_argument("--json", action="store_true", help="print the measures as JSON")
     parser.add_argument("--explain", action="store_true", help="name the import behind each edge of a circle")
+    parser.add_argument("--src", type=Path, help="the tree to measure (default: this repository's src/)")
     args = parser.parse_args()
+    if args.src is not None:
+        global SRC, ROOT
+        SRC = args.src.resolve()
+        ROOT = SRC.parent
     m = measure()
     if args.json:
         print(json.dumps(m, indent=1))
