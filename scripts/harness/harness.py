@@ -29,6 +29,7 @@ The env, corpus and metrics parts need the Python package
 from __future__ import annotations
 
 import argparse
+import difflib
 import hashlib
 import json
 import os
@@ -452,8 +453,14 @@ def detail(a: Path, b: Path) -> str:
         return "".join(lines)
     la, lb = a.read_text().splitlines(), b.read_text().splitlines()
     first = next((i for i, (x, y) in enumerate(zip(la, lb)) if x != y), min(len(la), len(lb)))
-    show = lambda lines: lines[first][:300] if first < len(lines) else "<end>"  # noqa: E731
-    return f" at line {first + 1}:\n    - {show(la)}\n    + {show(lb)}"
+    changed = [
+        line[:300]
+        for line in difflib.unified_diff(la, lb, lineterm="", n=0)
+        if line[:1] in "+-" and not line.startswith(("+++", "---"))
+    ]
+    shown = "".join(f"\n    {line}" for line in changed[:20])
+    more = f"\n    ... {len(changed) - 20} more changed lines" if len(changed) > 20 else ""
+    return f" from line {first + 1}:{shown}{more}"
 
 
 def seeds_of(text: str) -> list[int]:
