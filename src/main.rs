@@ -6,6 +6,7 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    give_the_vulkan_loader_a_runtime_dir();
     let cli = cli::Cli::parse();
     let serving = matches!(cli.command, cli::Command::Serve(_));
     // Logs go to stderr: warnings by default, and for `serve` also its
@@ -28,6 +29,30 @@ fn main() -> ExitCode {
         Err(err) => {
             eprintln!("error: {err:#}");
             ExitCode::from(2)
+        }
+    }
+}
+
+/// Vulkan's window-system layers print `error: XDG_RUNTIME_DIR is invalid or
+/// not set` when the variable is missing (a container, a cron job, `sudo`),
+/// although a compute-only backend needs no window system and then works:
+/// a user would read a failure into it. Without the variable, point it at a
+/// private directory of this user's under the temporary directory. Done
+/// first thing, before any thread exists; set variables are left alone.
+fn give_the_vulkan_loader_a_runtime_dir() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+        return;
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::{DirBuilderExt, MetadataExt};
+        // SAFETY: getuid has no preconditions.
+        let uid = unsafe { libc::getuid() };
+        let dir = std::env::temp_dir().join(format!("marcopolo-runtime-{uid}"));
+        let made = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+        let ours = std::fs::metadata(&dir).is_ok_and(|m| m.is_dir() && m.uid() == uid);
+        if (made.is_ok() || dir.exists()) && ours {
+            std::env::set_var("XDG_RUNTIME_DIR", &dir);
         }
     }
 }

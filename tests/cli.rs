@@ -128,21 +128,134 @@ fn bad_scenario_exits_nonzero_with_the_message_and_no_backtrace() {
     assert!(out.stdout.is_empty());
 }
 
+/// The line and 1-based column where `needle` first stands in `text`.
+fn position_of(text: &str, needle: &str) -> (usize, usize) {
+    let at = text.find(needle).expect("the needle is in the text");
+    let line = text[..at].matches('\n').count() + 1;
+    let column = at - text[..at].rfind('\n').map_or(0, |i| i + 1) + 1;
+    (line, column)
+}
+
 #[test]
-fn unknown_key_from_the_cli_names_line_and_column() {
+fn unknown_key_from_the_cli_names_file_line_and_column_and_the_nearest_key() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("typo.toml");
     let text = std::fs::read_to_string(scenario_path("figure2.toml"))
         .unwrap()
         .replacen("speed = 2.5", "sped = 2.5", 1);
-    std::fs::write(&path, text).unwrap();
+    std::fs::write(&path, &text).unwrap();
     let out = marcopolo(&["coverage", path.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8(out.stderr).unwrap();
+    let (line, column) = position_of(&text, "sped = 2.5");
+    let at = format!("{}:{line}:{column}: unknown field `sped`", path.display());
+    assert!(err.contains(&at), "{err}");
+    assert!(err.contains("did you mean `speed`?"), "{err}");
+}
+
+#[test]
+fn a_validation_error_names_file_line_and_column_and_a_type_error_says_what_it_found() {
+    let dir = tempfile::tempdir().unwrap();
+    let figure2 = std::fs::read_to_string(scenario_path("figure2.toml")).unwrap();
+    // The third sensor's radius, negative.
+    let third = figure2.match_indices("radius = ").nth(2).unwrap().0;
+    let end = third + figure2[third..].find('\n').unwrap();
+    let text = format!("{}radius = -4.0{}", &figure2[..third], &figure2[end..]);
+    let path = dir.path().join("radius.toml");
+    std::fs::write(&path, &text).unwrap();
+    let err = String::from_utf8(marcopolo(&["sim", path.to_str().unwrap()]).stderr).unwrap();
+    let (line, column) = position_of(&text, "-4.0");
+    let at = format!(
+        "{}:{line}:{column}: sensors[2].radius: must be greater than 0",
+        path.display()
+    );
+    assert!(err.contains(&at), "{err}");
+    // A string where an integer is due.
+    let text = figure2.replacen("count = 12 ", "count = \"3\" ", 1);
+    let path = dir.path().join("count.toml");
+    std::fs::write(&path, &text).unwrap();
+    let err = String::from_utf8(marcopolo(&["sim", path.to_str().unwrap()]).stderr).unwrap();
     assert!(
-        err.contains("sped") && err.contains("line") && err.contains("column"),
+        err.contains(r#"expected an integer, found the string "3""#),
         "{err}"
     );
+    let (line, column) = position_of(&text, "\"3\"");
+    assert!(
+        err.contains(&format!("count.toml:{line}:{column}: ")),
+        "{err}"
+    );
+}
+
+#[test]
+fn every_file_a_command_writes_is_announced_on_stderr() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = |name: &str| dir.path().join(name).display().to_string();
+    let mut scenario = std::fs::read_to_string(scenario_path("figure2.toml")).unwrap();
+    scenario = scenario.replacen("duration = 1200.0", "duration = 60.0", 1);
+    let short = file("short.toml");
+    std::fs::write(&short, scenario).unwrap();
+    let outs = ["t.jsonl", "r.html", "p.svg", "s.json"].map(file);
+    let mut args = vec!["sim", short.as_str()];
+    for out in &outs {
+        args.extend(["--out", out.as_str()]);
+    }
+    let out = marcopolo_ok(&args);
+    let err = String::from_utf8(out.stderr).unwrap();
+    for path in &outs {
+        assert!(err.contains(&format!("wrote {path}")), "{err}");
+        assert!(std::fs::metadata(path).unwrap().len() > 0, "{path}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&outs[3]).unwrap()).unwrap();
+    assert_eq!(summary["sim_time"], 60.0);
+    // The stdout is the summary's text, not the announcements.
+    assert!(!String::from_utf8(out.stdout).unwrap().contains("wrote"));
+    let snapshot = file("w.binpb");
+    let out = marcopolo_ok(&["snapshot", short.as_str(), "--out", snapshot.as_str()]);
+    assert!(String::from_utf8(out.stderr)
+        .unwrap()
+        .contains(&format!("wrote {snapshot}")));
+    // Two pictures, or an extension that says nothing, are refused by name.
+    let two = marcopolo(&[
+        "sim",
+        short.as_str(),
+        "--out",
+        &file("a.svg"),
+        "--render",
+        &file("b.png"),
+    ]);
+    let err = String::from_utf8(two.stderr).unwrap();
+    assert!(err.contains("the picture is already written to"), "{err}");
+    let unknown = marcopolo(&["sim", short.as_str(), "--out", &file("a.txt")]);
+    let err = String::from_utf8(unknown.stderr).unwrap();
+    assert!(
+        err.contains("a.txt: unknown kind of file") && err.contains(".jsonl (trace)"),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_gpu_backend_without_a_runtime_dir_prints_no_error_when_it_works() {
+    if marcopolo::fields::gpu::adapters().is_empty() {
+        if std::env::var("MARCOPOLO_REQUIRE_GPU").as_deref() == Ok("1") {
+            panic!("MARCOPOLO_REQUIRE_GPU=1 but wgpu sees no adapter");
+        }
+        eprintln!("SKIPPED: no GPU adapter");
+        return;
+    }
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_marcopolo"))
+        .args([
+            "coverage",
+            &scenario_path("figure2.toml"),
+            "--backend",
+            "gpu",
+        ])
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(!err.contains("error"), "{err}");
 }
 
 #[test]
@@ -185,10 +298,9 @@ fn a_bad_scenario_file_names_the_file_and_the_field_once() {
         assert_eq!(out.status.code(), Some(2));
         let err = String::from_utf8(out.stderr).unwrap();
         assert_eq!(err.matches(name).count(), 1, "{err}");
-        assert!(
-            err.contains(&format!("invalid scenario {}: ", path.display())),
-            "{err}"
-        );
+        // The file, then where in it: `invalid scenario FILE:LINE:COLUMN: …`.
+        let at = format!("invalid scenario {}:", path.display());
+        assert!(err.contains(&at), "{err}");
         if field == "grid.cell" {
             assert_eq!(err.matches(field).count(), 1, "{err}");
             assert!(err.contains("grid.cell: must be greater than 0"), "{err}");

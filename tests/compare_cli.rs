@@ -228,6 +228,39 @@ fn the_chart_names_the_variants() {
         .starts_with(b"\x89PNG\r\n\x1a\n"));
 }
 
+#[test]
+fn the_chart_says_its_seeds_and_shared_settings_and_a_missing_value_is_na() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = short_scenario(dir.path());
+    let svg = dir.path().join("chart.svg");
+    let json = dir.path().join("table.json");
+    let out = marcopolo_ok(&[
+        "compare",
+        &scenario,
+        // Static sensors investigate nothing: their success share has no value.
+        "--vary",
+        "game.strategy=reward,static",
+        "--vary",
+        "targets.count=6",
+        "--seeds",
+        "3..5",
+        "--out",
+        svg.to_str().unwrap(),
+        "--out",
+        json.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("seeds 3..5 (2 each"), "no seed range in the title");
+    assert!(text.contains("all with targets.count = 6"), "no shared setting in the title");
+    assert!(text.contains(">\nn/a\n<"), "a missing value is not drawn as n/a");
+    let table: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(table["seeds"]["from"], 3);
+    let err = String::from_utf8(out.stderr).unwrap();
+    for path in [&svg, &json] {
+        assert!(err.contains(&format!("wrote {}", path.display())), "{err}");
+    }
+}
+
 /// t_{0.975, df} for the small df used below.
 fn t975(df: usize) -> f64 {
     [f64::NAN, 12.706205, 4.302653, 3.182446, 2.776445, 2.570582][df]

@@ -69,10 +69,15 @@ pub struct ReportArgs {
     /// Batch outputs (JSON Lines); shards concatenate.
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
-    /// Draw capture rate and time to capture as PNG (or .svg).
+    /// Write a file, by its extension: `.svg` or `.png` the figure (capture
+    /// rate and time to capture), `.json` the table as JSON. Repeat for
+    /// several.
+    #[arg(long, value_name = "FILE")]
+    pub out: Vec<PathBuf>,
+    /// The figure as PNG (or .svg); the same as `--out FILE.png`.
     #[arg(long, value_name = "FILE")]
     pub png: Option<PathBuf>,
-    /// The same figure as SVG (text as text).
+    /// The figure as SVG (text as text); the same as `--out FILE.svg`.
     #[arg(long, value_name = "FILE.svg")]
     pub svg: Option<PathBuf>,
     /// The scenario the runs played, to name it in the figure's title (its

@@ -44,35 +44,27 @@ pub struct CompareArgs {
     /// Print one JSON object instead of the tables.
     #[arg(long)]
     pub json: bool,
-    /// Draw every compared metric per variant with 95% error bars as PNG.
+    /// Write a file, by its extension: `.svg` or `.png` the chart (every
+    /// compared metric per variant with 95% error bars), `.json` the
+    /// tables as JSON. Repeat for several.
+    #[arg(long, value_name = "FILE")]
+    pub out: Vec<PathBuf>,
+    /// The chart as PNG; the same as `--out FILE.png`.
     #[arg(long, value_name = "FILE.png")]
     pub png: Option<PathBuf>,
-    /// The same chart as SVG.
+    /// The chart as SVG; the same as `--out FILE.svg`.
     #[arg(long, value_name = "FILE.svg")]
     pub svg: Option<PathBuf>,
-}
-
-/// Checks a chart path's extension before any run.
-fn check_chart_path(path: &Path, ext: &str, flag: &str) -> anyhow::Result<()> {
-    if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case(ext))
-    {
-        Ok(())
-    } else {
-        bail!("{flag} {}: the file must end in .{ext}", path.display())
-    }
 }
 
 pub fn run(args: CompareArgs) -> anyhow::Result<ExitCode> {
     let (base, doc) = read_scenario(&args.scenario)?;
     let varies = variants::parse_varies(&args.vary)?;
-    if let Some(p) = &args.png {
-        check_chart_path(p, "png", "--png")?;
-    }
-    if let Some(p) = &args.svg {
-        check_chart_path(p, "svg", "--svg")?;
-    }
+    let outputs = crate::cli::outputs::ChartOutputs::sort(
+        &args.out,
+        args.png.as_deref(),
+        args.svg.as_deref(),
+    )?;
     let variants = variants::variants(&doc, &varies, &args.scenario)?;
     let (a, b) = batch::seed_range(&base, args.runs, args.seeds)?;
     let seeds: Vec<u64> = (a..b).collect();
@@ -82,15 +74,25 @@ pub fn run(args: CompareArgs) -> anyhow::Result<ExitCode> {
     let runs = run_variants(&variants, &seeds, &args)?;
     let table = table::table(&runs)?;
     let fixed = variants::fixed(&varies);
+    let json = || table::to_json(&args.scenario, &fixed, &variants, (a, b), &table);
     if args.json {
-        println!(
-            "{}",
-            table::to_json(&args.scenario, &fixed, &variants, (a, b), &table)
-        );
+        println!("{}", json());
     } else {
         table::print_tables(&args.scenario, &fixed, &variants, (a, b), &table);
     }
-    write_charts(&args, seeds.len(), &variants, &table)?;
+    if let Some(path) = &outputs.json {
+        std::fs::write(path, json().to_string() + "\n")
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        crate::cli::outputs::wrote(path);
+    }
+    write_charts(
+        &args.scenario,
+        &outputs.charts,
+        (a, b),
+        &fixed,
+        &variants,
+        &table,
+    )?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -99,8 +101,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<ExitCode> {
 fn read_scenario(path: &Path) -> anyhow::Result<(Scenario, toml_edit::DocumentMut)> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let base = Scenario::from_toml_str(&text, &path.display().to_string())
-        .with_context(|| format!("invalid scenario {}", path.display()))?;
+    let base = crate::cli::scenario_from_text(&text, path)?;
     let doc: toml_edit::DocumentMut = text
         .parse()
         .with_context(|| format!("invalid scenario {}", path.display()))?;
@@ -139,23 +140,25 @@ fn run_variants(
     Ok(runs)
 }
 
-/// The chart as `--svg` and as `--png`, where asked.
+/// The chart into each of `charts` (SVG or PNG by extension).
 fn write_charts(
-    args: &CompareArgs,
-    seeds: usize,
+    scenario: &Path,
+    charts: &[PathBuf],
+    seeds: (u64, u64),
+    fixed: &[(String, toml_edit::Value)],
     variants: &[Variant],
     table: &table::Table,
 ) -> anyhow::Result<()> {
-    if args.png.is_some() || args.svg.is_some() {
-        let name = args
-            .scenario
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| args.scenario.display().to_string());
-        let svg = chart::chart(&name, seeds, variants, table)?;
-        for path in args.svg.iter().chain(&args.png) {
-            super::plot::write(path, &svg, 1500)?;
-        }
+    if charts.is_empty() {
+        return Ok(());
+    }
+    let name = (scenario.file_name())
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| scenario.display().to_string());
+    let svg = chart::chart(&name, seeds, fixed, variants, table)?;
+    for path in charts {
+        super::plot::write(path, &svg, 1500)?;
+        crate::cli::outputs::wrote(path);
     }
     Ok(())
 }

@@ -63,23 +63,26 @@ pub fn run(args: CoverageArgs) -> anyhow::Result<ExitCode> {
 fn write_fields(dir: &Path, grid: &CellGrid, f: &FieldSet) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir)?;
     let (ny, nx) = (f.ny, f.nx);
-    npy::write(&dir.join("gain.npy"), &f.gain, &[f.n_sensors, ny, nx])?;
+    let mut written = Vec::new();
+    let mut file = |name: &str| {
+        let path = dir.join(name);
+        written.push(path.clone());
+        path
+    };
+    npy::write(&file("gain.npy"), &f.gain, &[f.n_sensors, ny, nx])?;
     let free: Vec<u8> = grid.free.iter().flatten().copied().collect();
+    npy::write(&file("free.npy"), &free, &[SensorKind::ALL.len(), ny, nx])?;
     npy::write(
-        &dir.join("free.npy"),
-        &free,
-        &[SensorKind::ALL.len(), ny, nx],
-    )?;
-    npy::write(
-        &dir.join("observation.npy"),
+        &file("observation.npy"),
         &f.observation,
         &[f.n_sensors, ny, nx],
     )?;
     if f.n_tracks > 0 {
         let shape = [f.n_tracks, f.n_sensors, ny, nx];
-        npy::write(&dir.join("p_r.npy"), &f.p_r, &shape)?;
-        npy::write(&dir.join("ctarget.npy"), &f.ctarget, &shape)?;
+        npy::write(&file("p_r.npy"), &f.p_r, &shape)?;
+        npy::write(&file("ctarget.npy"), &f.ctarget, &shape)?;
     }
+    written.iter().for_each(|p| crate::cli::outputs::wrote(p));
     Ok(())
 }
 

@@ -1,12 +1,15 @@
 //! The `marcopolo` command line: argument parsing and one module per command.
 //!
-//! Commands print human text by default and one JSON object with `--json`.
+//! Commands print human text by default and one JSON object with `--json`;
+//! the files they write are named by `--out FILE` (by extension,
+//! `outputs.rs`), each announced as `wrote FILE` on stderr.
 //! Errors travel up as `anyhow` chains; `main` prints them without a backtrace.
 
 mod batch;
 mod bench;
 mod compare;
 mod coverage;
+mod outputs;
 mod plan;
 mod plot;
 mod remote;
@@ -82,11 +85,46 @@ impl BackendArg {
     }
 }
 
-/// Loads and validates a scenario file; an error names the file once.
+/// Loads and validates a scenario file; an error names the file once, and
+/// where in it the problem is as `file:line:column` when the text says.
 pub(crate) fn load_scenario(path: &std::path::Path) -> anyhow::Result<marcopolo::world::Scenario> {
     use anyhow::Context;
-    marcopolo::world::Scenario::load(path)
-        .with_context(|| format!("invalid scenario {}", path.display()))
+    let text = match std::fs::read_to_string(path) {
+        Ok(text) => text,
+        Err(_) => {
+            // The library's own error names the I/O reason.
+            return marcopolo::world::Scenario::load(path)
+                .with_context(|| format!("invalid scenario {}", path.display()));
+        }
+    };
+    scenario_from_text(&text, path)
+}
+
+/// Validates scenario `text` read from `path`, an error as
+/// [`load_scenario`] gives it.
+pub(crate) fn scenario_from_text(
+    text: &str,
+    path: &std::path::Path,
+) -> anyhow::Result<marcopolo::world::Scenario> {
+    use marcopolo::world::{locate, Scenario, ScenarioError};
+    let shown = path.display();
+    Scenario::from_toml_str(text, &shown.to_string()).map_err(|e| match &e {
+        ScenarioError::Syntax {
+            message,
+            at: Some((line, column)),
+            excerpt,
+            ..
+        } => anyhow::anyhow!("invalid scenario {shown}:{line}:{column}: {message}\n{excerpt}"),
+        _ => match (e.field() != "scenario")
+            .then(|| locate(text, e.field()))
+            .flatten()
+        {
+            Some((line, column)) => {
+                anyhow::anyhow!("invalid scenario {shown}:{line}:{column}: {e}")
+            }
+            None => anyhow::Error::new(e).context(format!("invalid scenario {shown}")),
+        },
+    })
 }
 
 /// Runs the parsed command.

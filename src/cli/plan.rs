@@ -143,6 +143,7 @@ pub fn run_place(args: PlaceArgs) -> anyhow::Result<ExitCode> {
         let placed = with_positions(&text, &report.positions)
             .with_context(|| format!("cannot rewrite {}", args.scenario.display()))?;
         std::fs::write(out, placed).with_context(|| format!("cannot write {}", out.display()))?;
+        crate::cli::outputs::wrote(out);
     }
     let a_min = scenario.coverage.min_area_coverage;
     if args.json {

@@ -259,5 +259,6 @@ pub fn run_snapshot(args: SnapshotArgs) -> anyhow::Result<ExitCode> {
     let snapshot = snapshot_of(&scenario, &scenario.world, 0.0);
     std::fs::write(&args.out, snapshot.encode_to_vec())
         .with_context(|| format!("cannot write {}", args.out.display()))?;
+    crate::cli::outputs::wrote(&args.out);
     Ok(ExitCode::SUCCESS)
 }

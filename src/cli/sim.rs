@@ -26,25 +26,60 @@ pub struct SimArgs {
     /// Print the summary as one JSON object.
     #[arg(long)]
     pub json: bool,
-    /// Write the JSON Lines trace here.
+    /// Write a file, what goes in it chosen by its extension: `.jsonl` the
+    /// trace, `.html` the replay page, `.svg` or `.png` the final state
+    /// drawn as Figure 2, `.json` the summary. Repeat for several.
+    #[arg(long, value_name = "FILE")]
+    pub out: Vec<PathBuf>,
+    /// The trace (JSON Lines); the same as `--out FILE.jsonl`.
     #[arg(long, value_name = "FILE")]
     pub trace: Option<PathBuf>,
-    /// Draw the final state (Figure 2 style) as .svg or .png.
+    /// The final state drawn (Figure 2 style) as .svg or .png; the same as
+    /// `--out FILE.svg`.
     #[arg(long, value_name = "FILE")]
     pub render: Option<PathBuf>,
-    /// Also write the trace as an HTML replay here (with or without --trace).
+    /// The replay page; the same as `--out FILE.html`.
     #[arg(long, value_name = "FILE.html")]
     pub view: Option<PathBuf>,
     /// Also write, at each map refresh, the best gain and the best P_R per
     /// cell into the trace (8-bit, compressed), for the replay's heat map.
     #[arg(long)]
     pub trace_fields: bool,
-    /// Overlay a heat map on the rendering.
-    #[arg(long, value_enum, requires = "render")]
+    /// Overlay a heat map on the picture.
+    #[arg(long, value_enum)]
     pub render_field: Option<FieldOverlay>,
 }
 
-pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
+/// The files a run writes: `--out` sorted by extension into the aliases'
+/// places.
+fn sort_outputs(args: &mut SimArgs) -> anyhow::Result<Option<PathBuf>> {
+    let mut slots = [
+        args.trace.take(),
+        args.view.take(),
+        args.render.take(),
+        None,
+    ];
+    let kinds = [
+        ("jsonl", 0),
+        ("html", 1),
+        ("svg", 2),
+        ("png", 2),
+        ("json", 3),
+    ];
+    let names = ["trace", "replay page", "picture", "summary"];
+    crate::cli::outputs::sort_outputs(&args.out, &kinds, names, &mut slots)?;
+    let [trace, view, render, summary] = slots;
+    (args.trace, args.view, args.render) = (trace, view, render);
+    if args.render_field.is_some() && args.render.is_none() {
+        anyhow::bail!(
+            "--render-field draws under the picture: it needs --out FILE.svg or FILE.png"
+        );
+    }
+    Ok(summary)
+}
+
+pub fn run(mut args: SimArgs) -> anyhow::Result<ExitCode> {
+    let summary_file = sort_outputs(&mut args)?;
     let scenario = crate::cli::load_scenario(&args.scenario)?;
     if let Some(path) = &args.render {
         marcopolo::render::check_extension(path)?;
@@ -62,15 +97,21 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
         (None, None) => None,
     };
     if args.trace_fields && sink.is_none() {
-        anyhow::bail!("--trace-fields writes into the trace: it needs --trace FILE or --view FILE");
+        anyhow::bail!(
+            "--trace-fields writes into the trace: it needs --out FILE.jsonl or --out FILE.html"
+        );
     }
     let mut game = Game::with_planner(&scenario, planner, seed, sink)?;
     game.trace_fields(args.trace_fields);
     let (summary, final_state) = game.run()?;
     let wall = started.elapsed().as_secs_f64();
-    drop(trace_file);
+    if let Some(mut file) = trace_file {
+        std::io::Write::flush(&mut file)?;
+        crate::cli::outputs::wrote(args.trace.as_deref().expect("a trace file"));
+    }
     if let Some(view) = &args.view {
         write_view(view, args.trace.as_deref(), in_memory)?;
+        crate::cli::outputs::wrote(view);
     }
     if let Some(path) = &args.render {
         let title = args
@@ -80,9 +121,16 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
             .unwrap_or_else(|| args.scenario.display().to_string());
         render_file(path, &scenario, &final_state, args.render_field, &title)
             .with_context(|| format!("cannot render {}", path.display()))?;
+        crate::cli::outputs::wrote(path);
+    }
+    if let Some(path) = &summary_file {
+        let text = summary_json(&summary, wall, &backend_name)?;
+        std::fs::write(path, text + "\n")
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        crate::cli::outputs::wrote(path);
     }
     if args.json {
-        print_json(&summary, wall, &backend_name)?;
+        println!("{}", summary_json(&summary, wall, &backend_name)?);
     } else {
         print_text(&args.scenario, seed, &summary, wall, &backend_name);
     }
@@ -126,13 +174,12 @@ fn write_view(view: &Path, trace: Option<&Path>, in_memory: Vec<u8>) -> anyhow::
 
 /// The summary as one JSON object, with the wall time (s), the simulated
 /// seconds per wall second and the backend's name added.
-fn print_json(summary: &Summary, wall: f64, backend_name: &str) -> anyhow::Result<()> {
+fn summary_json(summary: &Summary, wall: f64, backend_name: &str) -> anyhow::Result<String> {
     let mut v = serde_json::to_value(summary)?;
     v["wall_s"] = serde_json::json!(wall);
     v["real_time_factor"] = serde_json::json!(summary.sim_time / wall.max(1e-9));
     v["backend"] = serde_json::json!(backend_name);
-    println!("{}", serde_json::to_string(&v)?);
-    Ok(())
+    Ok(serde_json::to_string(&v)?)
 }
 
 /// The summary in four lines of text (five with imperfect sensors).

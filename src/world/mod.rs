@@ -16,10 +16,10 @@ pub mod synthetic;
 pub use entry::{entry_offset, EntryStretch, EntryStretches, ENTRY_OFFSET_SHARE};
 pub use polygon::{Polygon, PolygonError};
 pub use scenario::{
-    default_half_angle, AssociationMode, CaptureRule, ConeParams, CoverageParams, GameParams,
-    GridParams, HeadingPrior, InvestigationParams, NoiseParams, PlanParams, PursuitParams,
-    PursuitStrategy, RewardWeights, Scenario, ScenarioError, SensingParams, SensorStrategy,
-    TargetParams, DEFAULT_MAX_MEMORY_MIB, MAX_COORDINATE, MAX_FALSE_ALARM_RATE,
+    default_half_angle, locate, reword, AssociationMode, CaptureRule, ConeParams, CoverageParams,
+    GameParams, GridParams, HeadingPrior, InvestigationParams, NoiseParams, PlanParams,
+    PursuitParams, PursuitStrategy, RewardWeights, Scenario, ScenarioError, SensingParams,
+    SensorStrategy, TargetParams, DEFAULT_MAX_MEMORY_MIB, MAX_COORDINATE, MAX_FALSE_ALARM_RATE,
 };
 // The file format's structs, for the service's snapshot conversion.
 pub(crate) use scenario::{association_gate, detections, file as scenario_file, grid_cells};

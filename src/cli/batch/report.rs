@@ -158,17 +158,11 @@ fn report_json(e: Option<Estimate>) -> serde_json::Value {
 }
 
 pub fn run_report(args: ReportArgs) -> anyhow::Result<ExitCode> {
-    if let Some(path) = &args.png {
-        marcopolo::render::check_extension(path).context("--png")?;
-    }
-    if let Some(path) = &args.svg {
-        if !path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
-        {
-            bail!("--svg {}: the file must end in .svg", path.display());
-        }
-    }
+    let outputs = crate::cli::outputs::ChartOutputs::sort(
+        &args.out,
+        args.png.as_deref(),
+        args.svg.as_deref(),
+    )?;
     let (runs, stamps) = read_summaries(&args.files, args.allow_mixed)?;
     let name = scenario_name(&args, &stamps)?;
     let rows: Vec<(&Metric, Option<Estimate>)> = metrics_for(&runs)
@@ -179,15 +173,20 @@ pub fn run_report(args: ReportArgs) -> anyhow::Result<ExitCode> {
         })
         .collect::<anyhow::Result<_>>()?;
     let notes = [NOTE_INTERVALS, NOTE_SHARES, NOTE_MEANS];
-    if args.json {
+    let json = || {
         let table: serde_json::Map<String, serde_json::Value> = rows
             .iter()
             .map(|(m, e)| (m.name.to_string(), report_json(*e)))
             .collect();
-        println!(
-            "{}",
-            serde_json::json!({ "runs": runs.len(), "metrics": table, "notes": notes })
-        );
+        serde_json::json!({ "runs": runs.len(), "metrics": table, "notes": notes })
+    };
+    if let Some(path) = &outputs.json {
+        std::fs::write(path, json().to_string() + "\n")
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        crate::cli::outputs::wrote(path);
+    }
+    if args.json {
+        println!("{}", json());
     } else {
         println!("{} runs", runs.len());
         println!("| metric | n | mean | std | 95% interval of the mean |");
@@ -213,7 +212,7 @@ pub fn run_report(args: ReportArgs) -> anyhow::Result<ExitCode> {
             println!("{note}");
         }
     }
-    if args.png.is_some() || args.svg.is_some() {
+    if !outputs.charts.is_empty() {
         let rates: Vec<f64> = runs
             .iter()
             .filter_map(|s| share(s.targets_captured, s.targets_entered))
@@ -223,8 +222,9 @@ pub fn run_report(args: ReportArgs) -> anyhow::Result<ExitCode> {
             .flat_map(|s| s.capture_times.iter().copied())
             .collect();
         let svg = figure(&name, runs.len(), &rates, &times)?;
-        for path in args.png.iter().chain(&args.svg) {
+        for path in &outputs.charts {
             crate::cli::plot::write(path, &svg, 1200)?;
+            crate::cli::outputs::wrote(path);
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -48,11 +48,34 @@ fn y_desc(key: &str, share: bool) -> &'static str {
     }
 }
 
-/// The chart as SVG text: `scenario` names the scenario, `seeds` how many
-/// seeds every variant ran.
+/// The chart's title: the scenario, the variants, the seed range and every
+/// setting all variants share (`--vary` flags of one value).
+pub(super) fn title(
+    scenario: &str,
+    (a, b): (u64, u64),
+    fixed: &[(String, toml_edit::Value)],
+    variants: usize,
+) -> String {
+    let mut title = format!(
+        "{scenario}: {variants} variants × seeds {a}..{b} ({} each, the same for all), \
+         mean with 95% interval",
+        b - a
+    );
+    if !fixed.is_empty() {
+        let set: Vec<String> = (fixed.iter())
+            .map(|(k, v)| format!("{k} = {}", v.to_string().trim()))
+            .collect();
+        title.push_str(&format!("; all with {}", set.join(", ")));
+    }
+    title
+}
+
+/// The chart as SVG text: `scenario` names the scenario, `seeds` the seed
+/// range every variant ran, `fixed` the settings they share.
 pub(super) fn chart(
     scenario: &str,
-    seeds: usize,
+    seeds: (u64, u64),
+    fixed: &[(String, toml_edit::Value)],
     variants: &[Variant],
     t: &Table,
 ) -> anyhow::Result<String> {
@@ -60,10 +83,7 @@ pub(super) fn chart(
     let legend = 16 + LEGEND_LINE * variants.len() as u32;
     let height = 40 + ROW * rows + legend;
     plot::svg_chart((WIDTH, height), |root| {
-        let title = format!(
-            "{scenario}: {} variants × {seeds} seeds (the same for all), mean with 95% interval",
-            variants.len()
-        );
+        let title = title(scenario, seeds, fixed, variants.len());
         let body = root.titled(&title, (FONT, TITLE))?;
         let (grid, key) = body.split_vertically(ROW * rows);
         let panels = grid.split_evenly((rows as usize, COLUMNS));
@@ -110,8 +130,14 @@ fn panel(area: &Area<'_>, t: &Table, j: usize, n: usize) -> anyhow::Result<()> {
         .axis_desc_style((FONT, LABEL))
         .draw()?;
     for (i, e) in rows.iter().enumerate() {
-        let Some(e) = e else { continue };
         let x = i as f64;
+        let Some(e) = e else {
+            // No run gave a value: said, not left as a gap.
+            let style =
+                TextStyle::from((FONT, TICK).into_font()).pos(Pos::new(HPos::Center, VPos::Bottom));
+            chart.draw_series(std::iter::once(Text::new("n/a", (x, 0.02 * y_max), style)))?;
+            continue;
+        };
         let colour = COLOURS[i % COLOURS.len()];
         chart.draw_series(std::iter::once(Rectangle::new(
             [(x - 0.35, 0.0), (x + 0.35, e.mean.clamp(0.0, y_max))],

@@ -24,13 +24,18 @@ pub enum ScenarioError {
         source: std::io::Error,
     },
     /// TOML syntax, an unknown key, a missing key or a wrong type. The message
-    /// carries toml's line, column and excerpt.
+    /// carries the line, column and excerpt.
     Syntax {
         /// The name given to the text (file name, `<string>`, …); not in the
         /// message, which the caller puts in the context of that name.
         origin: String,
-        /// toml's message, with position.
+        /// What is wrong, in a user's words (an unknown key with the
+        /// nearest known one), without the position.
         message: String,
+        /// 1-based line and column, where known.
+        at: Option<(usize, usize)>,
+        /// The line with a caret under the problem (empty without `at`).
+        excerpt: String,
     },
     /// NaN or infinity where a number is due.
     NonFinite {
@@ -175,6 +180,12 @@ impl ScenarioError {
     pub fn problem(&self) -> String {
         match self {
             ScenarioError::Read { source, .. } => format!("cannot read the file: {source}"),
+            ScenarioError::Syntax {
+                message,
+                at: Some((line, column)),
+                excerpt,
+                ..
+            } => format!("TOML parse error at line {line}, column {column}\n{excerpt}\n{message}"),
             ScenarioError::Syntax { message, .. } => message.clone(),
             ScenarioError::NonFinite { value, .. } => format!("{value} is not a finite number"),
             ScenarioError::NonPositive { value, .. } => {

@@ -17,6 +17,7 @@ mod budget;
 mod error;
 pub(crate) mod file;
 mod game_params;
+mod located;
 mod params;
 mod plan_params;
 mod sensing;
@@ -28,6 +29,7 @@ pub(crate) use budget::grid_cells;
 pub use error::ScenarioError;
 pub use file::DEFAULT_MAX_MEMORY_MIB;
 pub use game_params::{GameParams, NoiseParams, SensorStrategy, TargetParams};
+pub use located::{locate, reword};
 pub use params::{default_half_angle, ConeParams, CoverageParams, GridParams, HeadingPrior};
 pub use plan_params::{
     CaptureRule, InvestigationParams, PlanParams, PursuitParams, PursuitStrategy, RewardWeights,

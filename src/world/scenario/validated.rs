@@ -54,10 +54,8 @@ impl Scenario {
     /// [`ScenarioError::Syntax`] (the message itself leaves the name to the
     /// caller's context).
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
-        let file: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Syntax {
-            origin: origin.to_string(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let file: ScenarioFile =
+            toml::from_str(text).map_err(|e| super::located::syntax(&e, text, origin))?;
         file.validate()
     }
 }
