@@ -250,9 +250,18 @@ fn the_chart_says_its_seeds_and_shared_settings_and_a_missing_value_is_na() {
         json.to_str().unwrap(),
     ]);
     let text = std::fs::read_to_string(&svg).unwrap();
-    assert!(text.contains("seeds 3..5 (2 each"), "no seed range in the title");
-    assert!(text.contains("all with targets.count = 6"), "no shared setting in the title");
-    assert!(text.contains(">\nn/a\n<"), "a missing value is not drawn as n/a");
+    assert!(
+        text.contains("seeds 3–4 (2 each"),
+        "no seed range in the title"
+    );
+    assert!(
+        text.contains("all with targets.count = 6"),
+        "no shared setting in the title"
+    );
+    assert!(
+        text.contains(">\nn/a\n<"),
+        "a missing value is not drawn as n/a"
+    );
     let table: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(table["seeds"]["from"], 3);
     let err = String::from_utf8(out.stderr).unwrap();

@@ -167,7 +167,7 @@ fn the_compare_chart_draws_every_metric_with_its_axis_and_units() {
     has_texts(
         &svg,
         &[
-            "short.toml: 2 variants × 3 seeds",
+            "short.toml: 2 variants × seeds 1–3 (3 each, the same for all)",
             "95% interval",
             "capture rate",
             "time to capture (s)",
@@ -246,7 +246,6 @@ fn the_map_has_a_legend_a_scale_and_keeps_cones_and_trails_in_the_area() {
                 &format!("seed {seed}, game time t = 1200.0 s"),
                 "UGV",
                 "UAV",
-                "pursuer",
                 "target",
                 "detection",
                 "capture",
@@ -254,9 +253,23 @@ fn the_map_has_a_legend_a_scale_and_keeps_cones_and_trails_in_the_area() {
                 "obstacle",
                 "comm-poor zone",
                 "heat map: best gain per cell",
+                "brown: loss, teal: gain, white: 0",
                 " m",
+                "x (m)",
+                "y (m)",
             ],
         );
+        // The legend lists what the picture draws, and only that.
+        let all = texts(&svg);
+        for (class, entry) in [("escaped", "escaped target"), ("cone", "C-target")] {
+            assert_eq!(
+                svg.contains(&format!("class=\"{class}\"")),
+                all.iter().any(|t| t.contains(entry)),
+                "{entry:?} in the legend but not drawn, or drawn but not in it"
+            );
+        }
+        // Each sensor is labelled with its id.
+        assert!(svg.matches("class=\"sensor-id\"").count() >= 2);
         let after = svg.split("id=\"area\" points=\"").nth(1).unwrap();
         let area = coordinates(&after[..after.find('"').unwrap()]);
         let area = &area;

@@ -124,7 +124,10 @@ fn expectations(recs: &[serde_json::Value]) -> serde_json::Value {
         .into_iter()
         .map(|t| serde_json::json!({ "t": t, "targets": cones_at(t) }))
         .collect();
+    // sim names the game after its scenario file's stem.
+    assert_eq!(recs[0]["scenario"], "s", "{}", recs[0]);
     serde_json::json!({
+        "scenario": recs[0]["scenario"],
         "sensors": recs[0]["sensors"].as_array().unwrap().len(),
         "times": times,
         "cones": cones,

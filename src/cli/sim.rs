@@ -103,6 +103,9 @@ pub fn run(mut args: SimArgs) -> anyhow::Result<ExitCode> {
     }
     let mut game = Game::with_planner(&scenario, planner, seed, sink)?;
     game.trace_fields(args.trace_fields);
+    if let Some(stem) = args.scenario.file_stem() {
+        game.name_scenario(&stem.to_string_lossy());
+    }
     let (summary, final_state) = game.run()?;
     let wall = started.elapsed().as_secs_f64();
     if let Some(mut file) = trace_file {

@@ -56,6 +56,9 @@ pub enum Record {
     Header {
         /// Format version.
         version: u32,
+        /// What the run's scenario is called (its file's name without the
+        /// extension, for `sim`); null where the game was not told.
+        scenario: Option<String>,
         /// Seed of the run.
         seed: u64,
         /// Step, s.
@@ -322,13 +325,14 @@ impl Record {
         scenario: &Scenario,
         grid: &CellGrid,
         seed: u64,
-        strategy: &str,
+        (strategy, name): (&str, Option<&str>),
         sensors: Vec<SensorInfo>,
     ) -> Record {
         let world = &scenario.world;
         let poly = |p: &Polygon| p.vertices().iter().map(|v| [v.x, v.y]).collect::<Vec<_>>();
         Record::Header {
             version: TRACE_VERSION,
+            scenario: name.map(str::to_string),
             seed,
             dt: scenario.game.dt,
             duration: scenario.game.duration,

@@ -1,6 +1,6 @@
 //! The SVG picture's frame: its layout in pixels (a title line on top, the
-//! map, a legend on its right, the scale bar under it), world coordinates to
-//! pixels, and the text written so far.
+//! map with its axes in metres, a legend on its right, the scale bar under
+//! it), world coordinates to pixels, and the text written so far.
 
 use crate::world::World;
 use glam::Vec2;
@@ -12,8 +12,10 @@ const MAP: f32 = 900.0;
 pub(super) const PAD: f32 = 18.0;
 /// The title line's height, px.
 const TITLE: f32 = 44.0;
-/// The band under the map holding the scale bar, px.
-const FOOT: f32 = 52.0;
+/// The band under the map holding the x axis's labels and the scale bar, px.
+const FOOT: f32 = 78.0;
+/// The band left of the map holding the y axis's labels, px.
+pub(super) const AXIS: f32 = 58.0;
 /// The legend's width, px.
 pub(super) const LEGEND: f32 = 270.0;
 
@@ -48,8 +50,8 @@ impl Canvas {
             min,
             max,
             scale,
-            origin: (PAD, TITLE),
-            w: PAD + map_w + 2.0 * PAD + LEGEND,
+            origin: (AXIS, TITLE),
+            w: AXIS + map_w + 2.0 * PAD + LEGEND,
             h: TITLE + map_h.max(legend_height) + FOOT,
             stroke: 1.3,
             out: String::new(),

@@ -102,15 +102,23 @@ pub(super) fn cones(canvas: &mut Canvas, scenario: &Scenario, area: &Area, cones
     }
 }
 
-/// Each target's trail, clipped to S.
+/// The colour of an escaped target and its trail.
+pub(super) const ESCAPED: &str = "dimgray";
+
+/// Each target's trail, clipped to S (an escaped target's in gray).
 pub(super) fn trails(canvas: &mut Canvas, area: &Area, targets: &[TargetView]) {
     let stroke = canvas.stroke;
     for t in targets.iter().filter(|t| t.trail.len() > 1) {
         let parts = area.clip_polyline(&t.trail);
+        let colour = if t.mode == TargetMode::Escaped {
+            ESCAPED
+        } else {
+            "blue"
+        };
         if !parts.is_empty() {
             let _ = writeln!(
                 canvas.out,
-                r#"<path class="trail" d="{}" fill="none" stroke="blue" stroke-width="{stroke:.2}" stroke-opacity="0.7"/>"#,
+                r#"<path class="trail" d="{}" fill="none" stroke="{colour}" stroke-width="{stroke:.2}" stroke-opacity="0.7"/>"#,
                 canvas.path(&parts, false)
             );
         }
@@ -143,17 +151,35 @@ pub(super) fn cross(canvas: &mut Canvas, x: f32, y: f32) {
     );
 }
 
-/// Targets at their last position: a diamond, hollow and ringed green once
-/// captured (where the capture happened).
+/// Targets at their last position: a filled diamond while in S, hollow
+/// and ringed green once captured (where the capture happened), a gray
+/// hollow diamond with a cross where an escaped one left S.
 pub(super) fn targets(canvas: &mut Canvas, targets: &[TargetView]) {
     for t in targets {
         let (x, y) = canvas.map(t.state.position);
-        let captured = t.mode == TargetMode::Captured;
-        diamond(canvas, x, y, !captured);
-        if captured {
-            ring(canvas, x, y);
+        match t.mode {
+            TargetMode::Captured => {
+                diamond(canvas, x, y, false);
+                ring(canvas, x, y);
+            }
+            TargetMode::Escaped => escaped(canvas, x, y),
+            _ => diamond(canvas, x, y, true),
         }
     }
+}
+
+/// The escaped-target mark at (x, y), px.
+pub(super) fn escaped(canvas: &mut Canvas, x: f32, y: f32) {
+    let s = canvas.marker();
+    let _ = writeln!(
+        canvas.out,
+        r#"<polygon class="escaped" points="{x:.2},{:.2} {:.2},{y:.2} {x:.2},{:.2} {:.2},{y:.2}" fill="none" stroke="{ESCAPED}" stroke-width="{:.2}"/>"#,
+        y - s,
+        x + s,
+        y + s,
+        x - s,
+        canvas.stroke
+    );
 }
 
 /// The target mark at (x, y), px: filled or hollow.
@@ -194,18 +220,30 @@ pub(super) fn square(canvas: &mut Canvas, x: f32, y: f32, colour: &str) {
     );
 }
 
+/// Whether `s` pursues or was sent to pursue (it is drawn green).
+pub(super) fn is_pursuer(s: &SensorView) -> bool {
+    s.mode == SensorMode::Pursuing || matches!(s.task, Task::Pursue { .. })
+}
+
 /// Sensors: the sensing circle and a square, coloured by kind, green while
-/// pursuing or sent to pursue.
+/// pursuing or sent to pursue, with the sensor's id beside it (the id
+/// `plan --sensor` and the trace use).
 pub(super) fn sensors(canvas: &mut Canvas, sensors: &[SensorView]) {
     let stroke = canvas.stroke;
-    for s in sensors {
+    for (id, s) in sensors.iter().enumerate() {
         let (cx, cy) = canvas.map(s.position);
-        let pursuing = s.mode == SensorMode::Pursuing || matches!(s.task, Task::Pursue { .. });
-        let colour = if pursuing {
+        let colour = if is_pursuer(s) {
             PURSUER
         } else {
             s.kind.spec().colour
         };
+        let m = canvas.marker();
+        let _ = writeln!(
+            canvas.out,
+            r#"<text class="sensor-id" x="{:.1}" y="{:.1}" font-size="12" fill="{colour}" stroke="white" stroke-width="3" paint-order="stroke">{id}</text>"#,
+            cx + m + 2.0,
+            cy - m - 1.0
+        );
         let _ = writeln!(
             canvas.out,
             r#"<circle class="disc" cx="{cx:.2}" cy="{cy:.2}" r="{:.2}" fill="none" stroke="{colour}" stroke-width="{stroke:.2}"/>"#,

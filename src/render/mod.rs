@@ -19,6 +19,7 @@
 mod canvas;
 mod clip;
 pub mod font;
+mod frame;
 mod heat;
 mod layers;
 mod legend;

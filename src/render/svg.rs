@@ -3,7 +3,7 @@
 
 use super::canvas::Canvas;
 use super::clip::Area;
-use super::{heat, layers, legend, FieldOverlay};
+use super::{frame, heat, layers, legend, FieldOverlay};
 use crate::game::FinalState;
 use crate::world::Scenario;
 
@@ -17,8 +17,8 @@ pub fn svg(
 ) -> String {
     let world = &scenario.world;
     let area = Area::new(&world.area);
-    let kinds = legend::kinds(&state.sensors);
-    let mut canvas = Canvas::new(world, legend::height(kinds.len(), overlay.is_some()));
+    let drawn = legend::Drawn::of(world, state);
+    let mut canvas = Canvas::new(world, drawn.height(overlay.is_some()));
     canvas.open();
     canvas.out.push_str("<g clip-path=\"url(#map)\">\n");
     let scale = overlay.map(|kind| {
@@ -37,9 +37,10 @@ pub fn svg(
     layers::targets(&mut canvas, &state.targets);
     layers::sensors(&mut canvas, &state.sensors);
     canvas.out.push_str("</g>\n");
-    legend::title(&mut canvas, title, state.seed, state.time);
-    legend::scale_bar(&mut canvas);
-    legend::legend(&mut canvas, &kinds, scale);
+    frame::axes(&mut canvas);
+    frame::title(&mut canvas, title, state.seed, state.time);
+    frame::scale_bar(&mut canvas);
+    legend::legend(&mut canvas, &drawn, scale);
     canvas.out.push_str("</svg>\n");
     canvas.out
 }

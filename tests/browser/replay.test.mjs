@@ -41,6 +41,16 @@ try {
         `the legend lacks a kind: ${JSON.stringify(legend)}`);
   check(JSON.stringify(legend.swatches) === JSON.stringify(legend.colours),
         `the legend's swatches are not the kinds' colours: ${JSON.stringify(legend)}`);
+  // The page names the scenario in its title and its side panel.
+  const named = await page.evaluate(() => ({ title: document.title, side: document.getElementById("name").textContent }));
+  check(named.side === expected.scenario && named.title.includes(expected.scenario),
+        `the page does not name scenario ${expected.scenario}: ${JSON.stringify(named)}`);
+  // Hovering the area shows the cursor's coordinates in metres, inside it.
+  const box = await (await page.$("#view")).boundingBox();
+  await page.mouse.move(box.x + box.width / 3, box.y + box.height / 2);
+  const cursor = await page.evaluate(() => document.getElementById("cursor").textContent);
+  const xy = /^x = (-?\d+) m, y = (-?\d+) m$/.exec(cursor);
+  check(xy !== null, `no cursor coordinates on hover: ${JSON.stringify(cursor)}`);
   const sensors = await page.evaluate(() => window.marcopolo.sensorsCount);
   check(sensors === expected.sensors, `sensor count ${sensors} vs ${expected.sensors}`);
   for (const at of expected.times) {
@@ -70,6 +80,10 @@ try {
     const [a, b] = expected.heat;
     for (const at of expected.heat) {
       const shown = await page.evaluate(t => window.marcopolo.fieldAt(t), at.t + 1);
+      // The gain's colours diverge about 0: its bar runs from -m to m.
+      const m = Math.max(Math.abs(at.lo), Math.abs(at.hi));
+      check(Math.abs(shown.barHi - m) < 1e-9 && Math.abs(shown.barLo + m) < 1e-9,
+            `t=${at.t}: the gain's bar runs ${shown.barLo}..${shown.barHi}, not ±${m}`);
       check(shown && shown.t === at.t && shown.lo === at.lo && shown.hi === at.hi,
             `t=${at.t}: heat map of ${JSON.stringify(shown)}, trace says ${JSON.stringify(at)}`);
     }

@@ -4,7 +4,7 @@
 //! variants and the seeds, and a legend under the panels names the variants.
 //! SVG text (`--svg`), rasterised for `--png`.
 
-use super::table::Table;
+use super::table::{seed_span, Table};
 use super::variants::Variant;
 use crate::cli::plot::{self, Area, CAPTION, FONT, LABEL, TICK, TITLE};
 use plotters::prelude::*;
@@ -48,8 +48,9 @@ fn y_desc(key: &str, share: bool) -> &'static str {
     }
 }
 
-/// The chart's title: the scenario, the variants, the seed range and every
-/// setting all variants share (`--vary` flags of one value).
+/// The chart's title: the scenario, the variants, the seeds (`a..b`, end
+/// excluded, written inclusive: "seeds 1–3") and every setting all variants
+/// share (`--vary` flags of one value).
 pub(super) fn title(
     scenario: &str,
     (a, b): (u64, u64),
@@ -57,8 +58,9 @@ pub(super) fn title(
     variants: usize,
 ) -> String {
     let mut title = format!(
-        "{scenario}: {variants} variants × seeds {a}..{b} ({} each, the same for all), \
+        "{scenario}: {variants} variants × {} ({} each, the same for all), \
          mean with 95% interval",
+        seed_span((a, b)),
         b - a
     );
     if !fixed.is_empty() {

@@ -182,6 +182,15 @@ pub(super) fn to_json(
     })
 }
 
+/// Seeds `a..b` (end excluded) as a reader counts them: "seed 4",
+/// "seeds 1–3".
+pub(super) fn seed_span((a, b): (u64, u64)) -> String {
+    match b - a {
+        1 => format!("seed {a}"),
+        _ => format!("seeds {a}–{}", b - 1),
+    }
+}
+
 /// The comparison as Markdown tables with their footnotes, on stdout.
 pub(super) fn print_tables(
     scenario: &Path,
@@ -192,10 +201,11 @@ pub(super) fn print_tables(
 ) {
     let runs = (b - a) as usize;
     println!(
-        "{}: {} variant{}, each on seeds {a}..{b} ({runs} run{}, the same seeds for all)",
+        "{}: {} variant{}, each on {} ({runs} run{}, the same seeds for all)",
         scenario.display(),
         variants.len(),
         if variants.len() == 1 { "" } else { "s" },
+        seed_span((a, b)),
         if runs == 1 { "" } else { "s" },
     );
     if !fixed.is_empty() {

@@ -69,6 +69,9 @@ pub struct Game<'a> {
     /// written (so unchanged fields are not written again).
     trace_fields: bool,
     last_fields: Option<Snapshot>,
+    /// The scenario's name for the header, and whether the header is out.
+    scenario_name: Option<String>,
+    header_written: bool,
     /// Outside control (`control.rs`); `None` for the game `sim` runs.
     control: Option<control::Controlled>,
 }
@@ -86,7 +89,8 @@ impl<'a> Game<'a> {
     }
 
     /// Sets a game up: targets drawn, sensors placed (optionally by
-    /// placement), header written to `trace`. Every field, route and
+    /// placement); the header goes to `trace` before the first step (after
+    /// [`Game::name_scenario`], if called). Every field, route and
     /// deployment comes from `planner`.
     pub fn with_planner(
         scenario: &'a Scenario,
@@ -116,7 +120,7 @@ impl<'a> Game<'a> {
         let targets = draw_targets(scenario, &mut rng);
         let strategy = format!("{:?}", scenario.game.strategy).to_lowercase();
         let summary = SummaryBook::new(seed, strategy, scenario.coverage.k);
-        let mut game = Game {
+        let game = Game {
             scenario,
             grid,
             rng,
@@ -131,10 +135,10 @@ impl<'a> Game<'a> {
             sinks: Sinks::new(summary, Books::default(), trace),
             trace_fields: false,
             last_fields: None,
+            scenario_name: None,
+            header_written: false,
             control: None,
         };
-        let header = game.header();
-        game.record(header)?;
         Ok(game)
     }
 
@@ -160,13 +164,32 @@ impl<'a> Game<'a> {
             })
             .collect();
         let summary = self.sinks.summary();
+        let name = self.scenario_name.as_deref();
         Record::header(
             self.scenario,
             &self.grid,
             summary.seed(),
-            summary.strategy(),
+            (summary.strategy(), name),
             sensors,
         )
+    }
+
+    /// Writes the header, once, before the first record of the run.
+    fn open_trace(&mut self) -> Result<(), GameError> {
+        if !std::mem::replace(&mut self.header_written, true) {
+            let header = self.header();
+            self.record(header)?;
+        }
+        Ok(())
+    }
+
+    /// Names the scenario in the trace's header (the replay page shows it);
+    /// it takes effect before the first step, and later calls change
+    /// nothing.
+    pub fn name_scenario(&mut self, name: &str) {
+        if !self.header_written {
+            self.scenario_name = Some(name.to_string());
+        }
     }
 
     /// Also write, at each map refresh, the best gain and best P_R per cell
@@ -235,6 +258,7 @@ impl<'a> Game<'a> {
 
     /// Ends the run: the summary record and the final state.
     pub fn finish(mut self) -> Result<(Summary, FinalState), GameError> {
+        self.open_trace()?;
         let summary = self.summary();
         self.record(Record::Summary(summary.clone()))?;
         self.sinks.flush()?;
@@ -283,6 +307,7 @@ impl<'a> Game<'a> {
     /// task timeouts, motion with look-ahead, detection, communication,
     /// captures, deployments on delivered detections), then the clock.
     pub fn step(&mut self) -> Result<(), GameError> {
+        self.open_trace()?;
         let dt = self.scenario.game.dt;
         let switches = step_targets(
             &mut self.targets,
