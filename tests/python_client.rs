@@ -9,6 +9,9 @@
 //! so that its fixtures still stop their servers) and fails with what it
 //! printed so far.
 
+mod python_common;
+
+use python_common::{imports, python, ready_or_skipped};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -19,35 +22,10 @@ const SUITE_LIMIT: Duration = Duration::from_secs(900);
 const MODULES: &str =
     "marcopolo, numpy, pytest, trustme, prometheus_client, matplotlib, gymnasium, pettingzoo";
 
-fn python() -> String {
-    std::env::var("MARCOPOLO_PYTHON").unwrap_or_else(|_| "python3".into())
-}
-
-/// Ok when `python` imports every module of [`MODULES`]; else why not.
-fn python_ready(python: &str) -> Result<(), String> {
-    let out = Command::new(python)
-        .args(["-c", &format!("import {MODULES}")])
-        .output()
-        .map_err(|e| format!("{python}: {e}"))?;
-    if out.status.success() {
-        return Ok(());
-    }
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let last = stderr.lines().last().unwrap_or_default();
-    Err(format!(
-        "{python} cannot import the package and its test extra ({last}); \
-         python3 -m pip install \"./clients/python[test]\""
-    ))
-}
-
 #[test]
 fn python_package_passes_its_pytest_suite() {
     let python = python();
-    if let Err(why) = python_ready(&python) {
-        if std::env::var("MARCOPOLO_REQUIRE_PYTHON").as_deref() == Ok("1") {
-            panic!("MARCOPOLO_REQUIRE_PYTHON=1 but {why}");
-        }
-        eprintln!("SKIPPED: {why}; set MARCOPOLO_REQUIRE_PYTHON=1 to make this a failure");
+    if !ready_or_skipped(imports(&python, MODULES)) {
         return;
     }
     // Output to a file, not a pipe: nothing blocks however much it prints.

@@ -372,3 +372,44 @@ fn bad_serve_flags_name_the_flag_and_exit_2() {
         );
     }
 }
+
+/// `sim --server` and `batch --server` at a port where nothing listens
+/// (bound, then released) say that there is no server there, name the
+/// address, why and what to do, and exit 2; nothing panics. (A server that is
+/// there but refuses the handshake stays a connection failure naming why:
+/// `tests/service_tls.rs`.)
+#[test]
+fn a_server_that_is_not_there_is_named_as_no_marcopolo_server() {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a loopback port")
+        .port();
+    let url = format!("http://127.0.0.1:{port}");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.jsonl");
+    let out = out.to_str().unwrap();
+    for args in [
+        vec!["sim", FIGURE2, "--server", &url],
+        vec![
+            "batch", FIGURE2, "--seeds", "1..2", "--out", out, "--server", &url,
+        ],
+    ] {
+        let done = std::process::Command::new(env!("CARGO_BIN_EXE_marcopolo"))
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&done.stderr);
+        assert_eq!(done.status.code(), Some(2), "{args:?}: {err}");
+        // batch says which seeds it did first.
+        assert!(
+            err.starts_with("error: ") && err.contains(&format!("no marcopolo server at {url} (")),
+            "{args:?}: {err}"
+        );
+        assert!(
+            err.to_lowercase().contains("connection refused")
+                && err.contains("start `marcopolo serve` there"),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}

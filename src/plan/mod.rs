@@ -102,6 +102,18 @@ pub enum PlanError {
         /// The server's message, or why the connection failed.
         message: String,
     },
+    /// Nothing answered at the servers' addresses: no connection could be
+    /// made to any of them (refused, unreachable, no such host, timed out).
+    #[error(
+        "no marcopolo server at {servers} ({reason}); start `marcopolo serve` there, \
+         or leave out --server to compute in this process"
+    )]
+    NoServer {
+        /// The addresses tried, comma-separated.
+        servers: String,
+        /// Why each connection failed.
+        reason: String,
+    },
 }
 
 /// [`PlanError::NotFree`]'s message.

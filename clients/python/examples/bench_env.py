@@ -7,7 +7,8 @@ seconds. Only `step` is timed: `reset` (creating a game) is not.
     python3 clients/python/examples/bench_env.py --server 127.0.0.1:50051 \
         --scenario scenarios/figure2.toml --window 32 --interval 1
 
-prints one JSON object (steps/s, mean, p50 and p99 ms per step)."""
+prints one JSON object (steps/s, mean, p50 and p99 ms per step). Without
+--server it starts a local server of its own."""
 
 from __future__ import annotations
 
@@ -22,7 +23,9 @@ import marcopolo.env
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--server", required=True, help="HOST:PORT of marcopolo serve")
+    parser.add_argument(
+        "--server", default="local", help="HOST:PORT of marcopolo serve (default: a local server of its own)"
+    )
     parser.add_argument("--scenario", default="scenarios/figure2.toml")
     parser.add_argument("--window", type=int, default=32)
     parser.add_argument("--interval", type=float, default=1.0, help="decision interval, s")

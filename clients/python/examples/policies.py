@@ -14,9 +14,9 @@ capture rate (captured / entered, per episode) with its 95% Student-t
 interval, and each policy's paired difference from `auto` on the same
 seeds, and the mean distance a sensor moved.
 
-    marcopolo serve --addr 127.0.0.1:50051 &
-    python3 clients/python/examples/policies.py --server 127.0.0.1:50051 \
-        --scenario scenarios/figure2.toml --seeds 50
+    python3 clients/python/examples/policies.py --scenario scenarios/figure2.toml --seeds 50
+
+plays on a local server of its own (`--server HOST:PORT` for one of yours).
 """
 
 from __future__ import annotations
@@ -148,7 +148,9 @@ def interval(values: list[float]) -> tuple[float, float, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--server", required=True, help="HOST:PORT of marcopolo serve")
+    parser.add_argument(
+        "--server", default="local", help="HOST:PORT of marcopolo serve (default: a local server of its own)"
+    )
     parser.add_argument("--scenario", default="scenarios/figure2.toml")
     parser.add_argument("--seeds", type=int, default=50, help="seeds 1..N")
     parser.add_argument("--window", type=int, default=11)

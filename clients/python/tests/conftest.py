@@ -1,7 +1,9 @@
 """Fixtures of the marcopolo package's tests: real `marcopolo serve`
-processes on loopback (port 0), started from `$MARCOPOLO_BIN` or
-`marcopolo` on PATH and stopped (SIGTERM, then wait) whatever the test did,
-and a fixture that starts more of them for one test."""
+processes on loopback (port 0), started from the binary `find_binary`
+finds (`$MARCOPOLO_BIN`, which tests/python_client.rs sets to its build;
+else the bundled one or `marcopolo` on PATH) and stopped (SIGTERM, then
+wait) whatever the test did, and a fixture that starts more of them for
+one test."""
 
 from __future__ import annotations
 
@@ -21,6 +23,7 @@ import pytest
 import marcopolo
 
 SOURCE = Path(__file__).resolve().parents[1] / "src" / "marcopolo"
+LAUNCHER = SOURCE.parent / "_marcopolo_launcher.py"
 PROTO = Path(__file__).resolve().parents[3] / "proto" / "marcopolo" / "v1" / "marcopolo.proto"
 
 
@@ -28,15 +31,15 @@ def pytest_configure(config: pytest.Config) -> None:
     """Refuses to test an installed package that is not this checkout's:
     its modules differ from src/, or its stubs come from another proto."""
     installed = Path(marcopolo.__file__).resolve().parent
+    # The package's modules, and the `marcopolo` command's launcher beside it.
+    pairs = [(p, installed / p.relative_to(SOURCE)) for p in sorted(SOURCE.rglob("*.py"))]
+    pairs.append((LAUNCHER, installed.parent / LAUNCHER.name))
     stale = [
-        str(p.relative_to(SOURCE))
-        for p in sorted(SOURCE.rglob("*.py"))
-        if "_pb2" not in p.name
-        and p.name != "_proto_source.py"
-        and (
-            not (installed / p.relative_to(SOURCE)).is_file()
-            or (installed / p.relative_to(SOURCE)).read_bytes() != p.read_bytes()
-        )
+        str(source.relative_to(SOURCE.parent))
+        for source, copy in pairs
+        if "_pb2" not in source.name
+        and source.name not in ("_proto_source.py", "_build.py")
+        and (not copy.is_file() or copy.read_bytes() != source.read_bytes())
     ]
     from marcopolo.v1._proto_source import PROTO_SHA256
 

@@ -193,6 +193,64 @@ def test_render_returns_the_figure_2_picture(server: Server) -> None:
         quiet.close()
 
 
+def test_human_mode_shows_each_frame_in_a_matplotlib_figure_headless(server: Server) -> None:
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")  # headless: the figure is drawn, not shown
+    import matplotlib.pyplot as plt
+
+    before = set(plt.get_fignums())
+    env = marcopolo.env.parallel_env(
+        server.address, FIGURE2, controlled=[0], decision_interval=300.0, render_mode="human"
+    )
+    assert env.metadata["render_modes"] == ["human", "rgb_array"]
+    window = env._session.window
+    try:
+        assert window is not None and window.frame is None
+        env.reset(seed=1)
+        # reset shows the first frame, in a figure of its own.
+        first = window.frame
+        assert first is not None and first.dtype == np.uint8 and first.ndim == 3
+        (number,) = set(plt.get_fignums()) - before
+        shown = plt.figure(number).axes[0].images[0].get_array()
+        assert np.array_equal(np.asarray(shown), first)
+        env.step({"sensor_0": 0})
+        # step shows the next, in the same figure; render() shows it and returns None.
+        assert set(plt.get_fignums()) - before == {number}
+        assert not np.array_equal(window.frame, first)
+        assert np.array_equal(np.asarray(plt.figure(number).axes[0].images[0].get_array()), window.frame)
+        assert env.render() is None
+        # The canvas holds the drawn frame: its pixels are the picture's.
+        canvas = np.asarray(plt.figure(number).canvas.buffer_rgba())[..., :3]
+        assert canvas.shape == window.frame.shape
+        assert (canvas == window.frame).mean() > 0.99
+    finally:
+        env.close()
+    # close() closes the figure; again is a no-op.
+    assert number not in plt.get_fignums()
+    env.close()
+    single = marcopolo.env.single_agent_env(server.address, FIGURE2, sensor=0, render_mode="human")
+    try:
+        single.reset(seed=2)
+        assert single._session.window.frame is not None
+        assert single.render() is None
+    finally:
+        single.close()
+
+
+def test_an_env_without_a_server_uses_the_local_one() -> None:
+    # No address: the process's shared local server, started on first use.
+    env = marcopolo.env.single_agent_env(scenario=FIGURE2, sensor=3, decision_interval=300.0)
+    try:
+        env.reset(seed=1)
+        _, reward, _, _, info = env.step(0)
+        assert info["sensor"] == 3 and isinstance(reward, float)
+    finally:
+        env.close()
+    with marcopolo.Client() as client:
+        assert client.local is not None and client.local.running
+        assert client.health() == "SERVING"
+
+
 def test_dict_actions_goto_and_a_goto_off_the_free_cells_is_refused_by_name(server: Server) -> None:
     env = marcopolo.env.parallel_env(
         server.address, OPEN_FIELD, controlled=[1], action_type="dict", decision_interval=5.0
@@ -265,8 +323,12 @@ def test_bad_arguments_are_named_and_the_server_keeps_serving(server: Server) ->
         env.close()
     with pytest.raises(ValueError, match="action_type"):
         marcopolo.env.parallel_env(server.address, FIGURE2, action_type="box")
-    with pytest.raises(ValueError, match="render_mode"):
-        marcopolo.env.single_agent_env(server.address, FIGURE2, render_mode="human")
+    with pytest.raises(ValueError, match="^render_mode: expected None, 'human' or 'rgb_array', got 'video'$"):
+        marcopolo.env.single_agent_env(server.address, FIGURE2, render_mode="video")
+    with pytest.raises(ValueError, match="^server: .*a scenario file; give it as scenario="):
+        marcopolo.env.parallel_env(str(FIGURE2))
+    with pytest.raises(TypeError, match="^server: expected 'HOST:PORT' or 'local', got int$"):
+        marcopolo.env.parallel_env(50051, FIGURE2)
     with pytest.raises(ValueError, match="scenario: cannot read"):
         marcopolo.env.parallel_env(server.address, SCENARIOS / "missing.toml")
     with marcopolo.Client([server.address, server.address]) as two:
@@ -303,8 +365,16 @@ def test_typed_settings_are_the_same_game_as_their_toml(server: Server) -> None:
     summaries = []
     with marcopolo.Client(server.address, timeout=60) as client:
         for form in (
-            {"settings_toml": '[game]\nduration = 60.0\nstrategy = "random_walk"\n[targets]\nspeed = [0.5, 0.9]\n'},
-            {"settings": {"game": {"duration": 60.0, "strategy": "random_walk"}, "targets": {"speed": [0.5, 0.9]}}},
+            {
+                "settings_toml": '[game]\nduration = 60.0\nstrategy = "random_walk"\n'
+                + "[targets]\nspeed = [0.5, 0.9]\n"
+            },
+            {
+                "settings": {
+                    "game": {"duration": 60.0, "strategy": "random_walk"},
+                    "targets": {"speed": [0.5, 0.9]},
+                }
+            },
         ):
             with client.create_game(snapshot=world, controlled=[2], decision_interval=10.0, **form) as g:
                 while not (step := g.step(auto)).truncated:

@@ -1,12 +1,14 @@
 """Errors: what the server refuses comes back as ServiceError with the
 gRPC code and the field its status details name; a call past its deadline
-is DEADLINE_EXCEEDED; bad Python arguments are refused before anything is
+is DEADLINE_EXCEEDED; an address where nothing answers is NoServerError,
+saying what to do; bad Python arguments are refused before anything is
 sent, naming the argument; a missing or failing binary says so."""
 
 from __future__ import annotations
 
 import math
 import pickle
+import socket
 import time
 
 import grpc
@@ -88,13 +90,48 @@ def test_a_call_past_its_deadline_is_deadline_exceeded(server):
         assert e.code == grpc.StatusCode.DEADLINE_EXCEEDED
 
 
-def test_a_server_that_is_not_there_is_unavailable_after_bounded_retries():
+NO_SERVER = 'no marcopolo server at {} — start `marcopolo serve`, or use server="local"'
+
+
+def test_a_server_that_is_not_there_is_no_server_after_bounded_retries():
     # Port 1 on loopback: nothing listens, every try is refused at once.
     with Client("127.0.0.1:1", timeout=30) as c:
         started = time.monotonic()
         e = refused(lambda: c.compute_fields(small_world()))
-        assert e.code == grpc.StatusCode.UNAVAILABLE
+        assert isinstance(e, marcopolo.NoServerError)
+        assert str(e) == NO_SERVER.format("127.0.0.1:1")
+        assert e.code == grpc.StatusCode.UNAVAILABLE and e.address == "127.0.0.1:1"
+        assert "Connection refused" in e.reason
         assert time.monotonic() - started < 20.0
+        again = pickle.loads(pickle.dumps(e))
+        assert (str(again), again.code, again.reason) == (str(e), e.code, e.reason)
+    # Every address of a list; a game's call (sent once) says the same.
+    with Client(["127.0.0.1:1", "127.0.0.1:2"], timeout=30) as c:
+        assert str(refused(c.health)) == NO_SERVER.format("127.0.0.1:1, 127.0.0.1:2")
+    with Client("127.0.0.1:1", timeout=30) as c:
+        assert str(refused(lambda: c.create_game(scenario_toml="x"))) == NO_SERVER.format("127.0.0.1:1")
+    with Client("no-such-host.invalid:50051", timeout=30) as c:
+        assert str(refused(c.health)) == NO_SERVER.format("no-such-host.invalid:50051")
+
+
+def test_a_port_that_never_answers_is_no_server_at_the_deadline():
+    # The kernel takes the connection (backlog) and nothing ever speaks
+    # HTTP/2: the channel never gets ready, and the deadline passes.
+    with socket.socket() as mute:
+        mute.bind(("127.0.0.1", 0))
+        mute.listen(8)
+        address = f"127.0.0.1:{mute.getsockname()[1]}"
+        with Client(address, timeout=1.0) as c:
+            e = refused(c.health)
+    assert isinstance(e, marcopolo.NoServerError) and e.code == grpc.StatusCode.DEADLINE_EXCEEDED
+    assert str(e) == NO_SERVER.format(address)
+
+
+def test_a_server_that_is_there_but_slow_is_still_deadline_exceeded(server):
+    with Client(server.address, timeout=0.2) as c:
+        c.health(timeout=60)  # connected
+        e = refused(lambda: c.compute_fields(slow_world()))
+    assert type(e) is marcopolo.ServiceError and e.code == grpc.StatusCode.DEADLINE_EXCEEDED
 
 
 def test_python_arguments_are_checked_naming_them():
@@ -120,6 +157,10 @@ def test_python_arguments_are_checked_naming_them():
         Client("127.0.0.1:5000", client_cert_file="cert.pem")
     with pytest.raises(ValueError, match=r"^address: http:// asks for plaintext"):
         Client("http://127.0.0.1:5000", ca_file="ca.pem")
+    with pytest.raises(ValueError, match=r"^address, server: give one or the other"):
+        Client("127.0.0.1:5000", server="127.0.0.1:5001")
+    with pytest.raises(ValueError, match=r"^ca_file, client_cert_file, client_key_file: the local server is"):
+        Client(server="local", ca_file="ca.pem")
     with Client("127.0.0.1:5000") as c:
         with pytest.raises(ValueError, match=r"^cost: expected 'reward' or 'length', got 'fast'$"):
             c.plan_path(small_world(), 0, (1, 1), cost="fast")
@@ -154,8 +195,17 @@ def test_from_scenario_says_why_it_failed(tmp_path, monkeypatch):
         World.from_scenario(bad)
     monkeypatch.delenv("MARCOPOLO_BIN")
     monkeypatch.setenv("PATH", str(tmp_path))
-    with pytest.raises(marcopolo.BinaryError, match="not on PATH and MARCOPOLO_BIN is not set"):
+    # Whether or not this install carries a binary: here it does not.
+    monkeypatch.setattr(marcopolo.binary, "BUNDLED", tmp_path / "_bin" / "marcopolo")
+    with pytest.raises(marcopolo.BinaryError) as missing:
         World.from_scenario(bad)
+    text = str(missing.value)
+    assert text.startswith("no marcopolo binary: this install carries none (")
+    assert "MARCOPOLO_BIN is not set and it is not on PATH" in text
+    for advice in ("pip install marcopolo-tracking", "cargo install --locked --path .", "set MARCOPOLO_BIN"):
+        assert advice in text, text
+    with pytest.raises(marcopolo.BinaryError, match="^no marcopolo binary"):
+        marcopolo.local_server()
 
 
 def test_a_file_that_is_no_snapshot_is_refused(tmp_path):

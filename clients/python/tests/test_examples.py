@@ -1,27 +1,37 @@
 """The examples in clients/python/examples run as documented (short runs,
 against the test server): the policy comparison prints its three rows, its
 `auto` row being `marcopolo sim`'s capture rates; the env benchmark prints
-a rate. Their numbers are the README's; here only that they hold together."""
+a rate; the NumPy example starts its own server and prints the arrays'
+facts, which must be the test server's fields. Their numbers are the
+guide's (docs/results/policies.md, docs/benchmarks); here only that they hold together."""
 
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 from conftest import Server
 from test_env import FIGURE2, sim_summary
+
+import marcopolo
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
-def run(script: str, *args: str) -> list[dict]:
+def run_text(script: str, *args: str) -> str:
     done = subprocess.run(
         [sys.executable, str(EXAMPLES / script), *args], capture_output=True, text=True, timeout=600
     )
     assert done.returncode == 0, done.stdout + done.stderr
-    return [json.loads(line) for line in done.stdout.splitlines()]
+    return done.stdout
+
+
+def run(script: str, *args: str) -> list[dict]:
+    return [json.loads(line) for line in run_text(script, *args).splitlines()]
 
 
 def test_the_policy_comparison_prints_three_policies_and_autos_is_sims(server: Server) -> None:
@@ -47,3 +57,21 @@ def test_the_env_benchmark_prints_a_rate(server: Server) -> None:
     )  # fmt: skip
     assert row["agents"] == 10 and row["window"] == 8 and row["steps"] > 0
     assert row["steps_per_s"] > 0 and row["p50_ms"] <= row["p99_ms"]
+
+
+def test_the_numpy_example_starts_its_own_server_and_prints_the_fields(client: marcopolo.Client) -> None:
+    out = run_text("fields_numpy.py")
+    fields = client.compute_fields(marcopolo.World.from_scenario(FIGURE2), gain=True, p_r=True)
+    lines = out.splitlines()
+    assert lines[0] == repr(fields), out
+    assert "array(" not in out and "nan," not in out, out
+    assert f"gain: float32 {fields.gain.shape}; p_r: float32 {fields.p_r.shape}" in lines, out
+    free = np.isfinite(fields.gain).mean(axis=(1, 2))
+    assert "free cells per sensor: " + ", ".join(f"{share:.0%}" for share in free) in lines, out
+    best = re.search(r"sensor 0 gains most, ([0-9.]+), in the cell centred at \(([0-9.]+), ([0-9.]+)\)", out)
+    assert best, out
+    assert float(best.group(1)) == round(float(np.nanmax(fields.gain[0])), 4)
+    ix = int(np.searchsorted(fields.x, np.float32(best.group(2))))
+    iy = int(np.searchsorted(fields.y, np.float32(best.group(3))))
+    assert fields.gain[0, iy, ix] == np.nanmax(fields.gain[0])
+    assert f"P_S^k = {fields.p_track_k:.4f}, area coverage = {fields.area_coverage:.4f}" in lines, out

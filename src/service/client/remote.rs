@@ -334,7 +334,7 @@ mod tests {
     }
 
     #[test]
-    fn an_unreachable_server_is_a_remote_error_naming_it() {
+    fn an_unreachable_server_is_no_server_naming_it() {
         // A port nobody listens on: bound, then released.
         let port = std::net::TcpListener::bind("127.0.0.1:0")
             .and_then(|l| l.local_addr())
@@ -342,11 +342,15 @@ mod tests {
             .port();
         let address = format!("http://127.0.0.1:{port}");
         match RemotePlanner::connect(&address) {
-            Err(PlanError::Remote { server, code, .. }) => {
-                assert_eq!(server, address);
-                assert_eq!(code, "Unavailable");
+            Err(e @ PlanError::NoServer { .. }) => {
+                let text = e.to_string();
+                assert!(
+                    text.starts_with(&format!("no marcopolo server at {address} (")),
+                    "{text}"
+                );
+                assert!(text.to_lowercase().contains("refused"), "{text}");
             }
-            Err(other) => panic!("expected a remote error, got {other}"),
+            Err(other) => panic!("expected no server, got {other}"),
             Ok(_) => panic!("connected to a closed port"),
         }
     }

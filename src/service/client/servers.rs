@@ -58,15 +58,15 @@ impl Servers {
             .map_err(|e| remote_error(&all, Code::Internal, format!("tokio runtime: {e}")))?;
         let mut servers = Vec::new();
         let mut failures = Vec::new();
+        // Whether every failure so far made no connection at all.
+        let mut nothing_there = true;
         for address in &options.servers {
             let endpoint = options.endpoint(address)?;
             let (channel, down_until) = match runtime.block_on(endpoint.connect()) {
                 Ok(channel) => (channel, None),
                 Err(e) => {
-                    failures.push(format!(
-                        "{address}: {}",
-                        crate::service::error_text::error_chain(&e)
-                    ));
+                    nothing_there &= never_connected(&e);
+                    failures.push((address.as_str(), e));
                     let _entered = runtime.enter();
                     (endpoint.connect_lazy(), Some(Instant::now() + PASS_OVER))
                 }
@@ -78,8 +78,7 @@ impl Servers {
             });
         }
         if failures.len() == servers.len() {
-            let message = format!("cannot connect: {}", failures.join("; "));
-            return Err(remote_error(&all, Code::Unavailable, message));
+            return Err(connect_error(&all, &failures, nothing_there));
         }
         Ok(Servers {
             runtime,
@@ -131,6 +130,16 @@ impl Servers {
                         .block_on(async { tokio::time::sleep(backoff).await });
                     backoff = POLICY.next_backoff(backoff);
                 }
+                // A server that went away for good: nothing answers there now.
+                Err(status)
+                    if status.code() == Code::Unavailable
+                        && std::error::Error::source(&status).is_some_and(never_connected) =>
+                {
+                    return Err(PlanError::NoServer {
+                        servers: server.address.clone(),
+                        reason: root_cause(&status),
+                    })
+                }
                 Err(status) => {
                     return Err(remote_error(
                         &server.address,
@@ -142,6 +151,79 @@ impl Servers {
         }
         unreachable!("the last attempt returns")
     }
+}
+
+/// The error of connecting to no server at all: [`PlanError::NoServer`]
+/// when no connection was made to any (`nothing_there`), else each
+/// server's failure (a TLS handshake refused, ...) as UNAVAILABLE.
+fn connect_error(
+    all: &str,
+    failures: &[(&str, tonic::transport::Error)],
+    nothing_there: bool,
+) -> PlanError {
+    if nothing_there {
+        let reason = match failures {
+            [(_, e)] => root_cause(e),
+            _ => failures
+                .iter()
+                .map(|(address, e)| format!("{address}: {}", root_cause(e)))
+                .collect::<Vec<_>>()
+                .join("; "),
+        };
+        return PlanError::NoServer {
+            servers: all.to_string(),
+            reason,
+        };
+    }
+    let each = failures
+        .iter()
+        .map(|(address, e)| format!("{address}: {}", crate::service::error_text::error_chain(e)))
+        .collect::<Vec<_>>();
+    let message = format!("cannot connect: {}", each.join("; "));
+    remote_error(all, Code::Unavailable, message)
+}
+
+/// Whether `error` says that no connection was made at all: the TCP
+/// connect failed (refused, unreachable, timed out) or the host name did
+/// not resolve. A refused TLS handshake or a broken HTTP/2 preface is not
+/// that: something listens there.
+fn never_connected(error: &(dyn std::error::Error + 'static)) -> bool {
+    use std::io::ErrorKind::{
+        AddrNotAvailable, ConnectionRefused, HostUnreachable, NetworkUnreachable, TimedOut,
+    };
+    let mut next = Some(error);
+    while let Some(e) = next {
+        if let Some(io) = e.downcast_ref::<std::io::Error>() {
+            let kind = io.kind();
+            if matches!(
+                kind,
+                ConnectionRefused
+                    | HostUnreachable
+                    | NetworkUnreachable
+                    | AddrNotAvailable
+                    | TimedOut
+            ) {
+                return true;
+            }
+        }
+        // hyper-util's connector error, which it does not export: its
+        // message is what it failed at (a failed lookup's io::Error has
+        // no kind of its own).
+        if matches!(e.to_string().as_str(), "tcp connect error" | "dns error") {
+            return true;
+        }
+        next = e.source();
+    }
+    false
+}
+
+/// The last reason in `error`'s chain ("Connection refused (os error 111)").
+fn root_cause(error: &(dyn std::error::Error + 'static)) -> String {
+    let mut last = error;
+    while let Some(next) = last.source() {
+        last = next;
+    }
+    last.to_string()
 }
 
 /// The status's message, and the reasons of its source after it (tonic's

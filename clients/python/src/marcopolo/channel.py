@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import ipaddress
 import json
-from importlib import resources
 import socket
 from collections.abc import Sequence
 from dataclasses import dataclass
+from importlib import resources
 from os import PathLike
 from pathlib import Path
 

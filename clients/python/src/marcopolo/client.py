@@ -1,12 +1,15 @@
 """`Client`: the marcopolo.v1 FieldService, the GameService's CreateGame
 (the `Game` it answers steps the game) and gRPC health over one channel,
 with a default deadline, an optional bearer token, and errors raised as
-`ServiceError`. Requests are built from `World`s and replies
-returned as `replies` types; the channel itself is `channel`'s."""
+`ServiceError` (`NoServerError` when nothing answers at the address).
+Requests are built from `World`s and replies returned as `replies` types;
+the channel itself is `channel`'s; `Client()` without an address talks to
+the process's local server (`local`)."""
 
 from __future__ import annotations
 
 import math
+import re
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from os import PathLike
@@ -17,10 +20,11 @@ import grpc
 import numpy as np
 from grpc_health.v1 import health_pb2, health_pb2_grpc
 
+from . import local
 from ._default import DEFAULT
 from ._proto import pb, rpc
 from .channel import RETRY_POLICY, Endpoint, open_channel, parse_address
-from .errors import ServiceError
+from .errors import NoServerError, ServiceError
 from .game import Game
 from .replies import Association, Deployment, Fields, PathPlan, field_names
 from .world import Detection, Track, World, detection_message, game_settings, point, track_message
@@ -38,6 +42,19 @@ _FIRST_BACKOFF_S = float(RETRY_POLICY["initialBackoff"].removesuffix("s"))
 _MULTIPLIER = float(RETRY_POLICY["backoffMultiplier"])
 _MAX_BACKOFF_S = float(RETRY_POLICY["maxBackoff"].removesuffix("s"))
 
+#: grpcio's words for a connection that was never made: the TCP connect
+#: failed (refused, unreachable, timed out) or the name did not resolve. A
+#: refused TLS handshake ("Ssl handshake failed", "Socket closed") is not
+#: that: something listens there.
+_NEVER_CONNECTED = re.compile(r"Failed to connect to remote host|DNS resolution failed")
+
+#: How long a failed call's client waits for its channel to connect before
+#: calling a passed deadline "no server" (see `Client._connects`).
+_READY_PROBE_S = 1.0
+
+#: What `address` may say for the process's local server.
+LOCAL = "local"
+
 
 class Client:
     """A client of one marcopolo server, or of several.
@@ -45,7 +62,13 @@ class Client:
     Args:
         address: `HOST:PORT`, optionally after `http://` or `https://`; or
             a list of them, over which calls are spread round robin (a call
-            that meets a server going away is retried on another).
+            that meets a server going away is retried on another). None
+            (the default) or "local": the process's local server, a
+            `marcopolo serve` started on loopback on first use and shared
+            by every such client until the interpreter exits
+            (`marcopolo.local_server` makes one of your own).
+        server: the same as `address`, by the name the environments use
+            (`Client(server="local")`); give one or the other.
         ca_file: PEM roots to check the server's certificate against
             (implies TLS); with `https://` and no `ca_file`, the system's.
         client_cert_file, client_key_file: PEM certificate and key for
@@ -55,19 +78,41 @@ class Client:
             method takes `timeout=` to override it for one call. A call
             past its deadline raises `ServiceError` with DEADLINE_EXCEEDED.
 
-    Use it as a context manager, or call `close`.
+    When nothing answers at the address (refused, no such host, or no
+    connection before the deadline) a call raises `NoServerError`: `no
+    marcopolo server at ADDR — start `marcopolo serve`, or use
+    server="local"`.
+
+    Use it as a context manager, or call `close` (which leaves the shared
+    local server running for the other clients).
+
+    Attributes:
+        local: the `LocalServer` this client talks to, or None.
     """
 
     def __init__(
         self,
-        address: str | Sequence[str],
+        address: str | Sequence[str] | None = None,
         *,
+        server: str | Sequence[str] | None = None,
         ca_file: str | PathLike[str] | None = None,
         client_cert_file: str | PathLike[str] | None = None,
         client_key_file: str | PathLike[str] | None = None,
         token: str | None = None,
         timeout: float | None = None,
     ) -> None:
+        if server is not None:
+            if address is not None:
+                raise ValueError("address, server: give one or the other (they name the same thing)")
+            address = server
+        self.local: local.LocalServer | None = None
+        if address is None or address == LOCAL:
+            if any(f is not None for f in (ca_file, client_cert_file, client_key_file)):
+                raise ValueError(
+                    "ca_file, client_cert_file, client_key_file: the local server is plaintext on loopback"
+                )
+            self.local = local.shared()
+            address = self.local.address
         if isinstance(address, str):
             endpoints = [parse_address(address, "address")]
         else:
@@ -269,7 +314,35 @@ class Client:
         shown = addresses[0] if len(addresses) == 1 else addresses
         # The token itself never appears: only whether there is one.
         token = ", token=<set>" if self._metadata else ""
-        return f"Client({shown!r}, tls={self._tls}{token}, timeout={self._timeout})"
+        where = ", local=True" if self.local is not None else ""
+        return f"Client({shown!r}{where}, tls={self._tls}{token}, timeout={self._timeout})"
+
+    def _failure(self, e: grpc.RpcError) -> ServiceError:
+        """The exception of a failed call: `NoServerError` when nothing
+        answers at the address (refused, unresolved, or a deadline passed
+        with no connection), else the status as `ServiceError`."""
+        error = ServiceError.from_rpc_error(e)
+        never = error.code == grpc.StatusCode.UNAVAILABLE and _NEVER_CONNECTED.search(error.message)
+        timed_out = error.code == grpc.StatusCode.DEADLINE_EXCEEDED and not self._connects()
+        if never or timed_out:
+            addresses = ", ".join(e.hostport for e in self._endpoints)
+            return NoServerError(addresses, error.code, error.message)
+        return error
+
+    def _connects(self, within_s: float = _READY_PROBE_S) -> bool:
+        """Whether the channel is connected, or connects within `within_s`:
+        asked only after a deadline passed, to tell a slow server (connected)
+        from none (a connection that never came). A probe, not a watch kept
+        for the client's life: a channel subscription's thread would outlive
+        an unclosed client and hold up the interpreter's exit."""
+        ready = grpc.channel_ready_future(self._channel)
+        try:
+            ready.result(timeout=within_s)
+            return True
+        except grpc.FutureTimeoutError:
+            return False
+        finally:
+            ready.cancel()
 
     def _once(self, method: Callable[..., Reply], request: Any, timeout: float | None) -> Reply:
         """A call sent once: a game's calls change the game, so one cut
@@ -278,7 +351,7 @@ class Client:
         try:
             return method(request, timeout=deadline, metadata=self._metadata)
         except grpc.RpcError as e:
-            raise ServiceError.from_rpc_error(e) from e
+            raise self._failure(e) from e
 
     def _call(self, method: Callable[..., Reply], request: Any, timeout: float | None) -> Reply:
         deadline = self._timeout if timeout is DEFAULT else _checked_timeout(timeout, "timeout")
@@ -289,7 +362,7 @@ class Client:
             try:
                 return method(request, timeout=left, metadata=self._metadata)
             except grpc.RpcError as e:
-                error = ServiceError.from_rpc_error(e)
+                error = self._failure(e)
                 past = deadline is not None and time.monotonic() - started >= deadline
                 # gRPC's own retry policy covers a call that never reached a
                 # server; one cut off after its reply began (a server killed

@@ -1,6 +1,7 @@
 """The exceptions of the marcopolo package: what the service refused
-(`ServiceError`, with the gRPC code and the field it named) and what went
-wrong running the marcopolo binary (`BinaryError`).
+(`ServiceError`, with the gRPC code and the field it named), no server at
+the address (`NoServerError`, a `ServiceError`) and what went wrong
+running the marcopolo binary (`BinaryError`).
 
 Bad arguments found on the Python side, before anything is sent, are
 plain `ValueError` / `TypeError` naming the argument."""
@@ -50,6 +51,31 @@ class ServiceError(Exception):
         message = error.details() if hasattr(error, "details") else str(error)
         field, description = _violation(error)
         return cls(code, message or "", field, description)
+
+
+class NoServerError(ServiceError):
+    """No server answered at the client's address: the connection was
+    refused, the host name did not resolve, or nothing connected before the
+    call's deadline. Its message says so and what to do:
+    `no marcopolo server at 127.0.0.1:50051 — start `marcopolo serve`, or
+    use server="local"`.
+
+    Attributes:
+        address: the address (several: comma-separated) nobody answered at.
+        code: UNAVAILABLE or DEADLINE_EXCEEDED, as gRPC reported it.
+        reason: gRPC's own words ("failed to connect to all addresses; ...").
+    """
+
+    def __init__(self, address: str, code: grpc.StatusCode, reason: str) -> None:
+        message = f'no marcopolo server at {address} — start `marcopolo serve`, or use server="local"'
+        super().__init__(code, message)
+        # The message alone: the status code is not what went wrong.
+        Exception.__init__(self, message)
+        self.address = address
+        self.reason = reason
+
+    def __reduce__(self) -> tuple[type[NoServerError], tuple[object, ...]]:
+        return (type(self), (self.address, self.code, self.reason))
 
 
 def _violation(error: grpc.RpcError) -> tuple[str | None, str | None]:

@@ -22,6 +22,7 @@ import numpy as np
 from ._default import DEFAULT
 from ._plain import enum_name, plain
 from ._proto import pb
+from ._repr import Raw, array_text, described
 from .errors import ServiceError
 
 #: The window's channels, in order (the server sends the same list).
@@ -155,6 +156,19 @@ class SensorObservation:
     #: The reward of the interval just played (0 at the start).
     reward: float
 
+    def __repr__(self) -> str:
+        return described(
+            "SensorObservation",
+            sensor=self.sensor,
+            kind=self.kind,
+            mode=self.mode,
+            position=Raw(f"({self.position[0]:g}, {self.position[1]:g})"),
+            radius=self.radius,
+            speed=self.speed,
+            window=self.window,
+            reward=self.reward,
+        )
+
 
 @dataclass(frozen=True)
 class Observation:
@@ -165,6 +179,16 @@ class Observation:
     area_coverage: float
     #: By sensor id, in `controlled` order.
     sensors: dict[int, SensorObservation]
+
+    def __repr__(self) -> str:
+        shape = next((array_text(s.window) for s in self.sensors.values()), "none")
+        return described(
+            "Observation",
+            time=self.time,
+            p_track_k=self.p_track_k,
+            area_coverage=self.area_coverage,
+            sensors=Raw(f"<{len(self.sensors)} sensors {list(self.sensors)}, windows {shape}>"),
+        )
 
     @classmethod
     def from_proto(cls, o: pb.GameObservation, spaces: Spaces) -> Observation:
@@ -248,6 +272,17 @@ class Step:
     #: Once truncated, the episode's summary (`marcopolo sim --json`'s,
     #: without its timing keys); else None.
     summary: dict[str, Any] | None
+
+    def __repr__(self) -> str:
+        return described(
+            "Step",
+            observation=Raw(repr(self.observation)),
+            terminated=self.terminated,
+            truncated=self.truncated,
+            events=Raw(f"<{len(self.events)} events>"),
+            steps=self.steps,
+            summary=Raw("<set>" if self.summary is not None else "None"),
+        )
 
 
 Call = Callable[[Callable[..., Any], Any, Any], Any]

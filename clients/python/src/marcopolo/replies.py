@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from ._proto import pb
+from ._repr import Raw, described
 from .world import Detection, Track
 
 
@@ -115,10 +116,12 @@ class Fields:
         )
 
     def __repr__(self) -> str:
+        # Each field by dtype and shape, never its values.
+        shapes = ", ".join(f"{name}={a.dtype} {tuple(a.shape)}" for name, a in self.fields.items())
         return (
             f"Fields(backend={self.backend!r}, p_track_k={self.p_track_k:.6g}, "
             f"area_coverage={self.area_coverage:.6g}, grid {self.nx}x{self.ny} of "
-            f"{self.cell:g} m, fields {list(self.fields)})"
+            f"{self.cell:g} m, {shapes})"
         )
 
 
@@ -220,6 +223,17 @@ class PathPlan:
     length: float
     expansions: int
 
+    def __repr__(self) -> str:
+        return described(
+            "PathPlan",
+            found=self.found,
+            path=self.path,
+            cost=self.cost,
+            reward=self.reward,
+            length=self.length,
+            expansions=self.expansions,
+        )
+
     @classmethod
     def from_proto(cls, reply: pb.PlanPathResponse) -> PathPlan:
         """Reads a `PlanPathResponse`."""
@@ -270,6 +284,18 @@ class Deployment:
     length: float
     candidates: tuple[Candidate, ...]
 
+    def __repr__(self) -> str:
+        return described(
+            "Deployment",
+            task=self.task,
+            chosen=self.chosen,
+            path=self.path,
+            waypoints=self.waypoints,
+            reward=self.reward,
+            length=self.length,
+            candidates=Raw(f"<{len(self.candidates)} candidates>"),
+        )
+
     @classmethod
     def from_proto(cls, reply: pb.DeployResponse) -> Deployment:
         """Reads a `DeployResponse`."""
@@ -299,6 +325,11 @@ class Association:
     tracks: tuple[Track, ...]
     track: np.ndarray
     started: np.ndarray
+
+    def __repr__(self) -> str:
+        return described(
+            "Association", tracks=Raw(f"<{len(self.tracks)} tracks>"), track=self.track, started=self.started
+        )
 
     @classmethod
     def from_proto(cls, reply: pb.AssociateResponse) -> Association:

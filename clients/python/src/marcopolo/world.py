@@ -174,7 +174,8 @@ class World:
     def from_scenario(cls, path: str | PathLike[str]) -> World:
         """The world of a scenario TOML, through `marcopolo snapshot PATH`.
 
-        The binary is `$MARCOPOLO_BIN`, else `marcopolo` on PATH. The
+        The binary is `find_binary()`'s: `$MARCOPOLO_BIN`, else the one
+        the wheel carries, else `marcopolo` on PATH. The
         scenario's game sections (`[targets]`, `[game]`, ...) are not part
         of a snapshot.
 

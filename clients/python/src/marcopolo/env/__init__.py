@@ -1,8 +1,11 @@
 """The marcopolo game as reinforcement-learning environments, over gRPC:
 `parallel_env` (PettingZoo's `ParallelEnv`, one agent per controlled
 sensor) and `single_agent_env` (Gymnasium's `Env`, one sensor, the others
-on the paper's policy). Both need a running `marcopolo serve` and the
-`env` extra (`pip install './clients/python[env]'`).
+on the paper's policy). Both talk to a `marcopolo serve`: `server=
+"HOST:PORT"`, or, left out or "local", the process's local server, which
+starts on first use (the binary the wheel carries). They need the `env`
+extra (`pip install 'marcopolo-tracking[env]'`), and `render_mode="human"`
+the `plot` extra (matplotlib).
 
 Observations are Dicts: `window` — the (5, W, W) float32 cells around
 the sensor (channels free, gain, p_r, others, detections; see the proto's
@@ -18,8 +21,7 @@ Episodes end by truncation at the scenario's duration; `reset(seed=N)`
 plays `marcopolo sim --seed N`'s game (all on AUTO, the very same).
 
     import marcopolo.env
-    env = marcopolo.env.parallel_env(server="127.0.0.1:50051",
-                                     scenario="scenarios/figure2.toml",
+    env = marcopolo.env.parallel_env(scenario="scenarios/figure2.toml",
                                      window=32, decision_interval=1.0)
     observations, infos = env.reset(seed=1)
     while env.agents:
@@ -39,21 +41,23 @@ try:
 except ImportError as missing:  # pragma: no cover - only without the extra
     raise ImportError(
         f"marcopolo.env needs gymnasium and pettingzoo ({missing.name} is missing): "
-        "pip install './clients/python[env]'"
+        "pip install 'marcopolo-tracking[env]'"
     ) from missing
 
 from .parallel import MarcopoloParallelEnv
 from .single import MarcopoloEnv
 
-#: `gymnasium.make("marcopolo/Sensor-v0", server=..., scenario=..., sensor=...)`
-#: is `single_agent_env(...)` with Gymnasium's wrappers.
+#: `gymnasium.make("marcopolo/Sensor-v0", scenario=..., sensor=...)` (and
+#: `server=...`, else the local server) is `single_agent_env(...)` with
+#: Gymnasium's wrappers.
 gymnasium.register(id="marcopolo/Sensor-v0", entry_point="marcopolo.env.single:MarcopoloEnv")
 
 
 def parallel_env(
-    server: str, scenario: str | PathLike[str] | None = None, **options: Any
+    server: str | None = None, scenario: str | PathLike[str] | None = None, **options: Any
 ) -> MarcopoloParallelEnv:
-    """A PettingZoo `ParallelEnv` of the game on `server` ("HOST:PORT"):
+    """A PettingZoo `ParallelEnv` of the game on `server` ("HOST:PORT"; None
+    or "local": the process's local server):
     `MarcopoloParallelEnv(server, scenario, **options)`, whose docstring
     lists the options (`snapshot`, `settings_toml`, `controlled`, `window`,
     `decision_interval`, `reward`, `full_control`, `action_type`,
@@ -62,7 +66,7 @@ def parallel_env(
 
 
 def single_agent_env(
-    server: str, scenario: str | PathLike[str] | None = None, **options: Any
+    server: str | None = None, scenario: str | PathLike[str] | None = None, **options: Any
 ) -> MarcopoloEnv:
     """A Gymnasium `Env` controlling one sensor (`sensor=`, default 0), every
     other sensor on AUTO: `MarcopoloEnv(server, scenario, **options)`; the

@@ -14,7 +14,7 @@ from pettingzoo import ParallelEnv
 
 from ..game import Spaces
 from ..world import World
-from .session import GameSession, check_modes, check_seed
+from .session import RENDER_FPS, RENDER_MODES, GameSession, check_modes, check_seed
 from .spaces import (
     action_space,
     agent_observation,
@@ -29,7 +29,9 @@ def agent_name(sensor: int) -> str:
 
 
 class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
-    """A PettingZoo `ParallelEnv` of a game held by `server` ("HOST:PORT").
+    """A PettingZoo `ParallelEnv` of a game held by `server`: "HOST:PORT",
+    or "local" (also when left out) for the process's local server
+    (`marcopolo.Client()`'s).
 
     Args:
         scenario: a scenario file (TOML), read once here; or
@@ -44,7 +46,9 @@ class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
             `w_d`, `team_reward`).
         full_control: an action overrides a deployed sensor's task too.
         action_type: "discrete" (default) or "dict" (adds GOTO).
-        render_mode: None or "rgb_array" (`render()` returns the picture).
+        render_mode: None, "rgb_array" (`render()` returns the picture) or
+            "human" (every `reset` and `step` shows it in a matplotlib
+            window; `render()` shows it and returns None).
         client_options: `marcopolo.Client` keywords (`ca_file`, `token`, …).
 
     Raises:
@@ -52,11 +56,11 @@ class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
         ValueError: an argument is malformed (named).
     """
 
-    metadata = {"name": "marcopolo_v0", "render_modes": ["rgb_array"], "render_fps": 4}
+    metadata = {"name": "marcopolo_v0", "render_modes": RENDER_MODES, "render_fps": RENDER_FPS}
 
     def __init__(
         self,
-        server: str,
+        server: str | None = None,
         scenario: str | PathLike[str] | None = None,
         *,
         snapshot: World | None = None,
@@ -75,6 +79,7 @@ class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
         self._action_type = action_type
         self._session = GameSession(
             server,
+            render_mode=render_mode,
             scenario=scenario,
             snapshot=snapshot,
             settings_toml=settings_toml,
@@ -127,6 +132,7 @@ class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
         self.agents = list(self.possible_agents)
         observations = {a: agent_observation(game.observation, j) for a, j in self._sensor.items()}
         infos = {a: self._info(j) for a, j in self._sensor.items()}
+        self._session.shown()
         return observations, infos
 
     def _info(self, sensor: int) -> dict[str, Any]:
@@ -162,12 +168,14 @@ class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
             infos[a] = info
         if played.truncated or played.terminated:
             self.agents = []
+        self._session.shown()
         return observations, rewards, terminations, truncations, infos
 
     def render(self) -> np.ndarray | None:
         """The Figure 2 picture of the game now, (height, width, 3) uint8,
-        with `render_mode="rgb_array"`; None (and a warning) without."""
-        return self._session.render(self.render_mode)
+        with `render_mode="rgb_array"`; shown, and None, with `"human"`;
+        None (and a warning) without."""
+        return self._session.render()
 
     def close(self) -> None:
         """Ends the episode's game on the server and the connection."""

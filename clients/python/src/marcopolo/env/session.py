@@ -1,7 +1,7 @@
 """The part of an environment that talks to the server: a `Client`, what
-each episode's game is created with, and the current `Game`. Both
-environments own one; the episode's bookkeeping (agents, seeds, spaces)
-is theirs."""
+each episode's game is created with, the current `Game`, and its pictures
+(`rgb_array` returned, `human` shown). Both environments own one; the
+episode's bookkeeping (agents, seeds, spaces) is theirs."""
 
 from __future__ import annotations
 
@@ -16,14 +16,34 @@ from ..client import Client
 from ..errors import ServiceError
 from ..game import Action, Game, Spaces, Step
 from ..world import World
+from .human import HumanWindow
 from .spaces import check_action_type
+
+#: The render modes of both environments.
+RENDER_MODES = ["human", "rgb_array"]
+#: Frames per second of `render_mode="human"` (the envs' metadata).
+RENDER_FPS = 4
 
 
 def check_modes(render_mode: str | None, action_type: str) -> None:
     """An environment's `render_mode` and `action_type` are known ones."""
-    if render_mode not in (None, "rgb_array"):
-        raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
+    if render_mode is not None and render_mode not in RENDER_MODES:
+        raise ValueError(f"render_mode: expected None, 'human' or 'rgb_array', got {render_mode!r}")
     check_action_type(action_type)
+
+
+def server_address(server: object) -> str:
+    """An environment's `server`: "HOST:PORT", or "local" (also for None)."""
+    if server is None:
+        return "local"
+    if not isinstance(server, str):
+        raise TypeError(f"server: expected 'HOST:PORT' or 'local', got {type(server).__name__}")
+    if server.endswith(".toml"):
+        raise ValueError(
+            f"server: expected 'HOST:PORT' or 'local', got {server!r}, a scenario file; "
+            "give it as scenario= (or as the second argument)"
+        )
+    return server
 
 
 def check_seed(seed: object) -> None:
@@ -45,8 +65,9 @@ class GameSession:
 
     def __init__(
         self,
-        server: str,
+        server: str | None,
         *,
+        render_mode: str | None,
         scenario: str | PathLike[str] | None,
         snapshot: World | None,
         settings_toml: str,
@@ -57,9 +78,10 @@ class GameSession:
         full_control: bool,
         client_options: Mapping[str, Any] | None,
     ) -> None:
-        if not isinstance(server, str):
-            raise TypeError(f"server: expected 'HOST:PORT', got {type(server).__name__}")
-        self._client = Client(server, **dict(client_options or {}))
+        self._render_mode = render_mode
+        # Made first, so that a missing matplotlib fails before anything starts.
+        self._window = HumanWindow("marcopolo", RENDER_FPS) if render_mode == "human" else None
+        self._client = Client(server_address(server), **dict(client_options or {}))
         self._create: dict[str, Any] = {
             "decision_interval": decision_interval,
             "window": window,
@@ -108,15 +130,32 @@ class GameSession:
             raise RuntimeError("step before reset: call reset() first")
         return self.game.step(actions)
 
-    def render(self, render_mode: str | None) -> np.ndarray | None:
+    def render(self) -> np.ndarray | None:
         """The picture, for an env made with `render_mode="rgb_array"`;
-        None, with Gymnasium's warning, for one made without."""
-        if render_mode is None:
-            gymnasium.logger.warn("render() without a render_mode: make the env with render_mode='rgb_array'")
+        shown, and None, for `"human"`; None, with Gymnasium's warning,
+        for one made without."""
+        if self._render_mode is None:
+            gymnasium.logger.warn(
+                "render() without a render_mode: make the env with render_mode='rgb_array' or 'human'"
+            )
             return None
         if self.game is None:
             raise RuntimeError("render before reset: call reset() first")
-        return self.game.render()
+        frame = self.game.render()
+        if self._window is None:
+            return frame
+        self._window.show(frame)
+        return None
+
+    def shown(self) -> None:
+        """After a reset or a step: the frame, in `human` mode."""
+        if self._window is not None:
+            self.render()
+
+    @property
+    def window(self) -> HumanWindow | None:
+        """The `human` mode's window (None in the other modes)."""
+        return self._window
 
     def end(self) -> None:
         """Closes the current game; one the server already dropped (its
@@ -133,4 +172,6 @@ class GameSession:
         try:
             self.end()
         finally:
+            if self._window is not None:
+                self._window.close()
             self._client.close()

@@ -13,7 +13,7 @@ import numpy as np
 from ..errors import ServiceError
 from ..game import Spaces
 from ..world import World
-from .session import GameSession, check_modes, check_seed
+from .session import RENDER_FPS, RENDER_MODES, GameSession, check_modes, check_seed
 from .spaces import (
     action_space,
     agent_observation,
@@ -24,16 +24,17 @@ from .spaces import (
 
 
 class MarcopoloEnv(gymnasium.Env):  # type: ignore[misc]
-    """A Gymnasium `Env` of a game held by `server` ("HOST:PORT") in which
-    this env steps sensor `sensor` and every other sensor plays AUTO. The
-    other arguments are `MarcopoloParallelEnv`'s. Registered as
-    `marcopolo/Sensor-v0` for `gymnasium.make`."""
+    """A Gymnasium `Env` of a game held by `server` ("HOST:PORT", or
+    "local", also when left out) in which this env steps sensor `sensor`
+    and every other sensor plays AUTO. The other arguments are
+    `MarcopoloParallelEnv`'s. Registered as `marcopolo/Sensor-v0` for
+    `gymnasium.make`."""
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+    metadata = {"render_modes": RENDER_MODES, "render_fps": RENDER_FPS}
 
     def __init__(
         self,
-        server: str,
+        server: str | None = None,
         scenario: str | PathLike[str] | None = None,
         *,
         sensor: int = 0,
@@ -56,6 +57,7 @@ class MarcopoloEnv(gymnasium.Env):  # type: ignore[misc]
         try:
             self._session = GameSession(
                 server,
+                render_mode=render_mode,
                 scenario=scenario,
                 snapshot=snapshot,
                 settings_toml=settings_toml,
@@ -93,6 +95,7 @@ class MarcopoloEnv(gymnasium.Env):  # type: ignore[misc]
         game_seed = seed if seed is not None else int(self.np_random.integers(0, 2**63))
         game = self._session.start(game_seed)
         self._over = False
+        self._session.shown()
         return agent_observation(game.observation, self.sensor), self._info()
 
     def _info(self) -> dict[str, Any]:
@@ -109,12 +112,14 @@ class MarcopoloEnv(gymnasium.Env):  # type: ignore[misc]
         self._over = played.truncated or played.terminated
         observation = agent_observation(played.observation, self.sensor)
         reward = float(played.observation.sensors[self.sensor].reward)
+        self._session.shown()
         return observation, reward, played.terminated, played.truncated, info
 
     def render(self) -> np.ndarray | None:
         """The Figure 2 picture of the game now, (height, width, 3) uint8,
-        with `render_mode="rgb_array"`; None (and a warning) without."""
-        return self._session.render(self.render_mode)
+        with `render_mode="rgb_array"`; shown, and None, with `"human"`;
+        None (and a warning) without."""
+        return self._session.render()
 
     def close(self) -> None:
         """Ends the episode's game on the server and the connection."""
