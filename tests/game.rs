@@ -230,12 +230,11 @@ fn the_planner_captures_more_than_sensors_standing_still() {
 }
 
 /// Against the paper: on the bundled scenario a random walk captures more
-/// targets than the paper's strategy (README, "Results on the bundled
-/// scenario"). The paper's idle sensors stand still until deployed, while
+/// targets than the paper's strategy (docs/results/strategies.md). The paper's idle sensors stand still until deployed, while
 /// random walkers, several times faster than the targets, sweep the area and
 /// bump into targets (every one of their captures is by chance, without
 /// pursuit). This pins the finding; if the planner ever overtakes the walk,
-/// update the README with it.
+/// update that page with it.
 #[test]
 fn a_random_walk_captures_more_but_only_by_chance() {
     let s = figure2();

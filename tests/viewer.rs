@@ -350,7 +350,7 @@ fn trace_fields_keep_the_bundled_game_small_and_the_rest_of_the_trace_as_it_was(
         std::fs::read_to_string(&plain).unwrap(),
         std::fs::read_to_string(&with).unwrap(),
     );
-    // The README states this limit for the bundled 1200 s game.
+    // docs/reference/sim.md states this limit for the bundled 1200 s game.
     const LIMIT: usize = 2 << 20;
     assert!(with.len() <= LIMIT, "{} bytes with fields", with.len());
     let fields: Vec<&str> = with

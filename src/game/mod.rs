@@ -27,7 +27,7 @@
 //! the summary (`summary.rs`), the scoring books (`books.rs`) and a
 //! controller's interval; `state.rs` is the game seen from outside.
 //!
-//! Modelling choices where SPEC is silent (documented in the README too):
+//! Modelling choices where SPEC is silent (documented in docs/reference/sim.md too):
 //! detections travel over G_c and are held by a sensor with no neighbour
 //! until it has one; the team's knowledge is shared (the paper's sensors are
 //! fully connected); a sensor back in Sensing watches from where it is; any

@@ -4,7 +4,7 @@
 //! excluded-depth tables of SPEC §4 (base_j and the prefix sums of E_j over ρ),
 //! then the gain windows over cells, P_R per (track, distinct radius), and area
 //! coverage. It is the backend every other one is tested against. It keeps
-//! the P_R planes of its last evaluation for the next (see [`track`]).
+//! the P_R planes of its last evaluation for the next (see `track.rs`).
 
 mod coverage;
 mod track;

@@ -7,7 +7,7 @@
 //! the sensors or the tracks. The key is exactly those numbers, bit for bit,
 //! as validated, so a hit is the grid a fresh build would give and a
 //! request's answer does not depend on what came before it. Building one
-//! costs about a sixth of a 256² field evaluation (README, "Performance").
+//! costs about a sixth of a 256² field evaluation (docs/benchmarks/service.md).
 //!
 //! This is not a field cache: every request still evaluates its fields.
 //! The cache is bounded by entries ([`GRID_CACHE_ENTRIES`]), each at most

@@ -15,7 +15,7 @@ pub enum SnapshotError {
         /// What is wrong, without the field's name (the message adds it).
         message: String,
     },
-    /// A size over the service's caps ([`Limits`]).
+    /// A size over the service's caps ([`Limits`](super::limits::Limits)).
     #[error("{field}: {asked}, over the limit of {limit} {unit}")]
     TooLarge {
         /// The field to change (`grid.cell`, `sensors`, …).
