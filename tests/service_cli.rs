@@ -413,3 +413,42 @@ fn a_server_that_is_not_there_is_named_as_no_marcopolo_server() {
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
 }
+
+/// `--stop-when-stdin-closes`: the server serves while the pipe it has as
+/// stdin is open, and stops cleanly by itself once it closes (its parent
+/// exited, however it exited).
+#[test]
+fn a_server_stops_when_its_stdin_closes_if_told_to() {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_marcopolo"))
+        .args(["serve", "--addr", "127.0.0.1:0", "--stop-when-stdin-closes"])
+        .stdin(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufReader::new(child.stderr.take().unwrap()).lines();
+    let listening = lines
+        .by_ref()
+        .map_while(Result::ok)
+        .find(|l| l.starts_with("listening on "));
+    assert!(listening.is_some(), "the server printed no address");
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "it stopped with its stdin open"
+    );
+    drop(child.stdin.take());
+    let end = Instant::now() + Duration::from_secs(20);
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if Instant::now() > end {
+            let _ = child.kill();
+            panic!("the server still runs 20 s after its stdin closed");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(status.success(), "{status}");
+    let rest: Vec<String> = lines.map_while(Result::ok).collect();
+    assert!(rest.iter().any(|l| l == "stopped"), "{rest:?}");
+}

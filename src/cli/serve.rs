@@ -70,6 +70,11 @@ pub struct ServeArgs {
     /// Close a held game after this long without a call (seconds).
     #[arg(long, value_name = "SECONDS", default_value_t = 600.0, value_parser = positive_seconds)]
     pub game_idle_timeout: f64,
+    /// Stop when standard input closes (reaches its end): a parent that gives
+    /// the server a pipe as stdin stops it by exiting, however it exits
+    /// (Python's `marcopolo.local_server()` does).
+    #[arg(long)]
+    pub stop_when_stdin_closes: bool,
 }
 
 fn positive_seconds(text: &str) -> Result<f64, String> {
@@ -157,10 +162,12 @@ pub fn run_serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
         if let Some(m) = &metrics {
             eprintln!("metrics on {}", m.local_addr()?);
         }
+        let stdin_closed = stdin_closes(args.stop_when_stdin_closes);
         let shutdown = async move {
             tokio::select! {
                 _ = interrupt.recv() => {}
                 _ = term.recv() => {}
+                _ = stdin_closed => {}
             }
         };
         serve_secured(listener, metrics, config, security, shutdown)
@@ -169,6 +176,29 @@ pub fn run_serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     })?;
     eprintln!("stopped");
     Ok(ExitCode::SUCCESS)
+}
+
+/// Resolves once standard input reaches its end, when `watch` is set (else
+/// never). The read runs on a thread of its own, not tokio's blocking pool:
+/// a runtime waits for its blocking reads at shutdown, and this one would
+/// never return while the pipe stays open.
+fn stdin_closes(watch: bool) -> impl std::future::Future<Output = ()> {
+    let on_close = watch.then(|| {
+        let (closed, on_close) = tokio::sync::oneshot::channel::<()>();
+        std::thread::spawn(move || {
+            let _ = std::io::copy(&mut std::io::stdin().lock(), &mut std::io::sink());
+            let _ = closed.send(());
+        });
+        on_close
+    });
+    async move {
+        match on_close {
+            Some(on_close) => {
+                let _ = on_close.await;
+            }
+            None => std::future::pending().await,
+        }
+    }
 }
 
 /// The TLS files of `serve`, read and checked (before the server says it

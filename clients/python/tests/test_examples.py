@@ -2,8 +2,10 @@
 against the test server): the policy comparison prints its three rows, its
 `auto` row being `marcopolo sim`'s capture rates; the env benchmark prints
 a rate; the NumPy example starts its own server and prints the arrays'
-facts, which must be the test server's fields. Their numbers are the
-guide's (docs/results/policies.md, docs/benchmarks); here only that they hold together."""
+facts, which must be the test server's fields; the vector benchmark prints
+its three setups; the PPO example trains one rollout where
+Stable-Baselines3 is installed. Their numbers are the guide's (docs/results/policies.md,
+docs/benchmarks); here only that they hold together."""
 
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 from conftest import Server
 from test_env import FIGURE2, sim_summary
 
@@ -75,3 +78,27 @@ def test_the_numpy_example_starts_its_own_server_and_prints_the_fields(client: m
     iy = int(np.searchsorted(fields.y, np.float32(best.group(3))))
     assert fields.gain[0, iy, ix] == np.nanmax(fields.gain[0])
     assert f"P_S^k = {fields.p_track_k:.4f}, area coverage = {fields.area_coverage:.4f}" in lines, out
+
+
+def test_the_vector_benchmark_prints_one_env_and_both_vector_envs(server: Server) -> None:
+    rows = run(
+        "bench_vector.py", "--server", server.address, "--scenario", str(FIGURE2),
+        "--seconds", "0.5", "--window", "8",
+    )  # fmt: skip
+    setups = [(r["setup"], r["workers"]) for r in rows]
+    assert setups == [("one env", 0), ("vector env", 0), ("vector env", 2)]
+    assert all(r["steps_per_s"] > 0 for r in rows)
+    assert rows[1]["games"] == rows[2]["games"] == 2
+
+
+def test_the_ppo_example_trains_one_rollout_where_stable_baselines3_is_installed(server: Server) -> None:
+    # PyPI's torch (which Stable-Baselines3 needs) is a CUDA build of several
+    # gigabytes, so CI does not install it; the guide's numbers come from a
+    # run by hand. Where it is installed, one short rollout must run.
+    pytest.importorskip("stable_baselines3", reason="stable-baselines3 (and torch) not installed")
+    (row,) = run(
+        "train_ppo.py", "--server", server.address, "--scenario", str(FIGURE2),
+        "--steps", "64", "--workers", "0",
+    )  # fmt: skip
+    assert row["timesteps"] >= 64
+    assert np.isfinite(row["mean_reward_trained"]) and np.isfinite(row["mean_reward_random"])

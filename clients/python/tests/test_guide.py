@@ -65,7 +65,15 @@ def test_the_learning_guide_example_plays_an_episode(tmp_path):
     out = run_example("learning.md", tmp_path)
     assert "captured" in out and "reward" in out, out
     assert_png(tmp_path / "episode.png")
-    assert len(guide_examples("learning.md")) == 1, "a new ```python block in learning.md needs its test here"
+    assert len(guide_examples("learning.md")) == 2, "a new ```python block in learning.md needs its test here"
+
+
+def test_the_learning_guide_pipeline_runs_and_prints_what_it_shows(tmp_path):
+    """The training-pipeline block (SuperSuit's vector env over the Box
+    observation): 2 games × 3 sensors, as the page says it prints."""
+    out = run_example("learning.md", tmp_path, index=1).strip()
+    assert re.fullmatch(r"\(6, \d+\) float32 \(6,\)", out), out
+    assert f"prints `{out}`" in (GUIDE / "learning.md").read_text(), f"docs/guide/learning.md should show {out!r}"
 
 
 def test_the_package_readme_examples_run(tmp_path):

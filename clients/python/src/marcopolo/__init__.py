@@ -12,6 +12,8 @@ defaults; its generated modules are `marcopolo.v1.marcopolo_pb2{,_grpc}`.
 `marcopolo.env` makes PettingZoo and Gymnasium environments of it.
 """
 
+# First: grpcio's fork support is read when grpc is imported (see _fork.py).
+from . import _fork  # noqa: F401, I001
 from .binary import find_binary
 from .client import Client
 from .errors import BinaryError, NoServerError, ServiceError

@@ -6,7 +6,9 @@ the server binds a free port itself and prints `listening on ADDR`, which
 is read here (no port is guessed, so two processes never race for one);
 then its gRPC health check must answer SERVING. It is stopped (SIGTERM,
 then SIGKILL after `stop_s`) by `close()`, at the end of a `with` block, or
-when the interpreter exits, whichever comes first.
+when the interpreter exits, whichever comes first; and it stops itself when
+its stdin, a pipe from this process, closes: when this process and every
+fork of it have exited, even by `os._exit` or SIGKILL.
 
 `Client()` and the environments' `server="local"` share one such server
 per process (`shared()`), started on first use and stopped at exit.
@@ -52,11 +54,14 @@ class LocalServer:
         if any(a == "--addr" or a.startswith("--addr=") for a in args):
             raise ValueError("args: a local server listens on 127.0.0.1 with a free port; leave out --addr")
         binary = find_binary()
-        command = [str(binary), "serve", "--addr", "127.0.0.1:0", *args]
+        command = [str(binary), "serve", "--addr", "127.0.0.1:0", "--stop-when-stdin-closes", *args]
         try:
+            # Its stdin is a pipe only this process (and its forks) hold: the
+            # server stops when the last of them exits, however it exits
+            # (a worker ended by os._exit or SIGKILL runs no finalizer).
             self.process = subprocess.Popen(
                 command,
-                stdin=subprocess.DEVNULL,
+                stdin=subprocess.PIPE,
                 stdout=subprocess.DEVNULL,
                 stderr=subprocess.PIPE,
                 start_new_session=True,
@@ -155,6 +160,8 @@ def _stop(process: subprocess.Popen[bytes], stop_s: float, owner: int) -> None:
     except subprocess.TimeoutExpired:
         process.kill()
         process.wait()
+    if process.stdin is not None:
+        process.stdin.close()
 
 
 def local_server(*args: str, startup_s: float = 60.0, stop_s: float = 10.0) -> LocalServer:
@@ -177,6 +184,18 @@ def local_server(*args: str, startup_s: float = 60.0, stop_s: float = 10.0) -> L
 
 _shared: LocalServer | None = None
 _shared_lock = threading.Lock()
+
+
+def _forget_after_fork() -> None:
+    """In a forked child: the parent's server stays the parent's (the child
+    starts its own on first use), and the lock starts free (a fork taken
+    while another thread held it would hold it forever)."""
+    global _shared, _shared_lock
+    _shared = None
+    _shared_lock = threading.Lock()
+
+
+os.register_at_fork(after_in_child=_forget_after_fork)
 
 
 def shared(args: Sequence[str] = ()) -> LocalServer:

@@ -7,10 +7,16 @@ starts on first use (the binary the wheel carries). They need the `env`
 extra (`pip install 'marcopolo-tracking[env]'`), and `render_mode="human"`
 the `plot` extra (matplotlib).
 
+`env` is the same game as a PettingZoo AEC env, and `marcopolo.env.
+marcopolo_v0` packages all three the way PettingZoo's own environments are
+(`env`, `parallel_env`, `raw_env`).
+
 Observations are Dicts: `window` — the (5, W, W) float32 cells around
 the sensor (channels free, gain, p_r, others, detections; see the proto's
 `ObservationSpace`) —, `position` (x, y) m, `mode` (an index of
 `marcopolo.game.MODES`) and `scalars` (time s, P_S^k, area coverage).
+With `observation="box"` they are one float32 vector with finite bounds
+instead (`marcopolo.env.box`; `to_box` and `to_dict` convert).
 Actions are `Discrete(10)` by default — 0 AUTO (the paper's planner
 decides), 1 STAY, 2–9 MOVE east, north-east, north, north-west, west,
 south-west, south, south-east — or, with `action_type="dict"`, a Dict
@@ -19,6 +25,10 @@ The reward of a sensor for an interval is the proto's `RewardOptions`
 formula (detections, k-th detections, captures, minus w_d per metre).
 Episodes end by truncation at the scenario's duration; `reset(seed=N)`
 plays `marcopolo sim --seed N`'s game (all on AUTO, the very same).
+
+An env pickles and copies as its settings, so vector envs that copy it or
+send it to worker processes (SuperSuit's, Gymnasium's, Stable-Baselines3's)
+give each copy a game of its own (`marcopolo.env.travel`).
 
     import marcopolo.env
     env = marcopolo.env.parallel_env(scenario="scenarios/figure2.toml",
@@ -44,6 +54,8 @@ except ImportError as missing:  # pragma: no cover - only without the extra
         "pip install 'marcopolo-tracking[env]'"
     ) from missing
 
+from . import marcopolo_v0
+from .box import box_space, to_box, to_dict
 from .parallel import MarcopoloParallelEnv
 from .single import MarcopoloEnv
 
@@ -61,8 +73,14 @@ def parallel_env(
     `MarcopoloParallelEnv(server, scenario, **options)`, whose docstring
     lists the options (`snapshot`, `settings_toml`, `controlled`, `window`,
     `decision_interval`, `reward`, `full_control`, `action_type`,
-    `render_mode`, `client_options`)."""
+    `observation`, `render_mode`, `client_options`)."""
     return MarcopoloParallelEnv(server, scenario, **options)
+
+
+def env(server: str | None = None, scenario: str | PathLike[str] | None = None, **options: Any) -> Any:
+    """The game as a PettingZoo AEC env in PettingZoo's usual wrappers
+    (`marcopolo_v0.env`); the arguments are `parallel_env`'s."""
+    return marcopolo_v0.env(server, scenario, **options)
 
 
 def single_agent_env(
@@ -74,4 +92,14 @@ def single_agent_env(
     return MarcopoloEnv(server, scenario, **options)
 
 
-__all__ = ["MarcopoloEnv", "MarcopoloParallelEnv", "parallel_env", "single_agent_env"]
+__all__ = [
+    "MarcopoloEnv",
+    "MarcopoloParallelEnv",
+    "box_space",
+    "env",
+    "marcopolo_v0",
+    "parallel_env",
+    "single_agent_env",
+    "to_box",
+    "to_dict",
+]

@@ -14,12 +14,12 @@ from pettingzoo import ParallelEnv
 
 from ..game import Spaces
 from ..world import World
-from .session import RENDER_FPS, RENDER_MODES, GameSession, check_modes, check_seed
+from . import travel
+from .session import RENDER_FPS, RENDER_MODES, GameSession, check_modes, check_seed, scenario_text
 from .spaces import (
     action_space,
-    agent_observation,
     event_dict,
-    observation_space,
+    observation_form,
     to_action,
 )
 
@@ -35,6 +35,7 @@ class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
 
     Args:
         scenario: a scenario file (TOML), read once here; or
+        scenario_toml: the scenario's text; or
         snapshot: a `marcopolo.World`, with `settings_toml` its game
             sections (`[targets]`, `[game]`, `[noise]`, `[sensing]`).
         controlled: the sensor ids that are agents (`"sensor_<id>"`); None
@@ -46,10 +47,17 @@ class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
             `w_d`, `team_reward`).
         full_control: an action overrides a deployed sensor's task too.
         action_type: "discrete" (default) or "dict" (adds GOTO).
+        observation: "dict" (default: window, position, mode, scalars) or
+            "box" (all of it in one float32 vector with finite bounds;
+            `marcopolo.env.box`).
         render_mode: None, "rgb_array" (`render()` returns the picture) or
             "human" (every `reset` and `step` shows it in a matplotlib
             window; `render()` shows it and returns None).
         client_options: `marcopolo.Client` keywords (`ca_file`, `token`, …).
+
+    The env pickles, and copies, as its settings: the copy plays its own
+    game on its own connection (`marcopolo.env.travel`). Closing it, or
+    dropping the last reference to it, closes its game.
 
     Raises:
         ServiceError: the server refused the game (the field it names).
@@ -63,6 +71,7 @@ class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
         server: str | None = None,
         scenario: str | PathLike[str] | None = None,
         *,
+        scenario_toml: str | None = None,
         snapshot: World | None = None,
         settings_toml: str = "",
         controlled: Sequence[int] | None = None,
@@ -71,16 +80,34 @@ class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
         reward: Mapping[str, float | bool] | None = None,
         full_control: bool = False,
         action_type: str = "discrete",
+        observation: str = "dict",
         render_mode: str | None = None,
         client_options: Mapping[str, Any] | None = None,
     ) -> None:
         check_modes(render_mode, action_type)
+        space_of, self._observe = observation_form(observation)
         self.render_mode = render_mode
         self._action_type = action_type
+        text = scenario_text(scenario, scenario_toml)
+        self._settings: dict[str, Any] = {
+            "server": server,
+            "scenario_toml": text,
+            "snapshot": snapshot,
+            "settings_toml": settings_toml,
+            "controlled": None if controlled is None else list(controlled),
+            "window": window,
+            "decision_interval": decision_interval,
+            "reward": None if reward is None else dict(reward),
+            "full_control": full_control,
+            "action_type": action_type,
+            "observation": observation,
+            "render_mode": render_mode,
+            "client_options": None if client_options is None else dict(client_options),
+        }
         self._session = GameSession(
             server,
             render_mode=render_mode,
-            scenario=scenario,
+            scenario_toml=text,
             snapshot=snapshot,
             settings_toml=settings_toml,
             controlled=controlled,
@@ -95,9 +122,16 @@ class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
         self.possible_agents = list(self._sensor)
         self.agents: list[str] = []
         self._action_spaces = {a: action_space(spaces, action_type) for a in self.possible_agents}
-        self._observation_spaces = {a: observation_space(spaces) for a in self.possible_agents}
+        self._observation_spaces = {a: space_of(spaces) for a in self.possible_agents}
         self._kinds = spaces.kinds
         self._rng: np.random.Generator | None = None
+        self._closer = travel.closer(self, self._session.close)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (travel.rebuilt, (type(self), self._settings, self._rng))
+
+    def _restore_generator(self, generator: np.random.Generator | None) -> None:
+        self._rng = generator
 
     def observation_space(self, agent: str) -> gymnasium.spaces.Space[Any]:
         return self._observation_spaces[agent]
@@ -130,7 +164,7 @@ class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
         game_seed = seed if seed is not None else int(self._rng.integers(0, 2**63))
         game = self._session.start(game_seed)
         self.agents = list(self.possible_agents)
-        observations = {a: agent_observation(game.observation, j) for a, j in self._sensor.items()}
+        observations = {a: self._observe(game.observation, j, game.spaces) for a, j in self._sensor.items()}
         infos = {a: self._info(j) for a, j in self._sensor.items()}
         self._session.shown()
         return observations, infos
@@ -154,7 +188,8 @@ class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
         }
         played = self._session.step(given)
         team = played.observation
-        observations = {a: agent_observation(team, self._sensor[a]) for a in self.agents}
+        spaces = self._session.spaces
+        observations = {a: self._observe(team, self._sensor[a], spaces) for a in self.agents}
         rewards = {a: float(team.sensors[self._sensor[a]].reward) for a in self.agents}
         terminations = {a: played.terminated for a in self.agents}
         truncations = {a: played.truncated for a in self.agents}
@@ -179,4 +214,5 @@ class MarcopoloParallelEnv(ParallelEnv):  # type: ignore[misc]
 
     def close(self) -> None:
         """Ends the episode's game on the server and the connection."""
+        self._closer.detach()
         self._session.close()

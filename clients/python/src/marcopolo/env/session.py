@@ -1,10 +1,16 @@
 """The part of an environment that talks to the server: a `Client`, what
 each episode's game is created with, the current `Game`, and its pictures
 (`rgb_array` returned, `human` shown). Both environments own one; the
-episode's bookkeeping (agents, seeds, spaces) is theirs."""
+episode's bookkeeping (agents, seeds, spaces) is theirs.
+
+A session knows the process it was made in: copied into another by a
+fork, it drops (without closing) the parent's game, connection and window,
+and opens its own connection; that process's first `start` plays its own
+game (`travel.py`)."""
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
 from os import PathLike
 from typing import Any
@@ -12,6 +18,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 
+from .. import _fork
 from ..client import Client
 from ..errors import ServiceError
 from ..game import Action, Game, Spaces, Step
@@ -46,6 +53,20 @@ def server_address(server: object) -> str:
     return server
 
 
+def scenario_text(scenario: str | PathLike[str] | None, scenario_toml: str | None) -> str | None:
+    """The scenario an env plays, as text: the file `scenario` read once
+    (every episode plays the file as it was), or `scenario_toml` itself."""
+    if scenario is not None and scenario_toml is not None:
+        raise ValueError("scenario, scenario_toml: give one, not both")
+    if scenario is None:
+        return scenario_toml
+    try:
+        with open(scenario) as f:
+            return f.read()
+    except OSError as e:
+        raise ValueError(f"scenario: cannot read {scenario}: {e.strerror}") from None
+
+
 def check_seed(seed: object) -> None:
     """A `reset` seed is None or a game's seed, 0 to 2**64 - 1."""
     if seed is None:
@@ -68,7 +89,7 @@ class GameSession:
         server: str | None,
         *,
         render_mode: str | None,
-        scenario: str | PathLike[str] | None,
+        scenario_toml: str | None,
         snapshot: World | None,
         settings_toml: str,
         controlled: Sequence[int] | None,
@@ -81,7 +102,11 @@ class GameSession:
         self._render_mode = render_mode
         # Made first, so that a missing matplotlib fails before anything starts.
         self._window = HumanWindow("marcopolo", RENDER_FPS) if render_mode == "human" else None
-        self._client = Client(server_address(server), **dict(client_options or {}))
+        self._address = server_address(server)
+        self._client_options = dict(client_options or {})
+        client = Client(self._address, **self._client_options)
+        self._client: Client | None = client
+        self._pid = os.getpid()
         self._create: dict[str, Any] = {
             "decision_interval": decision_interval,
             "window": window,
@@ -90,42 +115,56 @@ class GameSession:
         }
         if snapshot is not None:
             self._create.update(snapshot=snapshot, settings_toml=settings_toml)
-        elif scenario is not None:
-            # Read once: every episode plays the file as it was.
-            try:
-                with open(scenario) as f:
-                    self._create["scenario_toml"] = f.read()
-            except OSError as e:
-                self._client.close()
-                raise ValueError(f"scenario: cannot read {scenario}: {e.strerror}") from None
+        elif scenario_toml is not None:
+            self._create["scenario_toml"] = scenario_toml
         self.game: Game | None = None
         try:
             if controlled is None:
                 # The sensors are the scenario's: a first game says how many.
-                with self._client.create_game(controlled=[], **self._creating()) as first:
+                with client.create_game(controlled=[], **self._creating()) as first:
                     controlled = range(len(first.spaces.kinds))
             self.controlled: tuple[int, ...] = tuple(controlled)
             # The game as every episode's will be, so whatever the server
             # refuses in it (a window too large for the sensors) is refused now.
-            with self._client.create_game(controlled=list(self.controlled), **self._creating()) as probe:
+            with client.create_game(controlled=list(self.controlled), **self._creating()) as probe:
                 self.spaces: Spaces = probe.spaces
         except BaseException:
-            self._client.close()
+            client.close()
             raise
 
     def _creating(self) -> dict[str, Any]:
         if "scenario_toml" not in self._create and "snapshot" not in self._create:
-            raise ValueError("scenario, snapshot: give one")
+            raise ValueError("scenario (or scenario_toml), snapshot: give one")
         return self._create
+
+    def _in_own_process(self) -> None:
+        """After a fork, in the child: the game, the connection and the
+        window are the parent's; leave them to it and connect anew."""
+        if os.getpid() == self._pid:
+            return
+        _fork.check()
+        self._pid = os.getpid()
+        self.game = None
+        self._window = HumanWindow("marcopolo", RENDER_FPS) if self._render_mode == "human" else None
+        self._client = None
 
     def start(self, seed: int) -> Game:
         """A new game with `seed` (0 to 2**64 - 1), the previous one closed."""
+        self._in_own_process()
         self.end()
+        if self._client is None:
+            self._client = Client(self._address, **self._client_options)
         self.game = self._client.create_game(controlled=list(self.controlled), seed=seed, **self._creating())
         self.spaces = self.game.spaces
         return self.game
 
     def step(self, actions: Mapping[int, Action]) -> Step:
+        if os.getpid() != self._pid:
+            self._in_own_process()
+            raise RuntimeError(
+                "this env was copied into a new process (a fork) mid-episode; "
+                "the episode is its parent's: call reset() to play its own"
+            )
         if self.game is None:
             raise RuntimeError("step before reset: call reset() first")
         return self.game.step(actions)
@@ -139,6 +178,7 @@ class GameSession:
                 "render() without a render_mode: make the env with render_mode='rgb_array' or 'human'"
             )
             return None
+        self._in_own_process()
         if self.game is None:
             raise RuntimeError("render before reset: call reset() first")
         frame = self.game.render()
@@ -169,9 +209,15 @@ class GameSession:
                     raise
 
     def close(self) -> None:
+        if os.getpid() != self._pid:
+            # A fork's copy that never played: all it holds is its parent's.
+            self._pid, self.game, self._client, self._window = os.getpid(), None, None, None
+            return
         try:
             self.end()
         finally:
             if self._window is not None:
                 self._window.close()
-            self._client.close()
+            if self._client is not None:
+                self._client.close()
+                self._client = None

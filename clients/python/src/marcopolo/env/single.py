@@ -13,12 +13,12 @@ import numpy as np
 from ..errors import ServiceError
 from ..game import Spaces
 from ..world import World
-from .session import RENDER_FPS, RENDER_MODES, GameSession, check_modes, check_seed
+from . import travel
+from .session import RENDER_FPS, RENDER_MODES, GameSession, check_modes, check_seed, scenario_text
 from .spaces import (
     action_space,
-    agent_observation,
     event_dict,
-    observation_space,
+    observation_form,
     to_action,
 )
 
@@ -28,7 +28,8 @@ class MarcopoloEnv(gymnasium.Env):  # type: ignore[misc]
     "local", also when left out) in which this env steps sensor `sensor`
     and every other sensor plays AUTO. The other arguments are
     `MarcopoloParallelEnv`'s. Registered as `marcopolo/Sensor-v0` for
-    `gymnasium.make`."""
+    `gymnasium.make`. It pickles and copies as its settings, as
+    `MarcopoloParallelEnv` does."""
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": RENDER_FPS}
 
@@ -37,6 +38,7 @@ class MarcopoloEnv(gymnasium.Env):  # type: ignore[misc]
         server: str | None = None,
         scenario: str | PathLike[str] | None = None,
         *,
+        scenario_toml: str | None = None,
         sensor: int = 0,
         snapshot: World | None = None,
         settings_toml: str = "",
@@ -45,20 +47,38 @@ class MarcopoloEnv(gymnasium.Env):  # type: ignore[misc]
         reward: Mapping[str, float | bool] | None = None,
         full_control: bool = False,
         action_type: str = "discrete",
+        observation: str = "dict",
         render_mode: str | None = None,
         client_options: Mapping[str, Any] | None = None,
     ) -> None:
         check_modes(render_mode, action_type)
+        space_of, self._observe = observation_form(observation)
         if isinstance(sensor, bool) or not isinstance(sensor, (int, np.integer)):
             raise ValueError(f"sensor: expected a sensor id, got {sensor!r}")
         self.render_mode = render_mode
         self.sensor = int(sensor)
         self._action_type = action_type
+        text = scenario_text(scenario, scenario_toml)
+        self._settings: dict[str, Any] = {
+            "server": server,
+            "scenario_toml": text,
+            "sensor": self.sensor,
+            "snapshot": snapshot,
+            "settings_toml": settings_toml,
+            "window": window,
+            "decision_interval": decision_interval,
+            "reward": None if reward is None else dict(reward),
+            "full_control": full_control,
+            "action_type": action_type,
+            "observation": observation,
+            "render_mode": render_mode,
+            "client_options": None if client_options is None else dict(client_options),
+        }
         try:
             self._session = GameSession(
                 server,
                 render_mode=render_mode,
-                scenario=scenario,
+                scenario_toml=text,
                 snapshot=snapshot,
                 settings_toml=settings_toml,
                 controlled=[self.sensor],
@@ -72,10 +92,18 @@ class MarcopoloEnv(gymnasium.Env):  # type: ignore[misc]
             # The one controlled sensor is this env's `sensor` argument.
             raise _renamed(e, "controlled[0]", "sensor") from None
         spaces = self._session.spaces
-        self.observation_space = observation_space(spaces)
+        self.observation_space = space_of(spaces)
         self.action_space = action_space(spaces, action_type)
         self._kind = spaces.kinds[self.sensor]
         self._over = True
+        self._closer = travel.closer(self, self._session.close)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        generator = (self._np_random, self._np_random_seed)
+        return (travel.rebuilt, (type(self), self._settings, generator))
+
+    def _restore_generator(self, generator: tuple[np.random.Generator | None, int | None]) -> None:
+        self._np_random, self._np_random_seed = generator
 
     @property
     def game_spaces(self) -> Spaces:
@@ -96,7 +124,7 @@ class MarcopoloEnv(gymnasium.Env):  # type: ignore[misc]
         game = self._session.start(game_seed)
         self._over = False
         self._session.shown()
-        return agent_observation(game.observation, self.sensor), self._info()
+        return self._observe(game.observation, self.sensor, game.spaces), self._info()
 
     def _info(self) -> dict[str, Any]:
         return {"sensor": self.sensor, "kind": self._kind, "events": []}
@@ -110,7 +138,7 @@ class MarcopoloEnv(gymnasium.Env):  # type: ignore[misc]
         if played.summary is not None:
             info["summary"] = played.summary
         self._over = played.truncated or played.terminated
-        observation = agent_observation(played.observation, self.sensor)
+        observation = self._observe(played.observation, self.sensor, self._session.spaces)
         reward = float(played.observation.sensors[self.sensor].reward)
         self._session.shown()
         return observation, reward, played.terminated, played.truncated, info
@@ -123,6 +151,7 @@ class MarcopoloEnv(gymnasium.Env):  # type: ignore[misc]
 
     def close(self) -> None:
         """Ends the episode's game on the server and the connection."""
+        self._closer.detach()
         self._session.close()
 
 

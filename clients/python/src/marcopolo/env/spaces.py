@@ -6,6 +6,7 @@ the Gymnasium environment; nothing here talks to a server."""
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -85,6 +86,24 @@ def agent_observation(team: Observation, sensor: int) -> dict[str, Any]:
         "mode": MODES.index(s.mode),
         "scalars": np.array([team.time, team.p_track_k, team.area_coverage], np.float32),
     }
+
+
+#: The `observation` option's values.
+OBSERVATIONS = ("dict", "box")
+
+
+def observation_form(
+    observation: str,
+) -> tuple[Callable[[Spaces], spaces.Space[Any]], Callable[[Observation, int, Spaces], Any]]:
+    """The `observation` option ("dict" or "box") as its space and the
+    function that cuts one sensor's observation from the team's."""
+    from .box import box_space, to_box
+
+    if observation == "dict":
+        return observation_space, lambda team, sensor, game: agent_observation(team, sensor)
+    if observation == "box":
+        return box_space, lambda team, sensor, game: to_box(agent_observation(team, sensor), game)
+    raise ValueError(f"observation: expected 'dict' or 'box', got {observation!r}")
 
 
 def to_action(value: Any, action_type: str, name: str) -> Action:
