@@ -207,7 +207,7 @@ fn total_captures(
     seeds: std::ops::Range<u64>,
 ) -> (u32, u32) {
     let mut s = s.clone();
-    s.game.strategy = strategy;
+    s.game.set_strategy(strategy);
     seeds.map(|seed| run(&s, seed).0).fold((0, 0), |(c, e), r| {
         (c + r.targets_captured, e + r.targets_entered)
     })
@@ -240,7 +240,7 @@ fn a_random_walk_captures_more_but_only_by_chance() {
     let s = figure2();
     let seeds = 100..120;
     let mut walk_scenario = s.clone();
-    walk_scenario.game.strategy = SensorStrategy::RandomWalk;
+    walk_scenario.game.set_strategy(SensorStrategy::RandomWalk);
     let planned: Vec<Summary> = seeds.clone().map(|seed| run(&s, seed).0).collect();
     let walked: Vec<Summary> = seeds.map(|seed| run(&walk_scenario, seed).0).collect();
     let total = |runs: &[Summary], f: fn(&Summary) -> u32| runs.iter().map(f).sum::<u32>();
@@ -351,7 +351,7 @@ fn the_observed_capture_rule_spares_targets_seen_fewer_than_k_times() {
     // Standing still, "any" captures whatever walks into a UGV; "observed" nothing
     // that nobody saw k times.
     let mut still = figure2();
-    still.game.strategy = SensorStrategy::Static;
+    still.game.set_strategy(SensorStrategy::Static);
     let (any, _) = total_captures(&still, SensorStrategy::Static, 0..20);
     still.plan.pursuit.capture = marcopolo::world::CaptureRule::Observed;
     let (observed, _) = total_captures(&still, SensorStrategy::Static, 0..20);

@@ -17,7 +17,7 @@ pub use entry::{entry_offset, EntryStretch, EntryStretches, ENTRY_OFFSET_SHARE};
 pub use polygon::{Polygon, PolygonError};
 pub use scenario::{
     default_half_angle, locate, reword, AssociationMode, CaptureRule, ConeParams, CoverageParams,
-    GameParams, GridParams, HeadingPrior, InvestigationParams, NoiseParams, PlanParams,
+    GameParams, GridParams, HeadingPrior, IdleMotion, InvestigationParams, NoiseParams, PlanParams,
     PursuitParams, PursuitStrategy, RewardWeights, Scenario, ScenarioError, SensingParams,
     SensorStrategy, TargetParams, DEFAULT_MAX_MEMORY_MIB, MAX_COORDINATE, MAX_FALSE_ALARM_RATE,
 };

@@ -171,6 +171,12 @@ pub fn typed_snapshot_game(path: &str) -> proto::GameScenario {
         Some("random_walk") => proto::SensorStrategy::RandomWalk,
         Some(other) => panic!("strategy {other}"),
     };
+    let idle = match game.get("idle").and_then(|v| v.as_str()) {
+        None => proto::IdleMotion::Unspecified,
+        Some("stay") => proto::IdleMotion::Stay,
+        Some("waypoint") => proto::IdleMotion::Waypoint,
+        Some(other) => panic!("idle {other}"),
+    };
     assert!(sensing.is_empty(), "the helper sets no [sensing]");
     let settings = proto::GameSettings {
         targets: Some(proto::TargetSettings {
@@ -190,6 +196,9 @@ pub fn typed_snapshot_game(path: &str) -> proto::GameScenario {
             strategy: strategy.into(),
             min_separation: f(&game, "min_separation"),
             pursuit_timeout: f(&game, "pursuit_timeout"),
+            deploy: game.get("deploy").map(|v| v.as_bool().unwrap()),
+            idle: idle.into(),
+            idle_speed: f(&game, "idle_speed"),
         }),
         noise: Some(proto::NoiseSettings {
             position: f(&noise, "position"),

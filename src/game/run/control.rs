@@ -283,7 +283,7 @@ impl Game<'_> {
         }
         // The game's own motion rule: full speed along the route, held
         // where the next point is not free for the sensor's kind.
-        Ok(Some(self.team.velocity(j, dt, &self.scenario.world)))
+        Ok(Some(self.team.velocity(j, 1.0, dt, &self.scenario.world)))
     }
 }
 

@@ -28,7 +28,7 @@ use crate::fields::FieldBackend;
 use crate::grid::CellGrid;
 use crate::hybrid::Execution;
 use crate::plan::{LocalPlanner, PlanError, Planner};
-use crate::world::{Scenario, SensorStrategy};
+use crate::world::Scenario;
 use glam::Vec2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -118,7 +118,7 @@ impl<'a> Game<'a> {
         }
         let team = Team::new(scenario, &positions);
         let targets = draw_targets(scenario, &mut rng);
-        let strategy = format!("{:?}", scenario.game.strategy).to_lowercase();
+        let strategy = scenario.game.strategy_label();
         let summary = SummaryBook::new(seed, strategy, scenario.coverage.k);
         let game = Game {
             scenario,
@@ -328,7 +328,7 @@ impl<'a> Game<'a> {
         self.detect()?;
         let delivered = self.deliver()?;
         self.capture()?;
-        if self.scenario.game.strategy == SensorStrategy::Reward {
+        if self.scenario.game.deploy {
             for target in delivered {
                 self.deploy(target)?;
             }

@@ -7,12 +7,12 @@ use super::{Game, GameError};
 use crate::fields::FieldSet;
 use crate::game::capture::captures;
 use crate::game::events::Event;
+use crate::game::sensor::Task;
 use crate::game::target::TargetMode;
 use crate::game::trace::{AgentState, Record};
 use crate::game::trace_fields::Snapshot;
 use crate::plan::{PlanError, Planner, Situation};
 use crate::tracking::{Association, Observation};
-use crate::world::SensorStrategy;
 use glam::Vec2;
 use std::collections::BTreeSet;
 
@@ -158,12 +158,10 @@ impl Game<'_> {
         if let Some(u) = self.outside_control(j, dt)? {
             return Ok(u);
         }
-        let strategy = self.scenario.game.strategy;
-        if strategy == SensorStrategy::Static {
-            return Ok(Vec2::ZERO);
-        }
+        let game = &self.scenario.game;
+        let (idle, idle_speed) = (game.idle, game.idle_speed);
         if self.team.sensor(j).route().is_empty() {
-            let goal = self.team.next_goal(j, strategy, &self.grid, &mut self.rng);
+            let goal = self.team.next_goal(j, idle, &self.grid, &mut self.rng);
             if let Some(goal) = goal {
                 if let Some(route) = self.ask(|planner, s| planner.route(s, j, goal))? {
                     self.team.set_route(j, route);
@@ -171,7 +169,12 @@ impl Game<'_> {
             }
         }
         self.team.home_in(j, &self.targets);
-        Ok(self.team.velocity(j, dt, &self.scenario.world))
+        let fraction = if self.team.sensor(j).task() == Task::Idle {
+            idle_speed
+        } else {
+            1.0
+        };
+        Ok(self.team.velocity(j, fraction, dt, &self.scenario.world))
     }
 
     /// Detections this step: their records, and investigations that

@@ -1,12 +1,12 @@
 //! The sensors' motion: where an idle walker heads, terminal homing, the
-//! control along a route at full speed, and the one-step collision
-//! look-ahead.
+//! control along a route (at full speed, or idle at a fraction of it), and
+//! the one-step collision look-ahead.
 
 use super::Team;
 use crate::game::sensor::{SensorInput, SensorMode, Task};
 use crate::game::targets::TargetAgent;
 use crate::grid::CellGrid;
-use crate::world::{SensorStrategy, World};
+use crate::world::{IdleMotion, World};
 use glam::Vec2;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -14,11 +14,11 @@ use std::collections::VecDeque;
 
 impl Team {
     /// Where sensor j heads next once its route is done: its next waypoint,
-    /// or, walking at random while idle, a random free cell of its kind.
+    /// or, walking to waypoints while idle, a random free cell of its kind.
     pub(in crate::game) fn next_goal(
         &mut self,
         j: usize,
-        strategy: SensorStrategy,
+        idle: IdleMotion,
         grid: &CellGrid,
         rng: &mut ChaCha8Rng,
     ) -> Option<Vec2> {
@@ -26,7 +26,7 @@ impl Team {
         if let Some(goal) = sensor.goals.pop_front() {
             return Some(goal);
         }
-        if strategy != SensorStrategy::RandomWalk || sensor.task != Task::Idle {
+        if idle != IdleMotion::Waypoint || sensor.task != Task::Idle {
             return None;
         }
         let kind = sensor.automaton.kind;
@@ -61,9 +61,16 @@ impl Team {
         }
     }
 
-    /// The control u of sensor j: along its route at full speed, never into
-    /// a point its kind may not occupy (then it holds, and replans next step).
-    pub(in crate::game) fn velocity(&mut self, j: usize, dt: f64, world: &World) -> Vec2 {
+    /// The control u of sensor j: along its route at `fraction` of its
+    /// speed, never into a point its kind may not occupy (then it holds, and
+    /// replans next step).
+    pub(in crate::game) fn velocity(
+        &mut self,
+        j: usize,
+        fraction: f32,
+        dt: f64,
+        world: &World,
+    ) -> Vec2 {
         // A route starts at the cell the sensor stands in; when it stands
         // exactly on that cell's centre (after placement, say) the first
         // point is already reached, and a zero step would never consume it.
@@ -73,7 +80,7 @@ impl Team {
             return Vec2::ZERO;
         };
         let here = sensor.run.state.position;
-        let reach = sensor.speed * dt as f32;
+        let reach = sensor.speed * fraction * dt as f32;
         let offset = waypoint - here;
         let step = if offset.length() <= reach {
             offset

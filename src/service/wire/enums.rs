@@ -5,7 +5,7 @@
 //! key left out of a scenario file), and to nothing otherwise.
 
 use crate::service::proto;
-use crate::world::{AssociationMode, CaptureRule, PursuitStrategy, SensorStrategy};
+use crate::world::{AssociationMode, CaptureRule, IdleMotion, PursuitStrategy, SensorStrategy};
 
 /// A library enum with its proto counterpart.
 pub(crate) trait ProtoEnum: Sized + Copy + PartialEq + 'static {
@@ -84,6 +84,11 @@ proto_enum!(SensorStrategy, proto::SensorStrategy, unspecified = Some(SensorStra
     SensorStrategy::RandomWalk => proto::SensorStrategy::RandomWalk,
 });
 
+proto_enum!(IdleMotion, proto::IdleMotion, unspecified = Some(IdleMotion::Stay), {
+    IdleMotion::Stay => proto::IdleMotion::Stay,
+    IdleMotion::Waypoint => proto::IdleMotion::Waypoint,
+});
+
 proto_enum!(AssociationMode, proto::AssociationMode, unspecified = Some(AssociationMode::KnownIds), {
     AssociationMode::KnownIds => proto::AssociationMode::KnownIds,
     AssociationMode::GatedNearest => proto::AssociationMode::GatedNearest,
@@ -111,6 +116,7 @@ mod tests {
         round_trips::<PursuitStrategy>();
         round_trips::<CaptureRule>();
         round_trips::<SensorStrategy>();
+        round_trips::<IdleMotion>();
         round_trips::<AssociationMode>();
         round_trips::<crate::plan::task::TaskKind>();
     }

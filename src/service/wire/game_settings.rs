@@ -9,7 +9,7 @@ use super::enums::ProtoEnum;
 use super::snapshot_error::{invalid, SnapshotError};
 use crate::service::proto;
 use crate::world::scenario_file::{GameFile, NoiseFile, SensingFile, TargetsFile};
-use crate::world::{AssociationMode, SensorStrategy};
+use crate::world::{AssociationMode, IdleMotion, SensorStrategy};
 
 /// The game sections a snapshot lacks, as a scenario file writes them.
 #[derive(Debug, Default, serde::Deserialize)]
@@ -44,6 +44,8 @@ impl GameSections {
         let sensing = s.sensing.unwrap_or_default();
         let strategy = SensorStrategy::from_wire(game.strategy)
             .map_err(|m| invalid("settings.game.strategy", m))?;
+        let idle =
+            IdleMotion::from_wire(game.idle).map_err(|m| invalid("settings.game.idle", m))?;
         let association = AssociationMode::from_wire(sensing.association)
             .map_err(|m| invalid("settings.sensing.association", m))?;
         Ok(GameSections {
@@ -63,6 +65,9 @@ impl GameSections {
                 initial_placement: game.initial_placement,
                 // Unspecified is the key left out: the default, named.
                 strategy: (game.strategy != 0).then_some(strategy),
+                deploy: game.deploy,
+                idle: (game.idle != 0).then_some(idle),
+                idle_speed: game.idle_speed,
                 min_separation: game.min_separation,
                 pursuit_timeout: game.pursuit_timeout,
             },

@@ -133,6 +133,19 @@ pub enum ScenarioError {
         /// What is wrong, in words (without the field).
         reason: String,
     },
+    /// A key that contradicts another one that implies its value (a preset).
+    Contradiction {
+        /// Dotted path of the field.
+        field: String,
+        /// Its value as written.
+        written: String,
+        /// The other key.
+        other: String,
+        /// The other key's value as written.
+        other_written: String,
+        /// What the other key's value means for this field.
+        other_means: String,
+    },
     /// No `[[sensors]]` at all.
     NoSensors,
     /// Targets are due but no point of ∂S lets one enter.
@@ -166,7 +179,8 @@ impl ScenarioError {
             | ScenarioError::OutsideArea { field, .. }
             | ScenarioError::SensorOutsideArea { field, .. }
             | ScenarioError::SensorBlocked { field, .. }
-            | ScenarioError::InvalidTrack { field, .. } => field,
+            | ScenarioError::InvalidTrack { field, .. }
+            | ScenarioError::Contradiction { field, .. } => field,
             ScenarioError::GridTooLarge { .. } => "grid.cell",
             ScenarioError::LineSpaceTooLarge { .. } => "coverage.n_rho",
             ScenarioError::NoSensors => "sensors",
@@ -232,6 +246,16 @@ impl ScenarioError {
                  limit of {limit_mib} MiB (grid.max_memory_mib); use fewer lines"
             ),
             ScenarioError::InvalidTrack { reason, .. } => reason.clone(),
+            ScenarioError::Contradiction {
+                written,
+                other,
+                other_written,
+                other_means,
+                ..
+            } => format!(
+                "{written} contradicts {other} = {other_written}, which means {other_means}; \
+                 set one of the two, or both alike"
+            ),
             ScenarioError::NoSensors => {
                 "the scenario has no sensors; add at least one [[sensors]] table".into()
             }

@@ -6,17 +6,50 @@ use super::validate::{finite_f32, positive};
 use crate::world::EntryStretches;
 use serde::Deserialize;
 
-/// Which sensor behaviour runs the game.
+/// A preset of the team's behaviour (`[game] strategy`): a name for one
+/// choice of `deploy` and `idle` (see [`SensorStrategy::spelled_out`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SensorStrategy {
-    /// The paper's: static sensing, investigation and pursuit deployments.
+    /// The paper's: investigation and pursuit deployments, idle sensors as
+    /// `idle` says (standing still unless told otherwise).
     #[default]
     Reward,
     /// Baseline: sensors never move and are never deployed.
     Static,
     /// Baseline: sensors wander to random free cells, never deployed.
     RandomWalk,
+}
+
+/// What a sensor with no task does (`[game] idle`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IdleMotion {
+    /// It stands where it is (the paper's static sensing).
+    #[default]
+    Stay,
+    /// It walks to a uniformly drawn free cell of its kind, then another.
+    Waypoint,
+}
+
+impl SensorStrategy {
+    /// The preset's `deploy`, and its `idle` (`None`: as `idle` is set).
+    pub fn spelled_out(self) -> (bool, Option<IdleMotion>) {
+        match self {
+            SensorStrategy::Reward => (true, None),
+            SensorStrategy::Static => (false, Some(IdleMotion::Stay)),
+            SensorStrategy::RandomWalk => (false, Some(IdleMotion::Waypoint)),
+        }
+    }
+
+    /// The preset's name as a scenario file writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            SensorStrategy::Reward => "reward",
+            SensorStrategy::Static => "static",
+            SensorStrategy::RandomWalk => "random_walk",
+        }
+    }
 }
 
 /// Target arrivals and motion (`[targets]`).
@@ -64,12 +97,38 @@ pub struct GameParams {
     pub state_interval: f64,
     /// Run initial placement before the game.
     pub initial_placement: bool,
-    /// Sensor behaviour: the paper's, or a baseline.
-    pub strategy: SensorStrategy,
+    /// Whether the planner deploys sensors to investigate and pursue.
+    pub deploy: bool,
+    /// What sensors with no task do.
+    pub idle: IdleMotion,
+    /// Idle sensors move at this fraction of their v_max, in (0, 1].
+    pub idle_speed: f32,
     /// Two sensors closer than this are in conflict (one-step avoidance), m.
     pub min_separation: f32,
     /// Give up a pursuit after this long, s.
     pub pursuit_timeout: f64,
+}
+
+impl GameParams {
+    /// Sets `deploy` and `idle` as the preset spells them out (`Reward`
+    /// keeps `idle` as it is).
+    pub fn set_strategy(&mut self, preset: SensorStrategy) {
+        let (deploy, idle) = preset.spelled_out();
+        self.deploy = deploy;
+        self.idle = idle.unwrap_or(self.idle);
+    }
+
+    /// The run's strategy as summaries and traces name it: `reward` when the
+    /// planner deploys (`reward+waypoint` with a moving idle), else the
+    /// baseline's name (`static`, `randomwalk`).
+    pub fn strategy_label(&self) -> String {
+        match (self.deploy, self.idle) {
+            (true, IdleMotion::Stay) => "reward".into(),
+            (true, idle) => format!("reward+{}", idle_name(idle)),
+            (false, IdleMotion::Stay) => "static".into(),
+            (false, IdleMotion::Waypoint) => "randomwalk".into(),
+        }
+    }
 }
 
 impl Default for TargetParams {
@@ -94,7 +153,9 @@ impl Default for GameParams {
             comm_range: f32::INFINITY,
             state_interval: 5.0,
             initial_placement: false,
-            strategy: SensorStrategy::Reward,
+            deploy: true,
+            idle: IdleMotion::Stay,
+            idle_speed: 1.0,
             min_separation: 1.0,
             pursuit_timeout: 300.0,
         }
@@ -133,6 +194,9 @@ pub(crate) struct GameFile {
     pub(crate) state_interval: Option<f64>,
     pub(crate) initial_placement: Option<bool>,
     pub(crate) strategy: Option<SensorStrategy>,
+    pub(crate) deploy: Option<bool>,
+    pub(crate) idle: Option<IdleMotion>,
+    pub(crate) idle_speed: Option<f64>,
     pub(crate) min_separation: Option<f64>,
     pub(crate) pursuit_timeout: Option<f64>,
 }
@@ -257,6 +321,7 @@ fn targets(t: &TargetsFile, count: u32) -> Result<TargetParams, ScenarioError> {
 
 fn game(g: &GameFile, clock: Clock) -> Result<GameParams, ScenarioError> {
     let d = GameParams::default();
+    let (deploy, idle) = behaviour(g)?;
     Ok(GameParams {
         seed: g.seed.unwrap_or(d.seed),
         dt: clock.dt,
@@ -265,10 +330,67 @@ fn game(g: &GameFile, clock: Clock) -> Result<GameParams, ScenarioError> {
         comm_range: clock.comm_range,
         state_interval: pos("game.state_interval", g.state_interval, d.state_interval)?,
         initial_placement: g.initial_placement.unwrap_or(d.initial_placement),
-        strategy: g.strategy.unwrap_or_default(),
+        deploy,
+        idle,
+        idle_speed: idle_speed(g.idle_speed)?,
         min_separation: sigma("game.min_separation", g.min_separation, d.min_separation)?,
         pursuit_timeout: pos("game.pursuit_timeout", g.pursuit_timeout, d.pursuit_timeout)?,
     })
+}
+
+/// `deploy` and `idle` from the preset (`strategy`) and the keys that
+/// spell it out; a key that contradicts the preset is refused, naming both.
+fn behaviour(g: &GameFile) -> Result<(bool, IdleMotion), ScenarioError> {
+    let d = GameParams::default();
+    let Some(preset) = g.strategy else {
+        return Ok((g.deploy.unwrap_or(d.deploy), g.idle.unwrap_or(d.idle)));
+    };
+    let (deploy, idle) = preset.spelled_out();
+    let contradicts = |field: &str, written: String, means: String| ScenarioError::Contradiction {
+        field: field.into(),
+        written,
+        other: "game.strategy".into(),
+        other_written: format!("\"{}\"", preset.name()),
+        other_means: means,
+    };
+    if let Some(given) = g.deploy.filter(|&given| given != deploy) {
+        return Err(contradicts(
+            "game.deploy",
+            given.to_string(),
+            format!("deploy = {deploy}"),
+        ));
+    }
+    match (idle, g.idle) {
+        (Some(preset_idle), Some(given)) if given != preset_idle => Err(contradicts(
+            "game.idle",
+            format!("\"{}\"", idle_name(given)),
+            format!("idle = \"{}\"", idle_name(preset_idle)),
+        )),
+        (Some(preset_idle), _) => Ok((deploy, preset_idle)),
+        (None, given) => Ok((deploy, given.unwrap_or(d.idle))),
+    }
+}
+
+fn idle_name(idle: IdleMotion) -> &'static str {
+    match idle {
+        IdleMotion::Stay => "stay",
+        IdleMotion::Waypoint => "waypoint",
+    }
+}
+
+fn idle_speed(v: Option<f64>) -> Result<f32, ScenarioError> {
+    let Some(v) = v else {
+        return Ok(GameParams::default().idle_speed);
+    };
+    let single = finite_f32("game.idle_speed", v)?;
+    if !(v > 0.0 && v <= 1.0) {
+        return Err(ScenarioError::OutOfRange {
+            field: "game.idle_speed".into(),
+            value: v,
+            expected: "a fraction of each sensor's speed in (0, 1]",
+        });
+    }
+    Ok(single)
 }
 
 fn noise(n: &NoiseFile) -> Result<NoiseParams, ScenarioError> {

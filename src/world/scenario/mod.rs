@@ -28,7 +28,7 @@ pub(crate) use assemble::detections;
 pub(crate) use budget::grid_cells;
 pub use error::ScenarioError;
 pub use file::DEFAULT_MAX_MEMORY_MIB;
-pub use game_params::{GameParams, NoiseParams, SensorStrategy, TargetParams};
+pub use game_params::{GameParams, IdleMotion, NoiseParams, SensorStrategy, TargetParams};
 pub use located::{locate, reword};
 pub use params::{default_half_angle, ConeParams, CoverageParams, GridParams, HeadingPrior};
 pub use plan_params::{
