@@ -183,3 +183,64 @@ fn idle_speed_slows_idle_sensors_only_to_its_fraction() {
         );
     }
 }
+
+/// A state record: its time, and each sensor's mode and position.
+type StateRecord = (f64, Vec<(String, [f64; 2])>);
+
+/// Every state record of `s` run on `seed`.
+fn states(s: &Scenario, seed: u64) -> Vec<StateRecord> {
+    let (_, trace) = run(s, seed);
+    let text = String::from_utf8(trace).unwrap();
+    let mut out = Vec::new();
+    for line in text.lines() {
+        let record: serde_json::Value = serde_json::from_str(line).unwrap();
+        if record["type"] != "state" {
+            continue;
+        }
+        let sensors = record["sensors"].as_array().unwrap().iter();
+        let sensors = sensors.map(|a| {
+            let p = &a["position"];
+            let xy = [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()];
+            (a["mode"].as_str().unwrap().to_string(), xy)
+        });
+        out.push((record["t"].as_f64().unwrap(), sensors.collect()));
+    }
+    out
+}
+
+#[test]
+fn idle_speed_leaves_deployed_sensors_at_full_speed() {
+    // A state record every step, so each step's displacement can be read.
+    let text = FIGURE2.replace("state_interval = 5.0", "state_interval = 0.5");
+    let line = FIGURE2
+        .lines()
+        .find(|l| l.starts_with(PRESET_LINE))
+        .unwrap();
+    let text = text.replace(line, "idle = \"waypoint\"\nidle_speed = 0.1");
+    let s = Scenario::from_toml_str(&text, "figure2").unwrap();
+    let speeds: Vec<f64> = s.world.sensors.iter().map(|x| x.speed as f64).collect();
+    let (mut idle_steps, mut fastest_deployed) = (0, 0.0f64);
+    for seed in 1..=2 {
+        let records = states(&s, seed);
+        for pair in records.windows(2) {
+            let ((t0, before), (t1, after)) = (&pair[0], &pair[1]);
+            for (j, ((m0, p0), (m1, p1))) in before.iter().zip(after).enumerate() {
+                let step = (p1[0] - p0[0]).hypot(p1[1] - p0[1]) / (t1 - t0) / speeds[j];
+                if m0 == "sensing" && m1 == "sensing" {
+                    idle_steps += 1;
+                    assert!(
+                        step <= 0.1 + 1e-4,
+                        "seed {seed} t {t1}: idle sensor {j} at {step:.3} v"
+                    );
+                } else if m0 == m1 && (m0 == "pursuing" || m0 == "investigating") {
+                    fastest_deployed = fastest_deployed.max(step);
+                }
+            }
+        }
+    }
+    assert!(idle_steps > 1000, "{idle_steps} idle steps seen");
+    assert!(
+        fastest_deployed > 0.5,
+        "deployed sensors reach {fastest_deployed:.2} of their speed at the most"
+    );
+}

@@ -15,7 +15,7 @@ use serde::Serialize;
 #[serde(rename_all = "snake_case")]
 #[strum(serialize_all = "snake_case")]
 pub enum SensorMode {
-    /// Watching from its place (or wandering, for the random-walk baseline).
+    /// Watching, from its place or walking as `[game] idle` says.
     Sensing,
     /// Sending new detections to the team (one step).
     Communicating,
