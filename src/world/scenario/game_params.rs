@@ -8,8 +8,9 @@ use serde::Deserialize;
 
 /// A preset of the team's behaviour (`[game] strategy`): a name for one
 /// choice of `deploy` and `idle` (see [`SensorStrategy::spelled_out`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, strum::IntoStaticStr)]
 #[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
 pub enum SensorStrategy {
     /// The paper's: investigation and pursuit deployments, idle sensors as
     /// `idle` says (standing still unless told otherwise).
@@ -22,8 +23,9 @@ pub enum SensorStrategy {
 }
 
 /// What a sensor with no task does (`[game] idle`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, strum::IntoStaticStr)]
 #[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
 pub enum IdleMotion {
     /// It stands where it is (the paper's static sensing).
     #[default]
@@ -39,15 +41,6 @@ impl SensorStrategy {
             SensorStrategy::Reward => (true, None),
             SensorStrategy::Static => (false, Some(IdleMotion::Stay)),
             SensorStrategy::RandomWalk => (false, Some(IdleMotion::Waypoint)),
-        }
-    }
-
-    /// The preset's name as a scenario file writes it.
-    pub fn name(self) -> &'static str {
-        match self {
-            SensorStrategy::Reward => "reward",
-            SensorStrategy::Static => "static",
-            SensorStrategy::RandomWalk => "random_walk",
         }
     }
 }
@@ -124,7 +117,7 @@ impl GameParams {
     pub fn strategy_label(&self) -> String {
         match (self.deploy, self.idle) {
             (true, IdleMotion::Stay) => "reward".into(),
-            (true, idle) => format!("reward+{}", idle_name(idle)),
+            (true, idle) => format!("reward+{}", <&str>::from(idle)),
             (false, IdleMotion::Stay) => "static".into(),
             (false, IdleMotion::Waypoint) => "randomwalk".into(),
         }
@@ -350,7 +343,7 @@ fn behaviour(g: &GameFile) -> Result<(bool, IdleMotion), ScenarioError> {
         field: field.into(),
         written,
         other: "game.strategy".into(),
-        other_written: format!("\"{}\"", preset.name()),
+        other_written: format!("\"{}\"", <&str>::from(preset)),
         other_means: means,
     };
     if let Some(given) = g.deploy.filter(|&given| given != deploy) {
@@ -363,18 +356,11 @@ fn behaviour(g: &GameFile) -> Result<(bool, IdleMotion), ScenarioError> {
     match (idle, g.idle) {
         (Some(preset_idle), Some(given)) if given != preset_idle => Err(contradicts(
             "game.idle",
-            format!("\"{}\"", idle_name(given)),
-            format!("idle = \"{}\"", idle_name(preset_idle)),
+            format!("\"{}\"", <&str>::from(given)),
+            format!("idle = \"{}\"", <&str>::from(preset_idle)),
         )),
         (Some(preset_idle), _) => Ok((deploy, preset_idle)),
         (None, given) => Ok((deploy, given.unwrap_or(d.idle))),
-    }
-}
-
-fn idle_name(idle: IdleMotion) -> &'static str {
-    match idle {
-        IdleMotion::Stay => "stay",
-        IdleMotion::Waypoint => "waypoint",
     }
 }
 
