@@ -225,8 +225,8 @@ fn in_polygon(p: (f64, f64), poly: &[(f64, f64)], tol: f64) -> bool {
 fn the_map_has_a_legend_a_scale_and_keeps_cones_and_trails_in_the_area() {
     let dir = tempfile::tempdir().unwrap();
     let mut cones = 0;
-    // Seeds 2 and 5 end with a partially observed track, so a cone.
-    for seed in ["2", "5"] {
+    // Seeds 1 and 4 end with a partially observed track, so a cone.
+    for seed in ["1", "4"] {
         let svg = dir.path().join(format!("map{seed}.svg"));
         marcopolo_ok(&[
             "sim",

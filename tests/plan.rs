@@ -286,6 +286,64 @@ fn investigation_picks_the_greatest_bid_and_never_a_detector() {
 }
 
 #[test]
+fn a_deployment_that_would_break_a_min_is_refused_where_another_keeps_it() {
+    // A second UAV near the first, so two sensors can investigate.
+    let s = scenario(&deployment_world(&sensor("uav", 22.0, 64.0, 8.0)));
+    let idle = [false; 6];
+    let (grid, problem, fields) = cpu_fields(&s);
+    let mut ctx = PlanContext::for_scenario(&s, &grid, &problem, &fields);
+    ctx.min_area_coverage = 0.0;
+    let free = investigate(&ctx, 5, &idle, 20.0).unwrap();
+    let first = free.chosen.expect("someone can investigate");
+    let paths: Vec<_> = (0..6)
+        .filter_map(|j| match &free.bids[j] {
+            Bid::Path { path, reward } => Some((j, path.clone(), *reward)),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        paths.len() >= 2,
+        "two candidates at least: {:?}",
+        free.bids
+            .iter()
+            .map(|b| match b {
+                Bid::Path { reward, .. } => format!("{reward}"),
+                other => format!("{other:?}"),
+            })
+            .collect::<Vec<_>>()
+    );
+    // An A_min the first choice would break and another bid keeps.
+    let a_min = (1..1000).map(|i| i as f32 / 1000.0).find(|&a| {
+        ctx.min_area_coverage = a;
+        let keeps = |j: usize, p| ctx.keeps_area_coverage(j, p);
+        paths.iter().any(|(j, p, _)| *j == first && !keeps(*j, p))
+            && paths.iter().any(|(j, p, _)| *j != first && keeps(*j, p))
+    });
+    let a_min = a_min.expect("an A_min that separates the candidates");
+    ctx.min_area_coverage = a_min;
+    let kept = investigate(&ctx, 5, &idle, 20.0).unwrap();
+    let chosen = kept.chosen.unwrap();
+    assert_ne!(chosen, first, "the first choice would break A_min {a_min}");
+    let best_keeping = paths
+        .iter()
+        .filter(|(j, p, _)| ctx.keeps_area_coverage(*j, p))
+        .map(|(_, _, r)| *r)
+        .fold(f32::NEG_INFINITY, f32::max);
+    assert_eq!(kept.chosen_path().unwrap().2, best_keeping);
+    // Where no candidate keeps it, the greatest bid still goes.
+    ctx.min_area_coverage = 1.0;
+    if paths
+        .iter()
+        .all(|(j, p, _)| !ctx.keeps_area_coverage(*j, p))
+    {
+        assert_eq!(
+            investigate(&ctx, 5, &idle, 20.0).unwrap().chosen,
+            Some(first)
+        );
+    }
+}
+
+#[test]
 fn busy_sensors_do_not_bid() {
     let s = scenario(&deployment_world(""));
     let (grid, problem, fields) = cpu_fields(&s);

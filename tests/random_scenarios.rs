@@ -681,7 +681,8 @@ fn targets_enter_only_where_the_boundary_is_free() {
             if t.mode != TargetMode::Entering && seen.insert(t.id) {
                 let p = t.trail.first().copied().unwrap_or(t.state.position);
                 assert!(p.x > 99.0 && (20.0..=40.0).contains(&p.y), "entered at {p}");
-                assert_eq!(t.state.heading0, glam::Vec2::NEG_X);
+                // Into S: a heading with a westward part (the door faces west).
+                assert!(t.state.heading0.x < 0.0, "heading {}", t.state.heading0);
             }
         }
     }

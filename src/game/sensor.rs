@@ -23,7 +23,7 @@ pub enum SensorMode {
     Investigating,
     /// Chasing a fully-observed target (UGVs only).
     Pursuing,
-    /// Holding for a step to avoid a predicted collision.
+    /// Side-stepping (or holding) for a step to avoid a predicted collision.
     AvoidingObstacles,
 }
 
@@ -60,6 +60,9 @@ pub struct SensorState {
 pub struct SensorInput {
     /// Control: the velocity for this step, |u| ≤ v_max.
     pub u: Vec2,
+    /// The route length the step covers, m: |u|·dt on a straight stretch,
+    /// more where the step turns at a route point (the odometer counts it).
+    pub length: f32,
     /// A collision with another sensor is predicted for this step.
     pub conflict: bool,
     /// Undelivered detections are waiting to be sent.
@@ -118,11 +121,11 @@ impl HybridAutomaton for SensorAutomaton {
     }
 
     fn flow(&self, mode: SensorMode, s: &mut SensorState, i: &SensorInput, dt: f64) {
-        if matches!(mode, AvoidingObstacles | Communicating) {
+        // Avoiding, a sensor side-steps by u (zero when it holds).
+        if mode == Communicating {
             return;
         }
-        let step = i.u * dt as f32;
-        s.position += step;
-        s.distance += step.length() as f64;
+        s.position += i.u * dt as f32;
+        s.distance += i.length as f64;
     }
 }

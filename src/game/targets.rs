@@ -1,5 +1,5 @@
 //! Target agents in the game: how they are drawn (arrival times, entry
-//! points on ∂S, inward headings) and how they move each step of Figure 3
+//! points on ∂S, headings into S) and how they move each step of Figure 3
 //! (heading changes, obstacle avoidance, noise), returning their mode
 //! switches for the loop to record.
 //!
@@ -13,6 +13,7 @@ use glam::Vec2;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Exp, Normal};
+use std::f32::consts::FRAC_PI_2;
 
 /// A target and its execution.
 pub(super) struct TargetAgent {
@@ -185,9 +186,13 @@ pub(super) fn draw_targets(scenario: &Scenario, rng: &mut ChaCha8Rng) -> Vec<Tar
     let mut out = Vec::new();
     for id in 0..params.count as u64 {
         t += gaps.sample(rng);
-        let (position, heading0) = entry
+        let (position, inward) = entry
             .point_at(rng.random_range(0.0..total))
             .expect("some stretch");
+        // SPEC §2: θ_0 uniform on the directions into S at the entry point
+        // (the open half-plane about the inward normal).
+        let spread = rng.random_range(-FRAC_PI_2..FRAC_PI_2);
+        let heading0 = Vec2::from_angle(spread).rotate(inward);
         let speed = rng.random_range(params.speed[0]..=params.speed[1]);
         let next_turn =
             t + rng.random_range(params.heading_interval[0]..=params.heading_interval[1]) as f64;
@@ -206,4 +211,56 @@ pub(super) fn draw_targets(scenario: &Scenario, rng: &mut ChaCha8Rng) -> Vec<Tar
         });
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use std::f32::consts::PI;
+
+    /// θ_0 against the inward normal of the square's nearest edge, over many
+    /// entries: uniform on (−π/2, π/2) by Kolmogorov–Smirnov at α = 0.01
+    /// (critical D = 1.63/√n).
+    #[test]
+    fn entry_headings_are_uniform_on_the_directions_into_s() {
+        // open_field is the square [0, 100]²: each point's inward normal is
+        // its nearest edge's.
+        let text = include_str!("../../scenarios/open_field.toml");
+        let mut scenario = Scenario::from_toml_str(text, "open_field").unwrap();
+        scenario.targets.count = 4000;
+        let targets = draw_targets(&scenario, &mut ChaCha8Rng::seed_from_u64(7));
+        let mut spread: Vec<f32> = targets
+            .iter()
+            .map(|t| {
+                let p = t.run.state.position;
+                let edges = [
+                    (p.y, Vec2::Y),
+                    (100.0 - p.x, -Vec2::X),
+                    (100.0 - p.y, -Vec2::Y),
+                    (p.x, Vec2::X),
+                ];
+                let inward = edges.iter().min_by(|a, b| a.0.total_cmp(&b.0)).unwrap().1;
+                inward.angle_to(t.run.state.heading0)
+            })
+            .collect();
+        assert_eq!(spread.len(), 4000);
+        spread.sort_by(f32::total_cmp);
+        let n = spread.len() as f32;
+        let d = spread
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| {
+                let cdf = (x + PI / 2.0) / PI;
+                (cdf - i as f32 / n)
+                    .abs()
+                    .max(((i + 1) as f32 / n - cdf).abs())
+            })
+            .fold(0.0, f32::max);
+        assert!(
+            spread[0] > -PI / 2.0 && spread[spread.len() - 1] < PI / 2.0,
+            "every heading points into S"
+        );
+        assert!(d < 1.63 / n.sqrt(), "KS distance {d}");
+    }
 }

@@ -6,8 +6,10 @@
 //! above ε and reachable before the target gets there, judged from the path
 //! length, the sensor's speed and the target's estimated speed along its
 //! line; the best is the one whose cheapest reward-cost path has the greatest
-//! Σ R. The candidate with the greatest bid is deployed (lowest id on ties).
+//! Σ R. The candidate with the greatest bid is deployed (lowest id on ties)
+//! among those that keep the area coverage at A_min, where any does.
 
+use super::area::CoverCounter;
 use super::astar::{Explore, Goal, GridSearch, Path, SearchOutcome};
 use super::reward::RewardField;
 use super::PlanError;
@@ -30,6 +32,9 @@ pub struct PlanContext<'a> {
     pub fields: &'a FieldSet,
     /// Reward weights and pursuit/investigation parameters.
     pub params: &'a PlanParams,
+    /// A_min: a deployment keeps the team's area coverage at least this
+    /// where another candidate can.
+    pub min_area_coverage: f32,
 }
 
 /// One sensor's bid for a deployment.
@@ -69,19 +74,25 @@ impl Deployment {
         }
     }
 
-    /// Picks the greatest reward (lowest id on ties).
-    pub(super) fn decide(target: u64, bids: Vec<Bid>) -> Deployment {
-        let mut chosen: Option<(usize, f32)> = None;
-        for (j, bid) in bids.iter().enumerate() {
-            if let Bid::Path { reward, .. } = bid {
-                if chosen.is_none_or(|(_, best)| *reward > best) {
-                    chosen = Some((j, *reward));
+    /// Picks the greatest reward (lowest id on ties) among the bids that
+    /// keep the team's area coverage at A_min (SPEC §6); only when none
+    /// does, the greatest of all.
+    pub(super) fn decide(ctx: &PlanContext<'_>, target: u64, bids: Vec<Bid>) -> Deployment {
+        let best = |keeping: bool| {
+            let mut chosen: Option<(usize, f32)> = None;
+            for (j, bid) in bids.iter().enumerate() {
+                if let Bid::Path { reward, path } = bid {
+                    let better = chosen.is_none_or(|(_, best)| *reward > best);
+                    if better && (!keeping || ctx.keeps_area_coverage(j, path)) {
+                        chosen = Some((j, *reward));
+                    }
                 }
             }
-        }
+            chosen.map(|c| c.0)
+        };
         Deployment {
             target,
-            chosen: chosen.map(|c| c.0),
+            chosen: best(true).or_else(|| best(false)),
             bids,
         }
     }
@@ -101,11 +112,25 @@ impl<'a> PlanContext<'a> {
             problem,
             fields,
             params: &scenario.plan,
+            min_area_coverage: scenario.coverage.min_area_coverage,
         }
     }
 }
 
 impl PlanContext<'_> {
+    /// Whether sensor j at the end of `path` leaves the team's area
+    /// coverage at A_min or above (or, below it already, no lower).
+    pub fn keeps_area_coverage(&self, j: usize, path: &Path) -> bool {
+        let Some(&goal) = path.points.last() else {
+            return true;
+        };
+        let a_min = self.min_area_coverage as f64;
+        let sensor = &self.world.sensors[j];
+        let cover = CoverCounter::new(self.grid, self.world, j);
+        let after = cover.coverage_with(self.grid, goal, sensor.radius);
+        after >= a_min || after >= cover.coverage_with(self.grid, sensor.position, sensor.radius)
+    }
+
     /// Index of the cone of target `target` in the problem's tracks.
     pub fn cone_index(&self, target: u64) -> Result<usize, PlanError> {
         self.problem
@@ -225,7 +250,7 @@ pub fn investigate(
             },
         )
         .collect::<Result<Vec<Bid>, PlanError>>()?;
-    Ok(Deployment::decide(target, bids))
+    Ok(Deployment::decide(ctx, target, bids))
 }
 
 /// Sensor `j`'s bid for cone `t`: its best feasible observation cell and

@@ -15,6 +15,7 @@
 //! Decisions read fields (a [`FieldSet`](crate::fields::FieldSet)) and never
 //! compute them; placement asks its planner for new fields after each move.
 
+mod area;
 pub mod astar;
 pub mod deploy;
 pub mod placement;

@@ -10,6 +10,7 @@
 //! Two sensors never share a cell: robots have bodies, and without this rule
 //! the optimum of P_S^k for k ≥ 2 stacks k sensors on one spot.
 
+use super::area::CoverCounter;
 use super::{PlanError, Planner, Situation};
 use crate::fields::FieldSet;
 use crate::grid::CellGrid;
@@ -165,61 +166,4 @@ fn best_cell(
             gain[c] > MIN_GAIN && coverage >= a_min
         }
     })
-}
-
-/// Counts, per target-free cell, the sensors other than one that cover it, so
-/// the area coverage with that one moved costs only its disc's cells.
-struct CoverCounter {
-    covered_by_others: Vec<u16>,
-    covered: usize,
-    total: usize,
-}
-
-impl CoverCounter {
-    fn new(grid: &CellGrid, world: &World, except: usize) -> CoverCounter {
-        let mut covered_by_others = vec![0u16; grid.shape.len()];
-        for (_, s) in world
-            .sensors
-            .iter()
-            .enumerate()
-            .filter(|(j, _)| *j != except)
-        {
-            for cell in disc_cells(grid, s.position, s.radius) {
-                covered_by_others[cell] = covered_by_others[cell].saturating_add(1);
-            }
-        }
-        let total = grid.target_free.iter().filter(|&&t| t != 0).count();
-        let covered = (0..grid.shape.len())
-            .filter(|&c| grid.target_free[c] != 0 && covered_by_others[c] > 0)
-            .count();
-        CoverCounter {
-            covered_by_others,
-            covered,
-            total,
-        }
-    }
-
-    fn coverage_with(&self, grid: &CellGrid, at: Vec2, radius: f32) -> f64 {
-        if self.total == 0 {
-            return 0.0;
-        }
-        let extra = disc_cells(grid, at, radius)
-            .filter(|&c| grid.target_free[c] != 0 && self.covered_by_others[c] == 0)
-            .count();
-        (self.covered + extra) as f64 / self.total as f64
-    }
-}
-
-/// Cells whose centre lies within `radius` of `p` (the area-coverage rule).
-fn disc_cells(grid: &CellGrid, p: Vec2, radius: f32) -> impl Iterator<Item = usize> + '_ {
-    let s = grid.shape;
-    let lo = ((p - Vec2::splat(radius) - s.origin) / s.cell)
-        .floor()
-        .max(Vec2::ZERO);
-    let hi = ((p + Vec2::splat(radius) - s.origin) / s.cell).ceil();
-    let (x0, y0) = (lo.x as usize, lo.y as usize);
-    let (x1, y1) = ((hi.x as usize).min(s.nx), (hi.y as usize).min(s.ny));
-    (y0..y1)
-        .flat_map(move |iy| (x0..x1).map(move |ix| iy * s.nx + ix))
-        .filter(move |&c| (s.centre_of(c) - p).length_squared() <= radius * radius)
 }

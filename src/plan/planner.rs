@@ -182,6 +182,7 @@ impl<B: FieldBackend> Planner for LocalPlanner<B> {
             problem,
             fields,
             params: &s.scenario.plan,
+            min_area_coverage: s.scenario.coverage.min_area_coverage,
         };
         let search = search_for(&mut self.search, s.grid);
         let plan = plan_task(&ctx, search, target, busy, s.time)?;

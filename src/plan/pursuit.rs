@@ -142,7 +142,7 @@ pub fn pursue(
             SearchOutcome::NoPath { .. } => bids.push(Bid::NoFeasibleGoal),
         }
     }
-    let deployment = Deployment::decide(target, bids);
+    let deployment = Deployment::decide(ctx, target, bids);
     let waypoints = deployment
         .chosen
         .map(|j| std::mem::take(&mut plans[j]))

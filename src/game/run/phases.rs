@@ -143,10 +143,13 @@ impl Game<'_> {
             let u = self.control(j, dt)?;
             controls.push(u);
         }
-        let conflict = self
-            .team
-            .conflicts(&controls, dt, self.scenario.game.min_separation);
-        for (j, from, to) in self.team.advance(&controls, &conflict, dt) {
+        let avoid = self.team.look_ahead(
+            &controls,
+            dt,
+            self.scenario.game.min_separation,
+            &self.scenario.world,
+        );
+        for (j, from, to) in self.team.advance(&controls, &avoid, dt) {
             self.mode_record("sensor", j as u64, from.into(), to.into())?;
         }
         Ok(())
@@ -168,7 +171,10 @@ impl Game<'_> {
                 }
             }
         }
-        self.team.home_in(j, &self.targets);
+        self.team
+            .detour_if_held(j, &self.grid, self.scenario.game.min_separation);
+        let sigma_z = self.scenario.noise.detection;
+        self.team.home_in(j, &self.targets, sigma_z, &mut self.rng);
         let fraction = if self.team.sensor(j).task() == Task::Idle {
             idle_speed
         } else {

@@ -2,6 +2,7 @@
 //! (and false alarms), each into its sensor's outbox, and event-triggered
 //! delivery over the communication graph into the team's tracks.
 
+use super::motion::measure;
 use super::Team;
 use crate::game::targets::TargetAgent;
 use crate::hybrid::network::Network;
@@ -9,7 +10,6 @@ use crate::tracking::{Association, Detection};
 use crate::world::Scenario;
 use glam::Vec2;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
 use std::collections::BTreeSet;
 
 /// A detection made this step: a first-entry detection of a target, or a
@@ -73,7 +73,7 @@ impl Team {
             .collect();
         let points: Vec<Vec2> = active.iter().map(|a| a.1).collect();
         let network = self.network(scenario, &points);
-        let noise = Normal::new(0.0, scenario.noise.detection.max(0.0)).expect("σ ≥ 0");
+        let sigma_z = scenario.noise.detection;
         let mut sightings = Vec::new();
         for j in 0..self.agents.len() {
             for &seen in &network.sensing.out[j] {
@@ -82,7 +82,7 @@ impl Team {
                     continue;
                 }
                 self.detected.insert((j, id));
-                let measured = truth + Vec2::new(noise.sample(rng), noise.sample(rng));
+                let measured = measure(truth, sigma_z, rng);
                 let detection = Detection {
                     t,
                     position: measured,
@@ -101,7 +101,7 @@ impl Team {
         for j in 0..self.agents.len() {
             let (centre, radius) = (self.agents[j].run.state.position, self.agents[j].radius);
             for truth in self.sensing.false_alarms(centre, radius, rng) {
-                let measured = truth + Vec2::new(noise.sample(rng), noise.sample(rng));
+                let measured = measure(truth, sigma_z, rng);
                 let detection = Detection {
                     t,
                     position: measured,

@@ -10,6 +10,7 @@
 //! look-ahead), `detections.rs` detection and delivery.
 
 mod detections;
+mod lookahead;
 mod motion;
 
 use super::sensing::Sensing;
@@ -39,6 +40,18 @@ pub(super) struct SensorAgent {
     /// Detections not yet delivered over G_c, with their true source
     /// (`None`: a false alarm), which only the books read.
     outbox: Vec<(Option<u64>, Detection)>,
+    /// This step's planned stride along the route (set with the control).
+    stride: Stride,
+    /// Steps in a row the look-ahead made it yield, and to whom.
+    held: (u32, Option<usize>),
+}
+
+/// A step's walk along the route: the route points it passes and the
+/// length it covers (the route's, not the chord's, where it turns).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(super) struct Stride {
+    passed: usize,
+    length: f32,
 }
 
 impl SensorAgent {
@@ -161,6 +174,8 @@ impl Team {
                 task: Task::Idle,
                 task_until: f64::INFINITY,
                 outbox: Vec::new(),
+                stride: Stride::default(),
+                held: (0, None),
             })
             .collect();
         Team {
@@ -278,3 +293,6 @@ impl Team {
         s.goals.clear();
     }
 }
+
+#[cfg(test)]
+mod motion_tests;

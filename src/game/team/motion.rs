@@ -1,8 +1,9 @@
 //! The sensors' motion: where an idle walker heads, terminal homing, the
 //! control along a route (at full speed, or idle at a fraction of it), and
-//! the one-step collision look-ahead.
+//! the move itself; the collision look-ahead is in `lookahead.rs`.
 
-use super::Team;
+use super::lookahead::Avoidance;
+use super::{Stride, Team};
 use crate::game::sensor::{SensorInput, SensorMode, Task};
 use crate::game::targets::TargetAgent;
 use crate::grid::CellGrid;
@@ -10,6 +11,7 @@ use crate::world::{IdleMotion, World};
 use glam::Vec2;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
 use std::collections::VecDeque;
 
 impl Team {
@@ -38,9 +40,16 @@ impl Team {
     }
 
     /// Terminal homing: a pursuer that senses its target heads straight for
-    /// it. Without ids it cannot tell its target from another, so it heads
-    /// for the nearest target it senses.
-    pub(in crate::game) fn home_in(&mut self, j: usize, targets: &[TargetAgent]) {
+    /// its measured position (the truth plus noise σ_z, drawn anew each
+    /// step; SPEC §6), never the true one. Without ids it cannot tell its
+    /// target from another, so it heads for the nearest target it senses.
+    pub(in crate::game) fn home_in(
+        &mut self,
+        j: usize,
+        targets: &[TargetAgent],
+        sigma_z: f32,
+        rng: &mut ChaCha8Rng,
+    ) {
         let knows_ids = self.sensing.knows_ids();
         let sensor = &mut self.agents[j];
         let Task::Pursue { target } = sensor.task else {
@@ -57,13 +66,15 @@ impl Team {
             d(a).total_cmp(&d(b))
         });
         if let Some(t) = nearest {
-            sensor.route = VecDeque::from([t.run.state.position]);
+            let measured = measure(t.run.state.position, sigma_z, rng);
+            sensor.route = VecDeque::from([measured]);
         }
     }
 
     /// The control u of sensor j: along its route at `fraction` of its
-    /// speed, never into a point its kind may not occupy (then it holds, and
-    /// replans next step).
+    /// speed, a step that reaches a route point carrying its remaining
+    /// length on to the next (SPEC §6), never into a point its kind may not
+    /// occupy (then it holds, and replans next step).
     pub(in crate::game) fn velocity(
         &mut self,
         j: usize,
@@ -76,75 +87,87 @@ impl Team {
         // point is already reached, and a zero step would never consume it.
         self.agents[j].drop_reached();
         let sensor = &mut self.agents[j];
-        let Some(&waypoint) = sensor.route.front() else {
-            return Vec2::ZERO;
-        };
+        sensor.stride = Stride::default();
         let here = sensor.run.state.position;
-        let reach = sensor.speed * fraction * dt as f32;
-        let offset = waypoint - here;
-        let step = if offset.length() <= reach {
-            offset
-        } else {
-            offset.normalize() * reach
-        };
-        if !world.is_free(sensor.automaton.kind, here + step, 0.0) {
+        let mut left = sensor.speed * fraction * dt as f32;
+        let (mut at, mut stride) = (here, Stride::default());
+        for &point in &sensor.route {
+            let gap = at.distance(point);
+            if gap > left {
+                at += (point - at) * (left / gap);
+                stride.length += left;
+                break;
+            }
+            at = point;
+            left -= gap;
+            stride.length += gap;
+            stride.passed += 1;
+            if left <= 0.0 {
+                break;
+            }
+        }
+        if at == here {
+            return Vec2::ZERO;
+        }
+        if !world.is_free(sensor.automaton.kind, at, 0.0) {
             sensor.route.clear();
             return Vec2::ZERO;
         }
-        step / dt as f32
+        sensor.stride = stride;
+        (at - here) / dt as f32
     }
 
-    /// One-step collision look-ahead: of two sensors that would come closer
-    /// than `min_separation` with one of them moving, the lower id yields.
-    pub(in crate::game) fn conflicts(
-        &self,
-        controls: &[Vec2],
-        dt: f64,
-        min_separation: f32,
-    ) -> Vec<bool> {
-        let next: Vec<Vec2> = self
-            .agents
-            .iter()
-            .zip(controls)
-            .map(|(s, u)| s.run.state.position + *u * dt as f32)
-            .collect();
-        let mut conflict = vec![false; self.agents.len()];
-        for i in 0..self.agents.len() {
-            for j in (i + 1)..self.agents.len() {
-                let moving = controls[i] != Vec2::ZERO || controls[j] != Vec2::ZERO;
-                if moving && next[i].distance(next[j]) < min_separation {
-                    conflict[i] = true;
-                }
-            }
-        }
-        conflict
-    }
-
-    /// Moves every sensor by its control (zero in conflict) and returns the
-    /// mode switches (sensor, from, to).
+    /// Moves every sensor by its control as the look-ahead resolved it
+    /// (a side-step, or a hold) and returns the mode switches (sensor, from,
+    /// to).
     pub(in crate::game) fn advance(
         &mut self,
         controls: &[Vec2],
-        conflict: &[bool],
+        avoid: &[Avoidance],
         dt: f64,
     ) -> Vec<(usize, SensorMode, SensorMode)> {
         let mut switches = Vec::new();
         for (j, sensor) in self.agents.iter_mut().enumerate() {
-            let u = if conflict[j] { Vec2::ZERO } else { controls[j] };
+            let (u, length) = match avoid[j] {
+                Avoidance::Clear => (controls[j], sensor.stride.length),
+                Avoidance::SideStep(u, _) => (u, u.length() * dt as f32),
+                Avoidance::Hold(_) => (Vec2::ZERO, 0.0),
+            };
+            sensor.held = match avoid[j] {
+                Avoidance::Hold(by) | Avoidance::SideStep(_, by) if sensor.held.1 == Some(by) => {
+                    (sensor.held.0 + 1, Some(by))
+                }
+                Avoidance::Hold(by) | Avoidance::SideStep(_, by) => (1, Some(by)),
+                Avoidance::Clear => (0, None),
+            };
             let input = SensorInput {
                 u,
-                conflict: conflict[j],
+                length,
+                conflict: avoid[j] != Avoidance::Clear,
                 has_message: !sensor.outbox.is_empty(),
                 task: sensor.task,
             };
+            let before = sensor.run.state.position;
             if let Some((from, to)) = sensor.run.step(&sensor.automaton, &input, dt) {
                 switches.push((j, from, to));
             }
-            if u != Vec2::ZERO {
+            if sensor.run.state.position != before {
                 // Consume the part of the route this step covered.
+                if avoid[j] == Avoidance::Clear {
+                    let passed = sensor.stride.passed.min(sensor.route.len());
+                    sensor.route.drain(..passed);
+                }
                 sensor.drop_reached();
             }
+            sensor.stride = Stride::default();
         }
         switches
     }
+}
+
+/// A measurement of a true position: the truth plus Gaussian noise σ_z on
+/// each axis (none when σ_z is 0).
+pub(in crate::game) fn measure(truth: Vec2, sigma_z: f32, rng: &mut ChaCha8Rng) -> Vec2 {
+    let noise = Normal::new(0.0, sigma_z.max(0.0)).expect("σ ≥ 0");
+    truth + Vec2::new(noise.sample(rng), noise.sample(rng))
 }
