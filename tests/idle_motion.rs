@@ -244,3 +244,27 @@ fn idle_speed_leaves_deployed_sensors_at_full_speed() {
         "deployed sensors reach {fastest_deployed:.2} of their speed at the most"
     );
 }
+
+#[test]
+fn climbers_move_and_the_run_is_seeded() {
+    let climb = figure2_with("idle = \"climb\"").unwrap();
+    assert_eq!(climb.game.strategy_label(), "reward+climb");
+    let still = figure2_with("").unwrap();
+    let (mut climbed, mut stood) = (0.0, 0.0);
+    for seed in 1..=3 {
+        let (c, tc) = run(&climb, seed);
+        let (again, tagain) = run(&climb, seed);
+        assert_eq!(c, again, "seed {seed}");
+        assert!(tc == tagain, "seed {seed}: traces differ");
+        climbed += total_distance(&c);
+        stood += total_distance(&run(&still, seed).0);
+    }
+    assert!(
+        climbed > stood,
+        "idle climbers move: {climbed:.0} m against {stood:.0} m"
+    );
+    // Without deployments, climbing is a baseline of its own name.
+    let alone = figure2_with("deploy = false\nidle = \"climb\"").unwrap();
+    assert_eq!(alone.game.strategy_label(), "climb");
+    assert_eq!(run(&alone, 1).0.pursuits, 0);
+}

@@ -503,3 +503,101 @@ fn placement_beats_200_random_feasible_placements_or_comes_within_two_percent() 
         );
     }
 }
+
+/// `climb` on the deployment world (a partial track, so P_R and ΔP_S^k
+/// both pull) with every sensor idle and `reach` metres to go.
+fn climb_moves(
+    s: &marcopolo::world::Scenario,
+    a_min: f32,
+    reach: f32,
+) -> Vec<marcopolo::plan::climb::IdleMove> {
+    let (grid, problem, fields) = cpu_fields(s);
+    let mut ctx = PlanContext::for_scenario(s, &grid, &problem, &fields);
+    ctx.min_area_coverage = a_min;
+    let idle: Vec<usize> = (0..s.world.sensors.len()).collect();
+    let mut search = GridSearch::new(grid.shape.len());
+    marcopolo::plan::climb::climb(&ctx, &mut search, &idle, &vec![reach; idle.len()]).unwrap()
+}
+
+#[test]
+fn climb_moves_only_where_a_cell_beats_staying() {
+    let s = scenario(&deployment_world(""));
+    let reach = 30.0;
+    let moves = climb_moves(&s, 0.0, reach);
+    assert!(!moves.is_empty(), "someone climbs");
+    let (grid, problem, fields) = cpu_fields(&s);
+    let ctx = PlanContext::for_scenario(&s, &grid, &problem, &fields);
+    let mut taken: Vec<usize> = s
+        .world
+        .sensors
+        .iter()
+        .filter_map(|x| grid.shape.cell_at(x.position))
+        .collect();
+    taken.extend(moves.iter().map(|m| *m.path.cells.last().unwrap()));
+    let mut search = GridSearch::new(grid.shape.len());
+    for (j, sensor) in s.world.sensors.iter().enumerate() {
+        let rewards = ctx.reward_field(j, None, false);
+        let start = grid.shape.cell_at(sensor.position).unwrap();
+        let stay = rewards.step_reward(start, start, 0.0);
+        let moved = moves.iter().find(|m| m.sensor == j);
+        if let Some(m) = moved {
+            assert!(
+                m.reward > m.stay && m.stay == stay,
+                "sensor {j} moved for nothing"
+            );
+            assert!(m.path.length <= reach + 1e-3);
+            assert_eq!(rewards.path_reward(&m.path), m.reward);
+            continue;
+        }
+        // A sensor that stays: by brute force, no free cell it reaches in
+        // time and nobody has taken earns more than staying.
+        for cell in (0..grid.shape.len()).filter(|c| grid.is_free(sensor.kind, *c)) {
+            if taken.contains(&cell) {
+                continue;
+            }
+            if let SearchOutcome::Found(path) = search
+                .search(&grid, sensor.kind, start, &Goal::Cell(cell), &rewards)
+                .unwrap()
+            {
+                if path.length <= reach - 1e-3 {
+                    let r = rewards.path_reward(&path);
+                    assert!(
+                        r <= stay + 1e-4,
+                        "sensor {j} stayed though cell {cell} earns {r} > {stay}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn climb_keeps_area_coverage_at_a_min() {
+    let s = scenario(&deployment_world(""));
+    let (_, _, before) = cpu_fields(&s);
+    let free = climb_moves(&s, 0.0, 30.0);
+    // An A_min at today's coverage: no set of moves may take it lower.
+    let a_min = before.area_coverage as f32;
+    let kept = climb_moves(&s, a_min, 30.0);
+    let mut moved = s.clone();
+    for m in &kept {
+        moved.world.sensors[m.sensor].position = *m.path.points.last().unwrap();
+    }
+    let (_, _, after) = cpu_fields(&moved);
+    assert!(
+        after.area_coverage >= a_min as f64 - 1e-9,
+        "coverage {} below A_min {a_min}",
+        after.area_coverage
+    );
+    // The unconstrained moves lose coverage, so A_min did refuse some.
+    let mut loose = s.clone();
+    for m in &free {
+        loose.world.sensors[m.sensor].position = *m.path.points.last().unwrap();
+    }
+    let (_, _, unconstrained) = cpu_fields(&loose);
+    assert!(
+        unconstrained.area_coverage < a_min as f64,
+        "the test needs a binding A_min"
+    );
+    assert_ne!(free, kept);
+}

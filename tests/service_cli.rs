@@ -139,10 +139,20 @@ fn sim_through_the_server_is_the_in_process_run_with_every_plan_served() {
     let text = text.replace("initial_placement = false", "initial_placement = true");
     assert!(text.contains("initial_placement = true"));
     std::fs::write(&placed, text).unwrap();
+    // And one whose idle sensors climb: the moves read P_R, which travels.
+    let climbing = dir.path().join("climb.toml");
+    let text = std::fs::read_to_string(FIGURE2).unwrap();
+    let text = text.replace(
+        "strategy = \"reward\"",
+        "strategy = \"reward\"\nidle = \"climb\"",
+    );
+    assert!(text.contains("idle = \"climb\""));
+    std::fs::write(&climbing, text).unwrap();
     for scenario in [
         std::path::Path::new(FIGURE2),
         variant.as_path(),
         placed.as_path(),
+        climbing.as_path(),
     ] {
         let (served, served_trace) = sim(scenario, &["--server", &server.url]);
         let (local, local_trace) = sim(scenario, &[]);

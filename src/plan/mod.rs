@@ -17,6 +17,7 @@
 
 mod area;
 pub mod astar;
+pub mod climb;
 pub mod deploy;
 pub mod placement;
 pub mod planner;

@@ -12,6 +12,7 @@
 //! ([`deploy`](super::deploy), [`task`](super::task)): a planner only routes
 //! questions to them.
 
+use super::climb::{climb, IdleMove};
 use super::deploy::PlanContext;
 use super::task::{plan_task, Assignment};
 use super::{shortest_route, GridSearch, PlanError};
@@ -90,6 +91,19 @@ pub trait Planner {
     /// tracks its P_R planes are of, and whether each is partial.
     fn latest_problem(&self) -> Option<&FieldProblem>;
 
+    /// The idle sensors' moves of the paper's mobile sensing ([`climb`]):
+    /// `idle[i]` may go `reach[i]` metres. Built on [`fields`](Planner::fields)
+    /// ([`climb_on_fields`]), so every planner that gives the same fields
+    /// gives the same moves.
+    fn idle_moves(
+        &mut self,
+        s: &Situation<'_>,
+        idle: &[usize],
+        reach: &[f32],
+    ) -> Result<Vec<IdleMove>, PlanError> {
+        climb_on_fields(self, s, idle, reach)
+    }
+
     /// The shortest route (cell centres) for `sensor` from the free cell
     /// nearest its position to the free cell nearest `goal`; `None` without one.
     fn route(
@@ -108,6 +122,30 @@ pub trait Planner {
         target: u64,
         busy: &[bool],
     ) -> Result<Option<Assignment>, PlanError>;
+}
+
+/// [`Planner::idle_moves`] on the planner's own fields of `s` (P_R
+/// included: a planner that leaves it out must ask for it first).
+pub fn climb_on_fields<P: Planner + ?Sized>(
+    planner: &mut P,
+    s: &Situation<'_>,
+    idle: &[usize],
+    reach: &[f32],
+) -> Result<Vec<IdleMove>, PlanError> {
+    planner.fields(s)?;
+    let (Some(problem), Some(fields)) = (planner.latest_problem(), planner.latest_fields()) else {
+        return Ok(Vec::new());
+    };
+    let ctx = PlanContext {
+        world: s.world,
+        grid: s.grid,
+        problem,
+        fields,
+        params: &s.scenario.plan,
+        min_area_coverage: s.scenario.coverage.min_area_coverage,
+    };
+    let mut search = GridSearch::new(s.grid.shape.len());
+    climb(&ctx, &mut search, idle, reach)
 }
 
 /// Plans in this process with a field backend, owned (`Box<dyn

@@ -28,6 +28,13 @@ pub(super) struct Controlled {
     resume: Vec<Option<(Task, Option<Vec2>)>>,
 }
 
+impl Controlled {
+    /// Whether the client steers sensor j with an action other than AUTO.
+    pub(super) fn steers(&self, j: usize) -> bool {
+        matches!(self.actions[j], Some(a) if !matches!(a, Action::Auto))
+    }
+}
+
 /// What an interval played: its events in order, and the metres each
 /// sensor moved.
 #[derive(Debug, Clone, PartialEq)]

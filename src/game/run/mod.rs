@@ -321,6 +321,7 @@ impl<'a> Game<'a> {
         if self.t + 1e-9 >= self.next_refresh {
             self.next_refresh += self.scenario.game.map_refresh;
             self.refresh_map()?;
+            self.climb()?;
         }
         self.deployments
             .expire(&mut self.team, &self.targets, self.t);

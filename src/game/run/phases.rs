@@ -13,6 +13,7 @@ use crate::game::trace::{AgentState, Record};
 use crate::game::trace_fields::Snapshot;
 use crate::plan::{PlanError, Planner, Situation};
 use crate::tracking::{Association, Observation};
+use crate::world::IdleMotion;
 use glam::Vec2;
 use std::collections::BTreeSet;
 
@@ -129,6 +130,30 @@ impl Game<'_> {
                 self.record(Record::Fields(snapshot.record(t)))?;
                 self.last_fields = Some(snapshot);
             }
+        }
+        Ok(())
+    }
+
+    /// The paper's mobile sensing at a map refresh (`idle = "climb"`): every
+    /// idle sensor on AUTO is given its move, each within what it can travel
+    /// at its idle speed before the next refresh.
+    pub(super) fn climb(&mut self) -> Result<(), GameError> {
+        let game = &self.scenario.game;
+        if game.idle != IdleMotion::Climb {
+            return Ok(());
+        }
+        let horizon = game.map_refresh as f32 * game.idle_speed;
+        let steered = |j: usize| self.control.as_ref().is_some_and(|c| c.steers(j));
+        let idle: Vec<usize> = (0..self.team.len())
+            .filter(|&j| self.team.sensor(j).task() == Task::Idle && !steered(j))
+            .collect();
+        let reach: Vec<f32> = idle
+            .iter()
+            .map(|&j| self.team.sensor(j).speed() * horizon)
+            .collect();
+        let moves = self.ask(|planner, s| planner.idle_moves(s, &idle, &reach))?;
+        for m in moves {
+            self.team.set_route(m.sensor, m.path.points);
         }
         Ok(())
     }

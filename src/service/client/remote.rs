@@ -217,6 +217,21 @@ impl Planner for RemotePlanner {
         self.cache.latest_problem()
     }
 
+    fn idle_moves(
+        &mut self,
+        s: &Situation<'_>,
+        idle: &[usize],
+        reach: &[f32],
+    ) -> Result<Vec<crate::plan::climb::IdleMove>, PlanError> {
+        // The climb reads P_R: from now on it travels, and fields cached
+        // without it are fetched again.
+        if !self.ask_p_r {
+            self.ask_p_r = true;
+            self.cache = FieldCache::default();
+        }
+        crate::plan::planner::climb_on_fields(self, s, idle, reach)
+    }
+
     fn route(
         &mut self,
         s: &Situation<'_>,

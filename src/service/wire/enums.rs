@@ -87,6 +87,7 @@ proto_enum!(SensorStrategy, proto::SensorStrategy, unspecified = Some(SensorStra
 proto_enum!(IdleMotion, proto::IdleMotion, unspecified = Some(IdleMotion::Stay), {
     IdleMotion::Stay => proto::IdleMotion::Stay,
     IdleMotion::Waypoint => proto::IdleMotion::Waypoint,
+    IdleMotion::Climb => proto::IdleMotion::Climb,
 });
 
 proto_enum!(AssociationMode, proto::AssociationMode, unspecified = Some(AssociationMode::KnownIds), {

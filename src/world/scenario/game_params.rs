@@ -30,6 +30,10 @@ pub enum IdleMotion {
     /// It stands where it is (the paper's static sensing).
     #[default]
     Stay,
+    /// The paper's mobile sensing: at each map refresh it moves to the cell,
+    /// within what it can reach before the next refresh, whose path has the
+    /// greatest Σ R, and stays where nothing beats staying.
+    Climb,
     /// It walks to a uniformly drawn free cell of its kind, then another.
     Waypoint,
 }
@@ -113,13 +117,14 @@ impl GameParams {
 
     /// The run's strategy as summaries and traces name it: `reward` when the
     /// planner deploys (`reward+waypoint` with a moving idle), else the
-    /// baseline's name (`static`, `randomwalk`).
+    /// baseline's name (`static`, `randomwalk`) or the idle motion's (`climb`).
     pub fn strategy_label(&self) -> String {
         match (self.deploy, self.idle) {
             (true, IdleMotion::Stay) => "reward".into(),
             (true, idle) => format!("reward+{}", <&str>::from(idle)),
             (false, IdleMotion::Stay) => "static".into(),
             (false, IdleMotion::Waypoint) => "randomwalk".into(),
+            (false, idle) => <&str>::from(idle).into(),
         }
     }
 }
