@@ -436,3 +436,89 @@ fn imperfect_sensors_add_their_books_to_compare_and_report() {
         "{r}"
     );
 }
+
+#[test]
+fn the_front_is_every_variant_no_other_beats_on_captures_and_distance() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = short_scenario(dir.path());
+    let v = compare_json(&[
+        &scenario,
+        "--vary",
+        "game.idle=stay,waypoint",
+        "--vary",
+        "game.idle_speed=0.3,1",
+        "--vary",
+        "game.deploy=true,false",
+        "--runs",
+        "3",
+    ]);
+    let point = |i: usize| {
+        let m = &v["variants"][i]["metrics"];
+        (
+            m["distance_per_sensor"]["mean"].as_f64().unwrap(),
+            m["capture_rate"]["mean"].as_f64().unwrap(),
+        )
+    };
+    let n = v["variants"].as_array().unwrap().len();
+    assert_eq!(n, 8);
+    let beaten = |i: usize| {
+        let (xi, yi) = point(i);
+        (0..n).any(|j| {
+            let (xj, yj) = point(j);
+            j != i && xj <= xi && yj >= yi && (xj < xi || yj > yi)
+        })
+    };
+    let mut expected: Vec<usize> = (0..n).filter(|&i| !beaten(i)).collect();
+    expected.sort_by(|&a, &b| point(a).0.total_cmp(&point(b).0).then(a.cmp(&b)));
+    let front: Vec<usize> = v["front"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["variant"].as_u64().unwrap() as usize)
+        .collect();
+    assert!(!front.is_empty());
+    assert_eq!(front, expected);
+    for f in v["front"].as_array().unwrap() {
+        let i = f["variant"].as_u64().unwrap() as usize;
+        assert_eq!(f["label"], v["variants"][i]["label"]);
+    }
+    // Drawn above the panels with --front (and in every PNG), named in the tables.
+    let svg = dir.path().join("front.svg");
+    let out = marcopolo_ok(&[
+        "compare",
+        &scenario,
+        "--vary",
+        "game.idle=stay,waypoint",
+        "--runs",
+        "2",
+        "--front",
+        "--svg",
+        svg.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    for name in [
+        "capture rate against distance",
+        "captures by pursuer against distance",
+        "distance per sensor (m)",
+    ] {
+        assert!(text.contains(name), "{name} missing");
+    }
+    let printed = String::from_utf8_lossy(&out.stdout);
+    assert!(printed.contains("On the front"), "{printed}");
+    let plain = dir.path().join("plain.svg");
+    marcopolo_ok(&[
+        "compare",
+        &scenario,
+        "--vary",
+        "game.idle=stay,waypoint",
+        "--runs",
+        "2",
+        "--svg",
+        plain.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(&plain).unwrap();
+    assert!(
+        !text.contains("against distance"),
+        "no front without --front"
+    );
+}

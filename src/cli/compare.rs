@@ -5,9 +5,10 @@
 //! A variant is the scenario text with some `section.key` values replaced
 //! (`variants.rs`); the runs go through batch's runner
 //! ([`super::batch::run_games`]); `table.rs` estimates and prints, `chart.rs`
-//! draws.
+//! draws, `front.rs` finds and draws the front of captures against distance.
 
 mod chart;
+mod front;
 mod table;
 mod variants;
 
@@ -55,6 +56,12 @@ pub struct CompareArgs {
     /// The chart as SVG; the same as `--out FILE.svg`.
     #[arg(long, value_name = "FILE.svg")]
     pub svg: Option<PathBuf>,
+    /// Draw the front above the chart's panels: capture rate and captures
+    /// by pursuer against distance per sensor, each variant with both
+    /// intervals, the variants no other beats on both joined (always in a
+    /// PNG). The printed tables and the JSON name the front either way.
+    #[arg(long)]
+    pub front: bool,
 }
 
 pub fn run(args: CompareArgs) -> anyhow::Result<ExitCode> {
@@ -85,6 +92,10 @@ pub fn run(args: CompareArgs) -> anyhow::Result<ExitCode> {
             .with_context(|| format!("cannot write {}", path.display()))?;
         crate::cli::outputs::wrote(path);
     }
+    let png = outputs
+        .charts
+        .iter()
+        .any(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")));
     write_charts(
         &args.scenario,
         &outputs.charts,
@@ -92,6 +103,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<ExitCode> {
         &fixed,
         &variants,
         &table,
+        args.front || png,
     )?;
     Ok(ExitCode::SUCCESS)
 }
@@ -148,6 +160,7 @@ fn write_charts(
     fixed: &[(String, toml_edit::Value)],
     variants: &[Variant],
     table: &table::Table,
+    with_front: bool,
 ) -> anyhow::Result<()> {
     if charts.is_empty() {
         return Ok(());
@@ -155,7 +168,7 @@ fn write_charts(
     let name = (scenario.file_name())
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| scenario.display().to_string());
-    let svg = chart::chart(&name, seeds, fixed, variants, table)?;
+    let svg = chart::chart(&name, seeds, fixed, variants, table, with_front)?;
     for path in charts {
         super::plot::write(path, &svg, 1500)?;
         crate::cli::outputs::wrote(path);

@@ -2,8 +2,11 @@
 //! first), one bar per variant with its 95% interval as an error bar, each
 //! panel with its own axis and unit; the title names the scenario, the
 //! variants and the seeds, and a legend under the panels names the variants.
+//! With the front (`--front`, and always in a PNG) a row above the panels
+//! draws it (`front.rs`).
 //! SVG text (`--svg`), rasterised for `--png`.
 
+use super::front;
 use super::table::{seed_span, Table};
 use super::variants::Variant;
 use crate::cli::plot::{self, Area, CAPTION, FONT, LABEL, TICK, TITLE};
@@ -33,6 +36,8 @@ const WIDTH: u32 = 1500;
 const ROW: u32 = 330;
 /// See [`COLUMNS`].
 const LEGEND_LINE: u32 = 24;
+/// The height of the front's row (pixels), above the panels.
+const FRONT_ROW: u32 = 480;
 
 /// The y axis's description of a metric, by its key: what the number is a
 /// share of, or its unit.
@@ -80,13 +85,24 @@ pub(super) fn chart(
     fixed: &[(String, toml_edit::Value)],
     variants: &[Variant],
     t: &Table,
+    with_front: bool,
 ) -> anyhow::Result<String> {
     let rows = t.metrics.len().div_ceil(COLUMNS).max(1) as u32;
+    let front_row = if with_front { FRONT_ROW } else { 0 };
     let legend = 16 + LEGEND_LINE * variants.len() as u32;
-    let height = 40 + ROW * rows + legend;
+    let height = 40 + front_row + ROW * rows + legend;
     plot::svg_chart((WIDTH, height), |root| {
         let title = title(scenario, seeds, fixed, variants.len());
-        let body = root.titled(&title, (FONT, TITLE))?;
+        let mut body = root.titled(&title, (FONT, TITLE))?;
+        if with_front {
+            let (top, rest) = body.split_vertically(front_row);
+            let halves = top.split_evenly((1, 2));
+            let colour = |i: usize| COLOURS[i % COLOURS.len()];
+            for (k, area) in halves.iter().enumerate() {
+                front::panel(area, t, k, &colour)?;
+            }
+            body = rest;
+        }
         let (grid, key) = body.split_vertically(ROW * rows);
         let panels = grid.split_evenly((rows as usize, COLUMNS));
         for (j, area) in panels.iter().enumerate().take(t.metrics.len()) {

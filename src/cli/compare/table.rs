@@ -178,6 +178,10 @@ pub(super) fn to_json(
         "metrics": metrics,
         "variants": variants_json,
         "differences": differences,
+        "front": super::front::front(t)
+            .into_iter()
+            .map(|i| serde_json::json!({ "variant": i, "label": variants[i].label }))
+            .collect::<Vec<_>>(),
         "notes": [NOTE_INTERVALS, NOTE_SHARES, NOTE_MEANS, NOTE_PAIRED],
     })
 }
@@ -241,6 +245,19 @@ pub(super) fn print_tables(
             println!("| {i} | {} | {} |", v.label, cells.join(" | "));
         }
     }
+    let on: Vec<String> = super::front::front(t)
+        .iter()
+        .map(|i| i.to_string())
+        .collect();
+    println!();
+    println!(
+        "On the front (no other variant captures as much for as little distance per sensor): {}",
+        if on.is_empty() {
+            "none".to_string()
+        } else {
+            format!("variants {}", on.join(", "))
+        }
+    );
     println!();
     println!(
         "mean ± half-width of the 95% interval; (n=…) where fewer runs than seeds gave a value."

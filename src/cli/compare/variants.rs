@@ -5,7 +5,7 @@
 //! Nothing here runs a game; `compare.rs` runs the variants.
 
 use anyhow::{anyhow, bail, Context};
-use marcopolo::world::Scenario;
+use marcopolo::world::{Scenario, SensorStrategy};
 use std::path::Path;
 
 /// The most variants one `compare` runs (the product of the flags' value counts).
@@ -194,6 +194,33 @@ fn apply(
     origin: &Path,
 ) -> anyhow::Result<Scenario> {
     let mut doc = doc.clone();
+    // `[game] strategy` is a preset of `deploy` and `idle`: a file's preset
+    // would contradict a varied `deploy` or `idle`, so varying either (and
+    // not the preset) compares the preset's spelled-out keys instead.
+    let varies = |key: &str| settings.iter().any(|(v, _)| v.key == key);
+    if (varies("game.deploy") || varies("game.idle")) && !varies("game.strategy") {
+        if let Some(game) = doc.get_mut("game").and_then(|g| g.as_table_like_mut()) {
+            if let Some(preset) = game.remove("strategy") {
+                let spelled = preset.as_str().and_then(|p| {
+                    let value = serde_json::Value::String(p.to_string());
+                    serde_json::from_value::<SensorStrategy>(value).ok()
+                });
+                let Some(preset) = spelled else {
+                    bail!(
+                        "game.strategy: {preset} is not a preset (reward, static or random_walk)"
+                    );
+                };
+                let (deploy, idle) = preset.spelled_out();
+                let idle = idle.map(<&str>::from);
+                if game.get("deploy").is_none() {
+                    game.insert("deploy", toml_edit::value(deploy));
+                }
+                if let (Some(idle), None) = (idle, game.get("idle")) {
+                    game.insert("idle", toml_edit::value(idle));
+                }
+            }
+        }
+    }
     for (vary, value) in settings {
         set_key(&mut doc, &vary.path, value)?;
     }
