@@ -18,6 +18,7 @@ pub mod gpu;
 pub mod linespace;
 pub mod select;
 mod set;
+pub mod undetected;
 
 pub use set::{Dtype, FieldSet, FieldSpec, Layout, Parity, Values, FIELDS};
 

@@ -264,3 +264,79 @@ mod tests {
         assert!(d < 1.63 / n.sqrt(), "KS distance {d}");
     }
 }
+
+#[cfg(test)]
+mod map_tests {
+    //! The map of undetected targets against the targets themselves: with
+    //! no sensors, its density is where simulated targets are (measured on
+    //! the bundled scene: total variation 0.056 at 300 s and 0.060 at 600 s,
+    //! totals within 0.1% and 1.0%).
+    use super::*;
+    use crate::fields::undetected::{cpu, UndetectedMap, UndetectedProblem};
+    use crate::grid::CellGrid;
+    use rand::SeedableRng;
+
+    /// Runs: with ~3 targets in S each, sampling alone puts the total
+    /// variation near 0.04 over the scene's 10 m bins (0.09 at 2000 runs).
+    const RUNS: u64 = 10000;
+    const BIN: f32 = 10.0;
+
+    #[test]
+    fn with_no_sensors_the_map_is_where_simulated_targets_are() {
+        let text = include_str!("../../scenarios/figure2.toml");
+        let scenario = Scenario::from_toml_str(text, "figure2").unwrap();
+        let grid = CellGrid::new(&scenario);
+        let (lo, _) = scenario.world.area.bounds();
+        let bins_x = (grid.shape.nx as f32 * grid.shape.cell / BIN).ceil() as usize;
+        let bins_y = (grid.shape.ny as f32 * grid.shape.cell / BIN).ceil() as usize;
+        let bin_of = |p: Vec2| {
+            let q = ((p - lo) / BIN).floor();
+            (q.y.max(0.0) as usize).min(bins_y - 1) * bins_x
+                + (q.x.max(0.0) as usize).min(bins_x - 1)
+        };
+        let checks = [300.0, 600.0];
+        let dt = scenario.game.dt;
+        let mut simulated = vec![vec![0.0f64; bins_x * bins_y]; checks.len()];
+        for seed in 0..RUNS {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut targets = draw_targets(&scenario, &mut rng);
+            let (mut t, mut steps, mut next) = (0.0, 0u64, 0);
+            while next < checks.len() {
+                step_targets(&mut targets, &scenario, (t, steps, dt), &mut rng);
+                t += dt;
+                steps += 1;
+                if t + 1e-9 >= checks[next] {
+                    for target in targets.iter().filter(|t| t.is_moving()) {
+                        simulated[next][bin_of(target.run.state.position)] += 1.0 / RUNS as f64;
+                    }
+                    next += 1;
+                }
+            }
+        }
+        let problem = UndetectedProblem::new(&scenario, &grid, 2.0);
+        let mut map = UndetectedMap::empty(&problem);
+        for (i, &at) in checks.iter().enumerate() {
+            while map.t + 1e-9 < at {
+                map = cpu::step(&problem, &map, &[]);
+            }
+            let mut mapped = vec![0.0f64; bins_x * bins_y];
+            for (c, v) in map.density().into_iter().enumerate() {
+                mapped[bin_of(grid.shape.centre_of(c))] += v;
+            }
+            let (sim_total, map_total): (f64, f64) =
+                (simulated[i].iter().sum(), mapped.iter().sum());
+            assert!(
+                (map_total - sim_total).abs() <= 0.02 * sim_total,
+                "t = {at}: {map_total:.3} expected in S against {sim_total:.3} simulated"
+            );
+            let tv = 0.5
+                * simulated[i]
+                    .iter()
+                    .zip(&mapped)
+                    .map(|(s, m)| (s / sim_total - m / map_total).abs())
+                    .sum::<f64>();
+            assert!(tv <= 0.1, "t = {at}: total variation {tv:.3}");
+            eprintln!("t = {at}: TV {tv:.3}, map {map_total:.3}, simulated {sim_total:.3}");
+        }
+    }
+}

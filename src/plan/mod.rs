@@ -25,6 +25,7 @@ mod problem;
 pub mod pursuit;
 pub mod reward;
 pub mod task;
+mod undetected_problem;
 
 use crate::world::SensorKind;
 use glam::Vec2;

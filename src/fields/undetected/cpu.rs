@@ -1,0 +1,201 @@
+//! The map's step on the CPU, in f64 (the reference): transport of every
+//! heading layer as a gather, heading redraws, arrivals and thinning.
+//! Rows run in parallel; every sum is taken in a fixed order, so the result
+//! does not depend on the thread count.
+
+use super::{expected_arrivals, layer_velocity, UndetectedMap, UndetectedProblem};
+use super::{HEADING_BINS, LAYERS, PER_THETA0, SPEED_CLASSES, THETA0_BINS};
+use glam::Vec2;
+use rayon::prelude::*;
+
+/// Where the mass of one layer goes in one step: the four destination
+/// offsets (dx, dy) and their bilinear weights.
+#[derive(Debug, Clone, Copy)]
+struct Shift {
+    offsets: [(i64, i64); 4],
+    weights: [f64; 4],
+}
+
+fn shift_of(problem: &UndetectedProblem, layer: usize) -> Shift {
+    let d = layer_velocity(problem, layer) * (problem.dt / problem.shape.cell as f64);
+    let (ix, iy) = (d.x.floor(), d.y.floor());
+    let (fx, fy) = (d.x - ix, d.y - iy);
+    let (ix, iy) = (ix as i64, iy as i64);
+    Shift {
+        offsets: [(ix, iy), (ix + 1, iy), (ix, iy + 1), (ix + 1, iy + 1)],
+        weights: [
+            (1.0 - fx) * (1.0 - fy),
+            fx * (1.0 - fy),
+            (1.0 - fx) * fy,
+            fx * fy,
+        ],
+    }
+}
+
+/// Cells whose centre lies in some disc (the area-coverage rule), in S.
+pub fn covered_by(problem: &UndetectedProblem, discs: &[(Vec2, f32)]) -> Vec<u8> {
+    let shape = problem.shape;
+    (0..shape.len())
+        .into_par_iter()
+        .map(|c| {
+            let p = shape.centre_of(c);
+            (problem.inside[c] != 0 && discs.iter().any(|(q, r)| p.distance_squared(*q) <= r * r))
+                as u8
+        })
+        .collect()
+}
+
+/// What happens to mass leaving cell `from` for cell `to`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Fate {
+    /// Off the grid or out of S: it leaves.
+    Exits,
+    /// Into an obstacle: it stays where it was.
+    Stays,
+    /// It arrives.
+    Moves,
+}
+
+/// The map one step of `problem.dt` later, with `discs` (centre, radius)
+/// where the sensors are at its end.
+pub fn step(
+    problem: &UndetectedProblem,
+    map: &UndetectedMap,
+    discs: &[(Vec2, f32)],
+) -> UndetectedMap {
+    let shape = problem.shape;
+    let (nx, ny, cells) = (shape.nx as i64, shape.ny as i64, shape.len());
+    let covered = covered_by(problem, discs);
+    let keep = 1.0 - problem.p_detect;
+    let fate = |x: i64, y: i64| -> Fate {
+        if x < 0 || y < 0 || x >= nx || y >= ny || problem.inside[(y * nx + x) as usize] == 0 {
+            Fate::Exits
+        } else if problem.target_free[(y * nx + x) as usize] == 0 {
+            Fate::Stays
+        } else {
+            Fate::Moves
+        }
+    };
+    // Mass moving from `s` into `d` is thinned where it newly enters a disc.
+    let newly = |s: usize, d: usize| covered[d] != 0 && map.covered[s] == 0;
+    let mut u = vec![0.0; LAYERS * cells];
+    // Mass an obstacle turned back, by layer: it stays and takes a new heading.
+    let mut turned = vec![0.0; LAYERS * cells];
+    let (mut exited, mut detected) = (0.0, 0.0);
+    for layer in 0..LAYERS {
+        let shift = shift_of(problem, layer);
+        let from = &map.u[layer * cells..(layer + 1) * cells];
+        let to = &mut u[layer * cells..(layer + 1) * cells];
+        let back = &mut turned[layer * cells..(layer + 1) * cells];
+        // Gather, row by row; each row's books as (exited, detected).
+        let books: Vec<(f64, f64)> = to
+            .par_chunks_mut(shape.nx)
+            .zip(back.par_chunks_mut(shape.nx))
+            .enumerate()
+            .map(|(y, (row, back_row))| {
+                let y = y as i64;
+                let (mut out, mut seen) = (0.0, 0.0);
+                for (x, cell) in row.iter_mut().enumerate() {
+                    let x = x as i64;
+                    let d = (y * nx + x) as usize;
+                    if problem.target_free[d] == 0 {
+                        continue;
+                    }
+                    let (mut sum, mut stays) = (0.0, 0.0);
+                    for (&(dx, dy), &w) in shift.offsets.iter().zip(&shift.weights) {
+                        // What arrives from the source this offset comes from.
+                        let (sx, sy) = (x - dx, y - dy);
+                        if sx >= 0 && sy >= 0 && sx < nx && sy < ny {
+                            let s = (sy * nx + sx) as usize;
+                            if problem.target_free[s] != 0 && w > 0.0 {
+                                let m = w * from[s];
+                                if newly(s, d) {
+                                    sum += m * keep;
+                                    seen += m * problem.p_detect;
+                                } else {
+                                    sum += m;
+                                }
+                            }
+                        }
+                        // What this cell's own mass does along this offset.
+                        if w > 0.0 {
+                            let m = w * from[d];
+                            match fate(x + dx, y + dy) {
+                                Fate::Exits => out += m,
+                                Fate::Stays if newly(d, d) => {
+                                    stays += m * keep;
+                                    seen += m * problem.p_detect;
+                                }
+                                Fate::Stays => stays += m,
+                                Fate::Moves => {}
+                            }
+                        }
+                    }
+                    *cell = sum;
+                    back_row[x as usize] = stays;
+                }
+                (out, seen)
+            })
+            .collect();
+        for (out, seen) in books {
+            exited += out;
+            detected += seen;
+        }
+    }
+    // A target an obstacle stops takes another heading of its θ_0 (the
+    // game's targets slide along the obstacle on the nearest free one).
+    for b in 0..THETA0_BINS {
+        for c in 0..cells {
+            let pool: f64 = (0..PER_THETA0)
+                .map(|l| turned[(b * PER_THETA0 + l) * cells + c])
+                .sum();
+            if pool != 0.0 {
+                for l in 0..PER_THETA0 {
+                    u[(b * PER_THETA0 + l) * cells + c] += pool / PER_THETA0 as f64;
+                }
+            }
+        }
+    }
+    redraw_headings(problem, &mut u, cells);
+    let arrivals = expected_arrivals(map.t + problem.dt, problem.count, problem.mean_interarrival)
+        - expected_arrivals(map.t, problem.count, problem.mean_interarrival);
+    for &(cell, b, p) in &problem.entry {
+        // Each speed class, heading θ_0 itself (the middle relative bin).
+        for class in 0..SPEED_CLASSES {
+            let m = arrivals * p / SPEED_CLASSES as f64;
+            let layer = b * PER_THETA0 + class * HEADING_BINS + HEADING_BINS / 2;
+            // Entering S inside a disc is entering the disc.
+            if covered[cell] != 0 {
+                u[layer * cells + cell] += m * keep;
+                detected += m * problem.p_detect;
+            } else {
+                u[layer * cells + cell] += m;
+            }
+        }
+    }
+    UndetectedMap {
+        t: map.t + problem.dt,
+        u,
+        covered,
+        arrived: map.arrived + arrivals,
+        exited: map.exited + exited,
+        detected: map.detected + detected,
+    }
+}
+
+/// A share `redraw` of each cell's mass of each θ_0 takes a new heading
+/// and speed, uniform over the relative bins and the speed classes.
+fn redraw_headings(problem: &UndetectedProblem, u: &mut [f64], cells: usize) {
+    let r = problem.redraw;
+    for b in 0..THETA0_BINS {
+        let block = &mut u[b * PER_THETA0 * cells..(b + 1) * PER_THETA0 * cells];
+        for c in 0..cells {
+            let total: f64 = (0..PER_THETA0).map(|l| block[l * cells + c]).sum();
+            let share = r * total / PER_THETA0 as f64;
+            for l in 0..PER_THETA0 {
+                let v = &mut block[l * cells + c];
+                *v = (1.0 - r) * *v + share;
+            }
+        }
+    }
+}
