@@ -72,6 +72,9 @@ pub fn run(args: CompareArgs) -> anyhow::Result<ExitCode> {
         args.png.as_deref(),
         args.svg.as_deref(),
     )?;
+    if args.front && outputs.charts.is_empty() {
+        bail!("--front draws on the chart: give --out FILE.svg or FILE.png (the tables and the JSON name the front without it)");
+    }
     let variants = variants::variants(&doc, &varies, &args.scenario)?;
     let (a, b) = batch::seed_range(&base, args.runs, args.seeds)?;
     let seeds: Vec<u64> = (a..b).collect();

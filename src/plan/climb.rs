@@ -3,12 +3,15 @@
 //! before the next refresh, whose cheapest reward-cost path has the greatest
 //! Σ R (R = w_R·P_R + w_S·ΔP_S^k − w_d·d), and stays where nothing beats
 //! staying (worth w_R·P_R of its own cell). Idle sensors choose one at a
-//! time, best first, each seeing the cells already chosen (no two go to one
-//! cell, nor to a cell another sensor stands on), and a move that would take
-//! the team's area coverage below A_min is refused.
+//! time, best first (ties to the lower id), each seeing the cells already
+//! chosen (no two go to one cell, nor to a cell another sensor stands on),
+//! and a move that would take the team's area coverage below A_min is
+//! refused.
 //!
-//! Not a deployment: no track asks for these moves, and the fields are those
-//! of the refresh, not recomputed after each choice.
+//! Not a deployment: no track asks for these moves. The fields are those
+//! of the refresh, not recomputed after each choice: a later chooser sees
+//! the chosen cells taken and the area they cover, but its ΔP_S^k is still
+//! the refresh's (so two climbers may both count the same gain).
 
 use super::area::CoverCounter;
 use super::astar::{Explore, GridSearch, Path};
@@ -67,11 +70,12 @@ pub fn climb(
         // that gains most over staying goes first.
         let mut best: Option<(f32, usize, f32, usize)> = None;
         for (i, o) in pool.iter().enumerate() {
+            let cover = AreaGuard::new(ctx, &world, o.sensor);
             let choice = o
                 .cells
                 .iter()
                 .take_while(|(reward, _)| *reward > o.stay)
-                .find(|(_, c)| !taken.contains(c) && keeps_a_min(ctx, &world, o.sensor, *c));
+                .find(|(_, c)| !taken.contains(c) && cover.keeps(ctx, *c));
             if let Some(&(reward, cell)) = choice {
                 let gain = reward - o.stay;
                 if best.is_none_or(|(g, ..)| gain > g) {
@@ -82,7 +86,9 @@ pub fn climb(
         let Some((_, i, reward, cell)) = best else {
             return Ok(moves);
         };
-        let o = pool.swap_remove(i);
+        // `remove`, not `swap_remove`: the pool stays in sensor order, so ties
+        // go to the lower id.
+        let o = pool.remove(i);
         // The same search again closes the same tree: the chosen cell's path.
         let (rewards, bound) = explore_bound(ctx, o.sensor, reach_of(idle, reach, o.sensor));
         let sensor = &ctx.world.sensors[o.sensor];
@@ -167,15 +173,34 @@ fn options(
     }))
 }
 
-/// Whether sensor j moved to `cell` (the others where `world` has them)
-/// leaves area coverage at A_min or above (or, below it already, no lower).
-fn keeps_a_min(ctx: &PlanContext<'_>, world: &World, j: usize, cell: usize) -> bool {
-    let a_min = ctx.min_area_coverage as f64;
-    if a_min <= 0.0 {
-        return true;
+/// Whether sensor j moved to a cell (the others where `world` has them)
+/// leaves area coverage at A_min or above (or, below it already, no
+/// lower): the others' coverage counted once per sensor and round.
+struct AreaGuard {
+    cover: Option<CoverCounter>,
+    radius: f32,
+    now: f64,
+}
+
+impl AreaGuard {
+    fn new(ctx: &PlanContext<'_>, world: &World, j: usize) -> AreaGuard {
+        let sensor = &world.sensors[j];
+        let cover = (ctx.min_area_coverage > 0.0).then(|| CoverCounter::new(ctx.grid, world, j));
+        let now = cover.as_ref().map_or(0.0, |c| {
+            c.coverage_with(ctx.grid, sensor.position, sensor.radius)
+        });
+        AreaGuard {
+            cover,
+            radius: sensor.radius,
+            now,
+        }
     }
-    let sensor = &world.sensors[j];
-    let cover = CoverCounter::new(ctx.grid, world, j);
-    let after = cover.coverage_with(ctx.grid, ctx.grid.shape.centre_of(cell), sensor.radius);
-    after >= a_min || after >= cover.coverage_with(ctx.grid, sensor.position, sensor.radius)
+
+    fn keeps(&self, ctx: &PlanContext<'_>, cell: usize) -> bool {
+        let Some(cover) = &self.cover else {
+            return true;
+        };
+        let after = cover.coverage_with(ctx.grid, ctx.grid.shape.centre_of(cell), self.radius);
+        after >= ctx.min_area_coverage as f64 || after >= self.now
+    }
 }

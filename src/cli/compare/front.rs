@@ -119,3 +119,62 @@ pub(super) fn panel(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cli::batch::METRICS;
+
+    fn estimate(mean: f64) -> Option<Estimate> {
+        Some(Estimate {
+            n: 10,
+            mean,
+            sd: Some(0.1),
+            half_width: Some(0.05),
+            lo: Some(mean - 0.05),
+            hi: Some(mean + 0.05),
+        })
+    }
+
+    /// A table of (distance, capture rate) per variant.
+    fn table(points: &[(Option<f64>, Option<f64>)]) -> Table {
+        let metrics: Vec<_> = METRICS
+            .iter()
+            .filter(|m| m.key == FRONT_X || m.key == FRONT_Y[0])
+            .collect();
+        let estimates = points
+            .iter()
+            .map(|&(x, y)| {
+                metrics
+                    .iter()
+                    .map(|m| {
+                        if m.key == FRONT_X {
+                            x.and_then(estimate)
+                        } else {
+                            y.and_then(estimate)
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        Table {
+            metrics,
+            estimates,
+            differences: vec![vec![]; points.len()],
+        }
+    }
+
+    #[test]
+    fn the_front_leaves_out_dominated_and_missing_points_and_keeps_ties_apart() {
+        let t = table(&[
+            (Some(30.0), Some(0.33)),   // 0: on the front
+            (Some(0.0), Some(0.15)),    // 1: cheapest
+            (Some(4600.0), Some(0.37)), // 2: most captures
+            (Some(1000.0), Some(0.30)), // 3: beaten by 0 on both
+            (Some(30.0), Some(0.33)),   // 4: ties 0 exactly: neither beats the other
+            (None, Some(0.9)),          // 5: no distance: not drawn, not on it
+            (Some(4600.0), Some(0.36)), // 6: same distance as 2, fewer captures
+        ]);
+        assert_eq!(front(&t), vec![1, 0, 4, 2]);
+    }
+}

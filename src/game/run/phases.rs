@@ -152,6 +152,10 @@ impl Game<'_> {
             .map(|&j| self.team.sensor(j).speed() * horizon)
             .collect();
         let moves = self.ask(|planner, s| planner.idle_moves(s, &idle, &reach))?;
+        // A climber with no move stays: what is left of its last route ends.
+        for &j in &idle {
+            self.team.set_route(j, []);
+        }
         for m in moves {
             self.team.set_route(m.sensor, m.path.points);
         }
@@ -196,10 +200,12 @@ impl Game<'_> {
                 }
             }
         }
-        self.team
-            .detour_if_held(j, &self.grid, self.scenario.game.min_separation);
+        // Homing first: a homing pursuer held by another sensor detours
+        // round it too (its route is the measured target).
         let sigma_z = self.scenario.noise.detection;
         self.team.home_in(j, &self.targets, sigma_z, &mut self.rng);
+        self.team
+            .detour_if_held(j, &self.grid, self.scenario.game.min_separation);
         let fraction = if self.team.sensor(j).task() == Task::Idle {
             idle_speed
         } else {

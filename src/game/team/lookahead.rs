@@ -159,9 +159,11 @@ impl Team {
             return;
         };
         let (cx, cy) = ((cell % grid.shape.nx) as i64, (cell / grid.shape.nx) as i64);
+        // Cells up to two away, or as far as the clearance needs.
+        let ring = ((clear / h).ceil() as i64).max(2);
         let mut best: Option<(f32, Vec2)> = None;
-        for dy in -2..=2_i64 {
-            for dx in -2..=2_i64 {
+        for dy in -ring..=ring {
+            for dx in -ring..=ring {
                 let (x, y) = (cx + dx, cy + dy);
                 if (dx, dy) == (0, 0)
                     || !(0..grid.shape.nx as i64).contains(&x)

@@ -56,17 +56,18 @@ impl Team {
             return;
         };
         let here = sensor.run.state.position;
-        let sensed = targets.iter().filter(|t| {
-            t.is_moving()
-                && (!knows_ids || t.id == target)
-                && t.run.state.position.distance(here) <= sensor.radius
-        });
-        let nearest = sensed.min_by(|a, b| {
-            let d = |t: &TargetAgent| t.run.state.position.distance(here);
-            d(a).total_cmp(&d(b))
-        });
-        if let Some(t) = nearest {
-            let measured = measure(t.run.state.position, sigma_z, rng);
+        // The disc decides what is sensed; each sensed target is measured
+        // and the nearest measurement is the one homed on.
+        let measured = targets
+            .iter()
+            .filter(|t| {
+                t.is_moving()
+                    && (!knows_ids || t.id == target)
+                    && t.run.state.position.distance(here) <= sensor.radius
+            })
+            .map(|t| measure(t.run.state.position, sigma_z, rng))
+            .min_by(|a, b| a.distance(here).total_cmp(&b.distance(here)));
+        if let Some(measured) = measured {
             sensor.route = VecDeque::from([measured]);
         }
     }

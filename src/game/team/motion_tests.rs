@@ -131,8 +131,11 @@ fn a_ugv_passes_under_a_uav_and_into_a_standing_ugv_by_a_side_step() {
     let mut team = Team::new(&scenario, &[a, standing, Vec2::new(11.0, 91.0), uav]);
     team.set_route(0, straight(a, Vec2::X, 10));
     let mut yields = Vec::new();
+    let mut detoured = false;
     for _ in 0..60 {
         let avoid = step(&mut team, &scenario, &grid);
+        let route = team.sensor(0).route();
+        detoured |= !route.is_empty() && !route.contains(&standing);
         yields.push((team.sensor(0).position(), avoid[0], avoid[1], avoid[3]));
         if team.sensor(0).route().is_empty() {
             break;
@@ -157,6 +160,9 @@ fn a_ugv_passes_under_a_uav_and_into_a_standing_ugv_by_a_side_step() {
             .any(|y| matches!(y.1, Avoidance::SideStep(..))),
         "the mover side-stepped round the standing UGV"
     );
+    // The standing UGV is on a route point: after 4 yields in a row the
+    // mover detours, dropping the points next to it.
+    assert!(detoured, "the mover detoured round the standing UGV's cell");
 }
 
 #[test]
