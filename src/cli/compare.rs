@@ -84,11 +84,12 @@ pub fn run(args: CompareArgs) -> anyhow::Result<ExitCode> {
     let runs = run_variants(&variants, &seeds, &args)?;
     let table = table::table(&runs)?;
     let fixed = variants::fixed(&varies);
-    let json = || table::to_json(&args.scenario, &fixed, &variants, (a, b), &table);
+    let on_front = front::front(&table);
+    let json = || table::to_json(&args.scenario, &fixed, &variants, (a, b), &table, &on_front);
     if args.json {
         println!("{}", json());
     } else {
-        table::print_tables(&args.scenario, &fixed, &variants, (a, b), &table);
+        table::print_tables(&args.scenario, &fixed, &variants, (a, b), &table, &on_front);
     }
     if let Some(path) = &outputs.json {
         std::fs::write(path, json().to_string() + "\n")

@@ -124,6 +124,7 @@ pub(super) fn to_json(
     variants: &[Variant],
     (a, b): (u64, u64),
     t: &Table,
+    front: &[usize],
 ) -> serde_json::Value {
     let metric_map = |row: &[Option<Estimate>]| -> serde_json::Map<String, serde_json::Value> {
         t.metrics
@@ -178,9 +179,9 @@ pub(super) fn to_json(
         "metrics": metrics,
         "variants": variants_json,
         "differences": differences,
-        "front": super::front::front(t)
-            .into_iter()
-            .map(|i| serde_json::json!({ "variant": i, "label": variants[i].label }))
+        "front": front
+            .iter()
+            .map(|&i| serde_json::json!({ "variant": i, "label": variants[i].label }))
             .collect::<Vec<_>>(),
         "notes": [NOTE_INTERVALS, NOTE_SHARES, NOTE_MEANS, NOTE_PAIRED],
     })
@@ -202,6 +203,7 @@ pub(super) fn print_tables(
     variants: &[Variant],
     (a, b): (u64, u64),
     t: &Table,
+    front: &[usize],
 ) {
     let runs = (b - a) as usize;
     println!(
@@ -245,10 +247,7 @@ pub(super) fn print_tables(
             println!("| {i} | {} | {} |", v.label, cells.join(" | "));
         }
     }
-    let on: Vec<String> = super::front::front(t)
-        .iter()
-        .map(|i| i.to_string())
-        .collect();
+    let on: Vec<String> = front.iter().map(|i| i.to_string()).collect();
     println!();
     println!(
         "On the front (no other variant captures as much for as little distance per sensor): {}",

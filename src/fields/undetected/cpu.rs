@@ -63,9 +63,51 @@ pub fn step(
     map: &UndetectedMap,
     discs: &[(Vec2, f32)],
 ) -> UndetectedMap {
-    let shape = problem.shape;
-    let (nx, ny, cells) = (shape.nx as i64, shape.ny as i64, shape.len());
+    let cells = problem.shape.len();
     let covered = covered_by(problem, discs);
+    let mut u = vec![0.0; LAYERS * cells];
+    // Mass an obstacle turned back, by layer: it stays and takes a new heading.
+    let mut turned = vec![0.0; LAYERS * cells];
+    let (mut exited, mut detected) = (0.0, 0.0);
+    for layer in 0..LAYERS {
+        let range = layer * cells..(layer + 1) * cells;
+        let (out, seen) = transport(
+            problem,
+            (&map.covered, &covered),
+            shift_of(problem, layer),
+            &map.u[range.clone()],
+            (&mut u[range.clone()], &mut turned[range]),
+        );
+        exited += out;
+        detected += seen;
+    }
+    turn_back(&mut u, &turned, cells);
+    redraw_headings(problem, &mut u, cells);
+    let arrivals = expected_arrivals(map.t + problem.dt, problem.count, problem.mean_interarrival)
+        - expected_arrivals(map.t, problem.count, problem.mean_interarrival);
+    detected += arrive(problem, &covered, arrivals, &mut u);
+    UndetectedMap {
+        t: map.t + problem.dt,
+        u,
+        covered,
+        arrived: map.arrived + arrivals,
+        exited: map.exited + exited,
+        detected: map.detected + detected,
+    }
+}
+
+/// One layer's transport as a gather into `to` (and into `back`, what an
+/// obstacle turned back), row by row; returns (exited, detected), the rows'
+/// books summed in row order.
+fn transport(
+    problem: &UndetectedProblem,
+    (before, now): (&[u8], &[u8]),
+    shift: Shift,
+    from: &[f64],
+    (to, back): (&mut [f64], &mut [f64]),
+) -> (f64, f64) {
+    let shape = problem.shape;
+    let (nx, ny) = (shape.nx as i64, shape.ny as i64);
     let keep = 1.0 - problem.p_detect;
     let fate = |x: i64, y: i64| -> Fate {
         if x < 0 || y < 0 || x >= nx || y >= ny || problem.inside[(y * nx + x) as usize] == 0 {
@@ -77,73 +119,66 @@ pub fn step(
         }
     };
     // Mass moving from `s` into `d` is thinned where it newly enters a disc.
-    let newly = |s: usize, d: usize| covered[d] != 0 && map.covered[s] == 0;
-    let mut u = vec![0.0; LAYERS * cells];
-    // Mass an obstacle turned back, by layer: it stays and takes a new heading.
-    let mut turned = vec![0.0; LAYERS * cells];
-    let (mut exited, mut detected) = (0.0, 0.0);
-    for layer in 0..LAYERS {
-        let shift = shift_of(problem, layer);
-        let from = &map.u[layer * cells..(layer + 1) * cells];
-        let to = &mut u[layer * cells..(layer + 1) * cells];
-        let back = &mut turned[layer * cells..(layer + 1) * cells];
-        // Gather, row by row; each row's books as (exited, detected).
-        let books: Vec<(f64, f64)> = to
-            .par_chunks_mut(shape.nx)
-            .zip(back.par_chunks_mut(shape.nx))
-            .enumerate()
-            .map(|(y, (row, back_row))| {
-                let y = y as i64;
-                let (mut out, mut seen) = (0.0, 0.0);
-                for (x, cell) in row.iter_mut().enumerate() {
-                    let x = x as i64;
-                    let d = (y * nx + x) as usize;
-                    if problem.target_free[d] == 0 {
+    let newly = |s: usize, d: usize| now[d] != 0 && before[s] == 0;
+    let books: Vec<(f64, f64)> = to
+        .par_chunks_mut(shape.nx)
+        .zip(back.par_chunks_mut(shape.nx))
+        .enumerate()
+        .map(|(y, (row, back_row))| {
+            let y = y as i64;
+            let (mut out, mut seen) = (0.0, 0.0);
+            for (x, cell) in row.iter_mut().enumerate() {
+                let x = x as i64;
+                let d = (y * nx + x) as usize;
+                if problem.target_free[d] == 0 {
+                    continue;
+                }
+                let (mut sum, mut stays) = (0.0, 0.0);
+                for (&(dx, dy), &w) in shift.offsets.iter().zip(&shift.weights) {
+                    if w <= 0.0 {
                         continue;
                     }
-                    let (mut sum, mut stays) = (0.0, 0.0);
-                    for (&(dx, dy), &w) in shift.offsets.iter().zip(&shift.weights) {
-                        // What arrives from the source this offset comes from.
-                        let (sx, sy) = (x - dx, y - dy);
-                        if sx >= 0 && sy >= 0 && sx < nx && sy < ny {
-                            let s = (sy * nx + sx) as usize;
-                            if problem.target_free[s] != 0 && w > 0.0 {
-                                let m = w * from[s];
-                                if newly(s, d) {
-                                    sum += m * keep;
-                                    seen += m * problem.p_detect;
-                                } else {
-                                    sum += m;
-                                }
-                            }
-                        }
-                        // What this cell's own mass does along this offset.
-                        if w > 0.0 {
-                            let m = w * from[d];
-                            match fate(x + dx, y + dy) {
-                                Fate::Exits => out += m,
-                                Fate::Stays if newly(d, d) => {
-                                    stays += m * keep;
-                                    seen += m * problem.p_detect;
-                                }
-                                Fate::Stays => stays += m,
-                                Fate::Moves => {}
+                    // What arrives from the source this offset comes from.
+                    let (sx, sy) = (x - dx, y - dy);
+                    if sx >= 0 && sy >= 0 && sx < nx && sy < ny {
+                        let s = (sy * nx + sx) as usize;
+                        if problem.target_free[s] != 0 {
+                            let m = w * from[s];
+                            if newly(s, d) {
+                                sum += m * keep;
+                                seen += m * problem.p_detect;
+                            } else {
+                                sum += m;
                             }
                         }
                     }
-                    *cell = sum;
-                    back_row[x as usize] = stays;
+                    // What this cell's own mass does along this offset.
+                    let m = w * from[d];
+                    match fate(x + dx, y + dy) {
+                        Fate::Exits => out += m,
+                        Fate::Stays if newly(d, d) => {
+                            stays += m * keep;
+                            seen += m * problem.p_detect;
+                        }
+                        Fate::Stays => stays += m,
+                        Fate::Moves => {}
+                    }
                 }
-                (out, seen)
-            })
-            .collect();
-        for (out, seen) in books {
-            exited += out;
-            detected += seen;
-        }
-    }
-    // A target an obstacle stops takes another heading of its θ_0 (the
-    // game's targets slide along the obstacle on the nearest free one).
+                *cell = sum;
+                back_row[x as usize] = stays;
+            }
+            (out, seen)
+        })
+        .collect();
+    books
+        .into_iter()
+        .fold((0.0, 0.0), |(a, b), (o, s)| (a + o, b + s))
+}
+
+/// A target an obstacle stops takes another heading of its θ_0 (the game's
+/// targets slide along the obstacle on the nearest free one): what each
+/// cell's layers of one θ_0 turned back, shared over those layers.
+fn turn_back(u: &mut [f64], turned: &[f64], cells: usize) {
     for b in 0..THETA0_BINS {
         for c in 0..cells {
             let pool: f64 = (0..PER_THETA0)
@@ -156,15 +191,19 @@ pub fn step(
             }
         }
     }
-    redraw_headings(problem, &mut u, cells);
-    let arrivals = expected_arrivals(map.t + problem.dt, problem.count, problem.mean_interarrival)
-        - expected_arrivals(map.t, problem.count, problem.mean_interarrival);
+}
+
+/// This step's `arrivals` spread over the entry cells, each speed class at
+/// heading θ_0 itself (the middle relative bin); returns what discs over
+/// the entry cells detected (entering S inside a disc is entering the disc).
+fn arrive(problem: &UndetectedProblem, covered: &[u8], arrivals: f64, u: &mut [f64]) -> f64 {
+    let cells = problem.shape.len();
+    let keep = 1.0 - problem.p_detect;
+    let mut detected = 0.0;
     for &(cell, b, p) in &problem.entry {
-        // Each speed class, heading θ_0 itself (the middle relative bin).
         for class in 0..SPEED_CLASSES {
             let m = arrivals * p / SPEED_CLASSES as f64;
             let layer = b * PER_THETA0 + class * HEADING_BINS + HEADING_BINS / 2;
-            // Entering S inside a disc is entering the disc.
             if covered[cell] != 0 {
                 u[layer * cells + cell] += m * keep;
                 detected += m * problem.p_detect;
@@ -173,14 +212,7 @@ pub fn step(
             }
         }
     }
-    UndetectedMap {
-        t: map.t + problem.dt,
-        u,
-        covered,
-        arrived: map.arrived + arrivals,
-        exited: map.exited + exited,
-        detected: map.detected + detected,
-    }
+    detected
 }
 
 /// A share `redraw` of each cell's mass of each θ_0 takes a new heading
