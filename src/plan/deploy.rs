@@ -295,15 +295,7 @@ fn investigation_bid(
             return Explore::Stop;
         }
         let cell = closed.cell;
-        // The same additions, in the same order, as RewardField::path_reward.
-        let reward = match closed.parent {
-            Some(parent) => {
-                let step = shape.centre_of(parent).distance(shape.centre_of(cell));
-                path_reward[parent] + rewards.step_reward(parent, cell, step)
-            }
-            None => 0.0,
-        };
-        path_reward[cell] = reward;
+        let reward = rewards.close(&shape, &closed, &mut path_reward);
         let in_time = deadline(cell).is_some_and(|due| closed.length / sensor.speed < due);
         if in_time {
             let bid = if cell == start {

@@ -75,6 +75,24 @@ impl FieldCache {
     }
 }
 
+impl<'a> PlanContext<'a> {
+    /// The context of a planner's situation, on fields computed for it.
+    pub fn for_situation(
+        s: &Situation<'a>,
+        problem: &'a FieldProblem,
+        fields: &'a FieldSet,
+    ) -> PlanContext<'a> {
+        PlanContext {
+            world: s.world,
+            grid: s.grid,
+            problem,
+            fields,
+            params: &s.scenario.plan,
+            min_area_coverage: s.scenario.coverage.min_area_coverage,
+        }
+    }
+}
+
 /// Everything the game and placement compute, behind one interface.
 pub trait Planner {
     /// Short name for the summary line (`"cpu"`, `"gpu"`, `"remote"`).
@@ -136,14 +154,7 @@ pub fn climb_on_fields<P: Planner + ?Sized>(
     let (Some(problem), Some(fields)) = (planner.latest_problem(), planner.latest_fields()) else {
         return Ok(Vec::new());
     };
-    let ctx = PlanContext {
-        world: s.world,
-        grid: s.grid,
-        problem,
-        fields,
-        params: &s.scenario.plan,
-        min_area_coverage: s.scenario.coverage.min_area_coverage,
-    };
+    let ctx = PlanContext::for_situation(s, problem, fields);
     let mut search = GridSearch::new(s.grid.shape.len());
     climb(&ctx, &mut search, idle, reach)
 }
@@ -214,14 +225,7 @@ impl<B: FieldBackend> Planner for LocalPlanner<B> {
     ) -> Result<Option<Assignment>, PlanError> {
         let backend = &mut self.backend;
         let (problem, fields) = self.cache.get(s, |p| Ok(backend.compute(p)?))?;
-        let ctx = PlanContext {
-            world: s.world,
-            grid: s.grid,
-            problem,
-            fields,
-            params: &s.scenario.plan,
-            min_area_coverage: s.scenario.coverage.min_area_coverage,
-        };
+        let ctx = PlanContext::for_situation(s, problem, fields);
         let search = search_for(&mut self.search, s.grid);
         let plan = plan_task(&ctx, search, target, busy, s.time)?;
         Ok(plan.and_then(|p| p.assignment()))

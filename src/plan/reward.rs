@@ -95,6 +95,28 @@ impl RewardField {
         w.w_r * self.p_r[to] + w.w_s * (self.gain[to] - self.gain[from]) - self.w_d * length
     }
 
+    /// Σ R of the cheapest path to a cell an explore just closed, from its
+    /// parent's (`path_reward[parent]`, closed before it): the same
+    /// additions, in the same order, as [`RewardField::path_reward`]. Stores
+    /// it in `path_reward[cell]` and returns it.
+    pub fn close(
+        &self,
+        shape: &crate::grid::GridShape,
+        closed: &super::astar::Closed,
+        path_reward: &mut [f32],
+    ) -> f32 {
+        let cell = closed.cell;
+        let reward = match closed.parent {
+            Some(parent) => {
+                let step = shape.centre_of(parent).distance(shape.centre_of(cell));
+                path_reward[parent] + self.step_reward(parent, cell, step)
+            }
+            None => 0.0,
+        };
+        path_reward[cell] = reward;
+        reward
+    }
+
     /// Σ R along a path, each step's R counting the cell it enters. A path
     /// of one cell (a sensor that stays) earns R(k, k) = w_R·P_R(k): the
     /// reward of where it stands.
