@@ -65,3 +65,39 @@ fn disc_cells(grid: &CellGrid, p: Vec2, radius: f32) -> impl Iterator<Item = usi
         .flat_map(move |iy| (x0..x1).map(move |ix| iy * s.nx + ix))
         .filter(move |&c| (s.centre_of(c) - p).length_squared() <= radius * radius)
 }
+
+/// The A_min rule for moving one sensor (SPEC §6): a move keeps the team's
+/// area coverage at A_min or above, or, below it already, no lower. The
+/// other sensors' cover is counted once, for every place tried.
+pub(crate) struct AreaGuard {
+    cover: Option<CoverCounter>,
+    radius: f32,
+    a_min: f64,
+    now: f64,
+}
+
+impl AreaGuard {
+    /// Sensor j of `world` under `a_min` (nothing to count when it is 0).
+    pub(crate) fn new(grid: &CellGrid, world: &World, j: usize, a_min: f32) -> AreaGuard {
+        let sensor = &world.sensors[j];
+        let cover = (a_min > 0.0).then(|| CoverCounter::new(grid, world, j));
+        let now = cover.as_ref().map_or(0.0, |c| {
+            c.coverage_with(grid, sensor.position, sensor.radius)
+        });
+        AreaGuard {
+            cover,
+            radius: sensor.radius,
+            a_min: a_min as f64,
+            now,
+        }
+    }
+
+    /// Whether the sensor at `at` keeps the rule.
+    pub(crate) fn keeps(&self, grid: &CellGrid, at: Vec2) -> bool {
+        let Some(cover) = &self.cover else {
+            return true;
+        };
+        let after = cover.coverage_with(grid, at, self.radius);
+        after >= self.a_min || after >= self.now
+    }
+}

@@ -13,11 +13,10 @@
 //! the chosen cells taken and the area they cover, but its ΔP_S^k is still
 //! the refresh's (so two climbers may both count the same gain).
 
-use super::area::CoverCounter;
+use super::area::AreaGuard;
 use super::astar::{Explore, GridSearch, Path};
 use super::deploy::PlanContext;
 use super::PlanError;
-use crate::world::World;
 
 /// One idle sensor's move.
 #[derive(Debug, Clone, PartialEq)]
@@ -70,12 +69,12 @@ pub fn climb(
         // that gains most over staying goes first.
         let mut best: Option<(f32, usize, f32, usize)> = None;
         for (i, o) in pool.iter().enumerate() {
-            let cover = AreaGuard::new(ctx, &world, o.sensor);
+            let cover = AreaGuard::new(ctx.grid, &world, o.sensor, ctx.min_area_coverage);
             let choice = o
                 .cells
                 .iter()
                 .take_while(|(reward, _)| *reward > o.stay)
-                .find(|(_, c)| !taken.contains(c) && cover.keeps(ctx, *c));
+                .find(|(_, c)| !taken.contains(c) && cover.keeps(ctx.grid, shape.centre_of(*c)));
             if let Some(&(reward, cell)) = choice {
                 let gain = reward - o.stay;
                 if best.is_none_or(|(g, ..)| gain > g) {
@@ -163,36 +162,4 @@ fn options(
         stay: rewards.step_reward(start, start, 0.0),
         cells,
     }))
-}
-
-/// Whether sensor j moved to a cell (the others where `world` has them)
-/// leaves area coverage at A_min or above (or, below it already, no
-/// lower): the others' coverage counted once per sensor and round.
-struct AreaGuard {
-    cover: Option<CoverCounter>,
-    radius: f32,
-    now: f64,
-}
-
-impl AreaGuard {
-    fn new(ctx: &PlanContext<'_>, world: &World, j: usize) -> AreaGuard {
-        let sensor = &world.sensors[j];
-        let cover = (ctx.min_area_coverage > 0.0).then(|| CoverCounter::new(ctx.grid, world, j));
-        let now = cover.as_ref().map_or(0.0, |c| {
-            c.coverage_with(ctx.grid, sensor.position, sensor.radius)
-        });
-        AreaGuard {
-            cover,
-            radius: sensor.radius,
-            now,
-        }
-    }
-
-    fn keeps(&self, ctx: &PlanContext<'_>, cell: usize) -> bool {
-        let Some(cover) = &self.cover else {
-            return true;
-        };
-        let after = cover.coverage_with(ctx.grid, ctx.grid.shape.centre_of(cell), self.radius);
-        after >= ctx.min_area_coverage as f64 || after >= self.now
-    }
 }

@@ -9,7 +9,7 @@
 //! Σ R. The candidate with the greatest bid is deployed (lowest id on ties)
 //! among those that keep the area coverage at A_min, where any does.
 
-use super::area::CoverCounter;
+use super::area::AreaGuard;
 use super::astar::{Explore, Goal, GridSearch, Path, SearchOutcome};
 use super::reward::RewardField;
 use super::PlanError;
@@ -121,14 +121,9 @@ impl PlanContext<'_> {
     /// Whether sensor j at the end of `path` leaves the team's area
     /// coverage at A_min or above (or, below it already, no lower).
     pub fn keeps_area_coverage(&self, j: usize, path: &Path) -> bool {
-        let Some(&goal) = path.points.last() else {
-            return true;
-        };
-        let a_min = self.min_area_coverage as f64;
-        let sensor = &self.world.sensors[j];
-        let cover = CoverCounter::new(self.grid, self.world, j);
-        let after = cover.coverage_with(self.grid, goal, sensor.radius);
-        after >= a_min || after >= cover.coverage_with(self.grid, sensor.position, sensor.radius)
+        path.points.last().is_none_or(|&goal| {
+            AreaGuard::new(self.grid, self.world, j, self.min_area_coverage).keeps(self.grid, goal)
+        })
     }
 
     /// Index of the cone of target `target` in the problem's tracks.

@@ -60,8 +60,7 @@ impl Team {
         let mut avoid = vec![Avoidance::Clear; self.agents.len()];
         let conflict = |next: &[Vec2], a: usize, b: usize| {
             let moving = next[a] != here[a] || next[b] != here[b];
-            let apart = next[a].distance(next[b]);
-            moving && apart < min_separation && apart < here[a].distance(here[b])
+            moving && closes_in(next[a], next[b], here[a].distance(here[b]), min_separation)
         };
         // Every change moves a sensor from clear to side-step to hold, so
         // this ends after at most two passes per sensor.
@@ -115,8 +114,7 @@ impl Team {
                     && (0..self.agents.len()).all(|m| {
                         m == y
                             || self.agents[m].kind() != kind
-                            || end.distance(next[m]) >= min_separation
-                            || end.distance(next[m]) >= here[y].distance(here[m])
+                            || !closes_in(end, next[m], here[y].distance(here[m]), min_separation)
                     })
             })
     }
@@ -193,6 +191,13 @@ impl Team {
             sensor.held = (0, None);
         }
     }
+}
+
+/// The conflict rule: two next places closer than the separation and
+/// closer than the pair is now (so a pair already close may part).
+fn closes_in(a: Vec2, b: Vec2, apart_now: f32, min_separation: f32) -> bool {
+    let apart = a.distance(b);
+    apart < min_separation && apart < apart_now
 }
 
 /// Of a conflicting pair, (the one that yields, the other): the only one
